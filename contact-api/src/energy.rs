@@ -1,0 +1,47 @@
+//! Energies: what a contact stores and what it has dissipated, by mechanism.
+
+use serde::{Deserialize, Serialize};
+
+/// Energy bookkeeping of one contact (J).
+///
+/// `strain` is the elastic energy stored now (not accumulated). Every other field is a running
+/// total since the contact was created, never negative. The balance a model must keep is
+/// `work done on the contact = strain + total_dissipated()` where the work is integrated with the
+/// trapezoidal rule over the spring forces and moments, plus `dashpot` for the viscous part.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Energies {
+    /// Stored strain energy in the springs (J).
+    pub strain: f64,
+    /// Frictional shear-slip dissipation (J).
+    pub slip: f64,
+    /// Bending (rolling) friction dissipation (J).
+    pub bending: f64,
+    /// Twisting friction dissipation (J).
+    pub twisting: f64,
+    /// Viscous dashpot dissipation (J).
+    pub dashpot: f64,
+    /// Dissipation on softening or slip-weakening branches of a bond (J).
+    pub softening: f64,
+    /// Strain energy released when a bond broke or a force limit dropped the stored force (J).
+    pub breakage: f64,
+}
+
+impl Energies {
+    /// Sum of every dissipated mechanism (J).
+    pub fn total_dissipated(&self) -> f64 {
+        self.slip + self.bending + self.twisting + self.dashpot + self.softening + self.breakage
+    }
+
+    /// Named fields, for reports and CSV headers.
+    pub fn named(&self) -> [(&'static str, f64); 7] {
+        [
+            ("energy_strain", self.strain),
+            ("energy_slip", self.slip),
+            ("energy_bending", self.bending),
+            ("energy_twisting", self.twisting),
+            ("energy_dashpot", self.dashpot),
+            ("energy_softening", self.softening),
+            ("energy_breakage", self.breakage),
+        ]
+    }
+}
