@@ -132,7 +132,11 @@ mod tests {
         let local_shear = Vector3::new(0.0, 2.0, 0.0);
         let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians());
         f.transport(rot * n0, 0.0);
-        assert_relative_eq!(f.to_global(&local_shear), rot * Vector3::new(0.0, 2.0, 0.0), epsilon = 1e-14);
+        assert_relative_eq!(
+            f.to_global(&local_shear),
+            rot * Vector3::new(0.0, 2.0, 0.0),
+            epsilon = 1e-14
+        );
     }
 
     #[test]

@@ -27,7 +27,10 @@ pub enum BondStatus {
 impl BondStatus {
     /// True while a bond carries load (bonded, softening or sliding).
     pub fn is_bonded(self) -> bool {
-        matches!(self, BondStatus::Bonded | BondStatus::Softening | BondStatus::Sliding)
+        matches!(
+            self,
+            BondStatus::Bonded | BondStatus::Softening | BondStatus::Sliding
+        )
     }
 
     /// Short label for reports.

@@ -37,10 +37,9 @@ impl PropertyValue {
             _ => {}
         }
         if !t.starts_with('[') {
-            return t
-                .parse::<f64>()
-                .map(PropertyValue::Scalar)
-                .map_err(|_| format!("`{t}` is not a number, a [x, y, z] vector or a [[m, d], ...] table"));
+            return t.parse::<f64>().map(PropertyValue::Scalar).map_err(|_| {
+                format!("`{t}` is not a number, a [x, y, z] vector or a [[m, d], ...] table")
+            });
         }
         let inner = t
             .strip_prefix('[')
@@ -54,14 +53,20 @@ impl PropertyValue {
             let mut rows = Vec::new();
             let mut rest = inner;
             while !rest.is_empty() {
-                let open = rest.find('[').ok_or_else(|| format!("`{t}`: expected `[` in table"))?;
-                let close = rest.find(']').ok_or_else(|| format!("`{t}`: expected `]` in table"))?;
+                let open = rest
+                    .find('[')
+                    .ok_or_else(|| format!("`{t}`: expected `[` in table"))?;
+                let close = rest
+                    .find(']')
+                    .ok_or_else(|| format!("`{t}`: expected `]` in table"))?;
                 if close < open {
                     return Err(format!("`{t}`: misplaced `]`"));
                 }
                 let row = parse_numbers(&rest[open + 1..close], t)?;
                 if row.len() != 2 {
-                    return Err(format!("`{t}`: each table row must be [multiplier, distance]"));
+                    return Err(format!(
+                        "`{t}`: each table row must be [multiplier, distance]"
+                    ));
                 }
                 rows.push([row[0], row[1]]);
                 rest = rest[close + 1..].trim_start_matches([',', ' ']).trim();
@@ -175,7 +180,10 @@ mod tests {
 
     #[test]
     fn parses_numbers_vectors_and_tables() {
-        assert_eq!(PropertyValue::parse("2.5e6"), Ok(PropertyValue::Scalar(2.5e6)));
+        assert_eq!(
+            PropertyValue::parse("2.5e6"),
+            Ok(PropertyValue::Scalar(2.5e6))
+        );
         assert_eq!(PropertyValue::parse("true"), Ok(PropertyValue::Scalar(1.0)));
         assert_eq!(
             PropertyValue::parse("[1, 2, 3]"),
@@ -193,11 +201,41 @@ mod tests {
 
     #[test]
     fn range_checks_reject_nan_and_out_of_range() {
-        let ok = scalar_in("m", "kn", &PropertyValue::Scalar(1.0), 0.0, f64::INFINITY, "[0, inf)");
+        let ok = scalar_in(
+            "m",
+            "kn",
+            &PropertyValue::Scalar(1.0),
+            0.0,
+            f64::INFINITY,
+            "[0, inf)",
+        );
         assert_eq!(ok, Ok(1.0));
-        assert!(scalar_in("m", "kn", &PropertyValue::Scalar(-1.0), 0.0, f64::INFINITY, "").is_err());
-        assert!(scalar_in("m", "kn", &PropertyValue::Scalar(f64::NAN), 0.0, f64::INFINITY, "").is_err());
+        assert!(
+            scalar_in(
+                "m",
+                "kn",
+                &PropertyValue::Scalar(-1.0),
+                0.0,
+                f64::INFINITY,
+                ""
+            )
+            .is_err()
+        );
+        assert!(
+            scalar_in(
+                "m",
+                "kn",
+                &PropertyValue::Scalar(f64::NAN),
+                0.0,
+                f64::INFINITY,
+                ""
+            )
+            .is_err()
+        );
         assert!(integer_in("m", "dp_mode", &PropertyValue::Scalar(1.5), 0, 3).is_err());
-        assert_eq!(integer_in("m", "dp_mode", &PropertyValue::Scalar(3.0), 0, 3), Ok(3));
+        assert_eq!(
+            integer_in("m", "dp_mode", &PropertyValue::Scalar(3.0), 0, 3),
+            Ok(3)
+        );
     }
 }

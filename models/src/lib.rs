@@ -1,1 +1,13 @@
-//! models (under construction)
+//! # models — bondlab's reference contact models
+//!
+//! * [`linear`]: PFC's linear law (springs with Coulomb slip, dashpots, deformability).
+//!
+//! Each model implements [`contact_api::ContactModel`]; its value is the parameter set of one
+//! contact and its `State` the history. The small parts every law shares (dashpots, Coulomb
+//! limits, bond cross-sections, property helpers) live in [`common`], so a new model is composed
+//! of them rather than rewriting them.
+
+pub mod common;
+pub mod linear;
+
+pub use linear::{Linear, LinearState, NormalUpdate};
