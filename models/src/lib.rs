@@ -9,5 +9,7 @@
 
 pub mod common;
 pub mod linear;
+pub mod registry;
 
 pub use linear::{Linear, LinearState, NormalUpdate};
+pub use registry::{MODEL_NAMES, ModelInfo, UnknownModel, catalog};
