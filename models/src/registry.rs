@@ -33,7 +33,9 @@ pub fn info<M: ContactModel>() -> ModelInfo {
 pub fn catalog() -> Vec<ModelInfo> {
     MODEL_NAMES
         .iter()
-        .map(|n| crate::with_model!(n, M => info::<M>()).expect("every listed name maps to a model"))
+        .map(|n| {
+            crate::with_model!(n, M => info::<M>()).expect("every listed name maps to a model")
+        })
         .collect()
 }
 
