@@ -13,11 +13,22 @@ use serde::{Deserialize, Serialize};
 /// must have multipliers in `[0, 1]` and non-decreasing distances `≥ 0` (a repeated distance is
 /// a vertical drop); `critical` must be `0` (none) or beyond the last row. The fields are private
 /// so the compiled curve can never disagree with the rows; build it with [`Softening::new`].
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Softening {
     rows: Vec<[f64; 2]>,
     critical: f64,
     curve: MultiplierCurve,
+}
+
+impl Default for Softening {
+    /// No softening: no rows, no critical distance (the constant curve `m = 1`).
+    fn default() -> Self {
+        Softening {
+            rows: Vec::new(),
+            critical: 0.0,
+            curve: MultiplierCurve::from_rows("", "", &[], 0.0).expect("the empty table is valid"),
+        }
+    }
 }
 
 impl Softening {
