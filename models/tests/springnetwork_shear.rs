@@ -57,7 +57,14 @@ fn cases() -> Vec<Case> {
         drive.open(SN / KN);
         assert!((drive.last.force.x / AREA - SN).abs() < 1e-6);
         out.push(Case {
-            label: ["1 brittle", "2 cohdc", "3 heal", "4 table", "5 +c", "6 +c_res"][i - 1],
+            label: [
+                "1 brittle",
+                "2 cohdc",
+                "3 heal",
+                "4 table",
+                "5 +c",
+                "6 +c_res",
+            ][i - 1],
             drive,
             c,
             cres,
@@ -127,7 +134,11 @@ fn shear_deck_follows_the_closed_form_at_every_step() {
                     s0 = 0.0;
                 }
                 let want = if k.dc == 0.0 {
-                    if broke { 0.0 } else { expected(&k, 0.0, 0.0, 0.0, u).0 }
+                    if broke {
+                        0.0
+                    } else {
+                        expected(&k, 0.0, 0.0, 0.0, u).0
+                    }
                 } else {
                     let (t, sl) = expected(&k, u0, tau0, s0, u);
                     last_s = sl;
@@ -162,17 +173,32 @@ fn shear_deck_follows_the_closed_form_at_every_step() {
         }
         let sp = peak(k.c);
         // The peak: the first slide reaches S_peak to within one step's elastic increment.
-        assert!(max1 <= sp * (1.0 + 1e-12) && max1 > sp - KN * du, "{}: {max1} vs {sp}", k.label);
+        assert!(
+            max1 <= sp * (1.0 + 1e-12) && max1 > sp - KN * du,
+            "{}: {max1} vs {sp}",
+            k.label
+        );
         if k.dc == 0.0 {
             assert!(broke, "{}: no weakening must break at the peak", k.label);
-            assert_eq!(k.drive.model.bond_status(&k.drive.state), BondStatus::BrokenShear);
+            assert_eq!(
+                k.drive.model.bond_status(&k.drive.state),
+                BondStatus::BrokenShear
+            );
             assert_eq!(max2, 0.0);
         } else if k.heal {
             // Healing: the second slide restarts at the peak.
-            assert!(max2 > sp - KN * du && max2 <= sp * (1.0 + 1e-12), "{}: {max2}", k.label);
+            assert!(
+                max2 > sp - KN * du && max2 <= sp * (1.0 + 1e-12),
+                "{}: {max2}",
+                k.label
+            );
         } else {
             // No healing: the second slide stays on the residual.
-            assert!((max2 - residual(k.cres)).abs() < 1e-6, "{}: {max2}", k.label);
+            assert!(
+                (max2 - residual(k.cres)).abs() < 1e-6,
+                "{}: {max2}",
+                k.label
+            );
         }
         println!(
             "{}: peak {max1:.6e} (closed form {sp:.6e}), second slide max {max2:.6e}, residual {:.6e}, max |τ − closed form| = {worst:e} Pa",
@@ -212,11 +238,17 @@ fn hold_heals_and_state_codes_follow() {
     for _ in 0..2000 {
         k.drive.shear(du);
     }
-    assert_eq!(k.drive.model.bond_status(&k.drive.state), BondStatus::Sliding);
+    assert_eq!(
+        k.drive.model.bond_status(&k.drive.state),
+        BondStatus::Sliding
+    );
     let tau = k.drive.last.force.y;
     k.drive.shear(0.0);
     assert_eq!(k.drive.scalar("sn_wslip"), 0.0);
-    assert_eq!(k.drive.model.bond_status(&k.drive.state), BondStatus::Bonded);
+    assert_eq!(
+        k.drive.model.bond_status(&k.drive.state),
+        BondStatus::Bonded
+    );
     assert_eq!(k.drive.last.force.y, tau, "the hold keeps the stress");
     assert!((k.drive.scalar("sn_shear") - peak(0.0)).abs() < 1e-6);
 }

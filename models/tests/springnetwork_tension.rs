@@ -106,12 +106,18 @@ fn closing_and_reopening_lines_meet_the_envelope_where_they_left_it() {
         let left = d.last.force.x / AREA;
         // The point where the envelope was left: e_max = 1.5e-5 − 1e-5 = 5e-6.
         let on_env = curve(&rows, tendc, 1000.0 * du - TEN / KN) * TEN;
-        assert!((left - on_env).abs() < 1e-6, "{label}: left at {left}, envelope {on_env}");
+        assert!(
+            (left - on_env).abs() < 1e-6,
+            "{label}: left at {left}, envelope {on_env}"
+        );
         for i in 1..=200 {
             let r = d.open(-du);
             // Closing along the bond stiffness (slope kn), through compression if need be.
             let want = on_env - KN * du * i as f64;
-            assert!((r.force.x / AREA - want).abs() < 1e-6, "{label} closing {i}");
+            assert!(
+                (r.force.x / AREA - want).abs() < 1e-6,
+                "{label} closing {i}"
+            );
         }
         for _ in 0..200 {
             d.open(du);
@@ -163,11 +169,19 @@ fn fracture_energy_is_the_area_under_the_curve() {
     for _ in 0..1400 {
         d.open(du);
         let scale = d.work.abs().max(1e-3);
-        assert!((d.work - d.energy()).abs() <= 1e-9 * scale, "{} vs {}", d.work, d.energy());
+        assert!(
+            (d.work - d.energy()).abs() <= 1e-9 * scale,
+            "{} vs {}",
+            d.work,
+            d.energy()
+        );
     }
     let e = d.model.energies(&d.state);
     let gf = AREA * TEN * (TEN / KN + 1e-5) / 2.0;
     assert!(e.strain == 0.0);
-    assert!((e.total_dissipated() - gf).abs() < 1e-4 * gf, "{e:?} vs {gf}");
+    assert!(
+        (e.total_dissipated() - gf).abs() < 1e-4 * gf,
+        "{e:?} vs {gf}"
+    );
     assert!(e.softening > 0.99 * AREA * TEN * 1e-5 / 2.0);
 }

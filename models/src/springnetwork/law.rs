@@ -15,6 +15,13 @@ use contact_api::{
 use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
 
+/// `√(a² + b²)` without `hypot`'s overflow guard (several times slower; the inputs are forces,
+/// moments and displacements far from 1e154).
+#[inline]
+fn mag(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 #[inline]
 fn yz(v: &Vector3<f64>) -> Vector2<f64> {
     Vector2::new(v.y, v.z)
@@ -130,7 +137,10 @@ impl SpringNetwork {
         let (f0, m0) = (s.force, s.moment);
         let mut events = Events::NONE;
         let a = sec.area;
-        let (r_i, r_j) = (sec.radius / sec.inertia, sec.radius / sec.polar);
+        let inv_a = 1.0 / a;
+        // R/I and R/J = R/(2I) of the disk.
+        let r_i = sec.radius / sec.inertia;
+        let r_j = 0.5 * r_i;
 
         let fp = if self.pois > 0.0 {
             ctx.force(self.pois, a, self.non_diag)
@@ -145,23 +155,19 @@ impl SpringNetwork {
                 self.krot.z * sec.inertia * dth.z,
             );
         s.ndisp += du.x;
-        s.sdisp += du.y.hypot(du.z);
+        s.sdisp += mag(du.y, du.z);
 
         let mut plastic = 0.0;
         let mut twist_capped = false;
-        let peak;
-        let mut strength;
-        if input.elastic_only {
-            let sn = (f.x + fp.x) / a + self.porp;
-            peak = (self.coh - sn * self.fa.tan()).max(0.0);
-            strength = peak;
-        } else {
+        // True when a limit changed a spring force this step (elastic steps dissipate nothing).
+        let mut inelastic = false;
+        if !input.elastic_only {
             // Tension first.
             if s.softening {
                 s.elong += du.x;
                 s.elong_max = s.elong_max.max(s.elong);
             }
-            let sigma = (f.x + fp.x) / a + m.y.hypot(m.z) * r_i + self.porp;
+            let sigma = (f.x + fp.x) * inv_a + mag(m.y, m.z) * r_i + self.porp;
             if !s.softening && sigma > self.ten {
                 if self.tension.is_none() {
                     return self.break_bond(s, input, k, &f0, &m0, Phase::BrokenTension, events);
@@ -183,16 +189,16 @@ impl SpringNetwork {
                 let cap = mult * self.ten;
                 if sigma > cap {
                     f.x -= (sigma - cap) * a;
+                    inelastic = true;
                 }
             }
 
             // Shear.
-            let sn = (f.x + fp.x) / a + self.porp;
-            peak = (self.coh - sn * self.fa.tan()).max(0.0);
-            strength = peak;
+            let sn = (f.x + fp.x) * inv_a + self.porp;
+            let peak = (self.coh - sn * self.fa.tan()).max(0.0);
             let mut fs_tot = Vector2::new(f.y + fp.y, f.z + fp.z);
             let twist = m.x.abs() * r_j;
-            let tau = fs_tot.norm() / a + twist;
+            let tau = fs_tot.norm() * inv_a + twist;
             if !s.sliding && tau > peak {
                 if self.cohesion.is_none() && self.cohres <= 0.0 {
                     return self.break_bond(s, input, k, &f0, &m0, Phase::BrokenShear, events);
@@ -202,18 +208,10 @@ impl SpringNetwork {
                 events.insert(Events::SOFTENING_STARTED);
             }
             if s.sliding {
-                let res = (self.cohres - sn * self.mu()).max(0.0);
-                let drop = self.cohesion.is_none();
-                let env = |x: f64| {
-                    if drop {
-                        res
-                    } else {
-                        res + (peak - res) * self.cohesion.at(x)
-                    }
-                };
-                strength = env(s.slip);
+                let strength = self.sliding_strength(peak, sn, s.slip);
                 if tau > strength {
-                    let ds = if drop {
+                    let res = (self.cohres - sn * self.mu()).max(0.0);
+                    let ds = if self.cohesion.is_none() {
                         if self.ks > 0.0 {
                             (tau - res) / self.ks
                         } else {
@@ -229,7 +227,7 @@ impl SpringNetwork {
                             peak - res,
                         )
                     };
-                    let target = env(s.slip + ds);
+                    let target = self.sliding_strength(peak, sn, s.slip + ds);
                     let trial_mag = fs_tot.norm();
                     if target < twist {
                         m.x = (target / r_j).copysign(m.x);
@@ -241,14 +239,13 @@ impl SpringNetwork {
                     plastic = if k.shear > 0.0 {
                         (trial_mag - fs_tot.norm()) / k.shear
                     } else {
-                        du.y.hypot(du.z)
+                        mag(du.y, du.z)
                     };
                     s.slip += plastic;
-                    strength = target;
+                    inelastic = true;
                 } else if self.heal {
                     s.sliding = false;
                     s.slip = 0.0;
-                    strength = peak;
                 }
             }
             if plastic > 0.0 {
@@ -256,13 +253,13 @@ impl SpringNetwork {
             }
         }
 
-        s.dissipated.softening += dissipation(k, &f0, &m0, &f, &m, du, dth);
-        let total = f + fp;
-        s.sigma = total.x / a + m.y.hypot(m.z) * r_i;
-        s.tau = total.y.hypot(total.z) / a + m.x.abs() * r_j;
-        s.strength = strength;
+        if inelastic {
+            s.dissipated.softening += dissipation(k, &f0, &m0, &f, &m, du, dth);
+        }
         let slipping = plastic > 0.0;
-        slip_events(&mut events, s.slip_flags.shear, slipping);
+        if slipping != s.slip_flags.shear {
+            slip_events(&mut events, s.slip_flags.shear, slipping);
+        }
         s.slip_flags = SlipFlags {
             shear: slipping,
             bend: false,
@@ -274,11 +271,47 @@ impl SpringNetwork {
         s.active = true;
         s.dashpot_force = self.dashpot_force(s, input, k, f.x, slipping);
         ContactResponse {
-            force: total + s.dashpot_force,
+            force: f + fp + s.dashpot_force,
             moment: m,
             active: true,
             events,
         }
+    }
+
+    /// Shear strength of a sliding bond (Pa): `S_res + m_c(s)·(S_peak − S_res)`, with `m_c ≡ 0`
+    /// when no weakening curve is given (residual at once).
+    #[inline]
+    fn sliding_strength(&self, peak: f64, sn: f64, slip: f64) -> f64 {
+        let res = (self.cohres - sn * self.mu()).max(0.0);
+        if self.cohesion.is_none() {
+            res
+        } else {
+            res + (peak - res) * self.cohesion.at(slip)
+        }
+    }
+
+    /// Peripheral normal stress σ, shear stress τ and current shear strength (Pa) of a state
+    /// on a section (the `sn_sigma`, `sn_tau`, `sn_shear` reports).
+    pub fn stresses(&self, s: &SpringNetworkState, sec: &BondSection) -> (f64, f64, f64) {
+        if sec.area.is_nan() || sec.area <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let total = s.force + s.pois_force;
+        let r_i = sec.radius / sec.inertia;
+        let sigma = total.x / sec.area + mag(s.moment.y, s.moment.z) * r_i;
+        let tau = mag(total.y, total.z) / sec.area + s.moment.x.abs() * 0.5 * r_i;
+        let strength = if s.is_bonded() {
+            let sn = total.x / sec.area + self.porp;
+            let peak = (self.coh - sn * self.fa.tan()).max(0.0);
+            if s.sliding {
+                self.sliding_strength(peak, sn, s.slip)
+            } else {
+                peak
+            }
+        } else {
+            0.0
+        };
+        (sigma, tau, strength)
     }
 
     #[inline]
@@ -318,7 +351,7 @@ impl SpringNetwork {
         let mut events = Events::NONE;
         let overlap = self.rgap - input.geometry.gap;
         s.ndisp += du.x;
-        s.sdisp += du.y.hypot(du.z);
+        s.sdisp += mag(du.y, du.z);
         if overlap < 0.0 {
             let z = Vector3::zeros();
             s.dissipated.breakage += dissipation(k, &f0, &m0, &z, &z, du, dth);
@@ -329,9 +362,6 @@ impl SpringNetwork {
             s.dashpot_force = z;
             s.slip_flags = SlipFlags::default();
             s.active = false;
-            s.sigma = 0.0;
-            s.tau = 0.0;
-            s.strength = 0.0;
             s.dil_disp = 0.0;
             return ContactResponse {
                 events,
@@ -368,7 +398,7 @@ impl SpringNetwork {
             s.dissipated.breakage += dissipation(k, &f0, &m0, &f, &m, du, dth);
             SlipFlags::default()
         } else {
-            let trial = f.y.hypot(f.z);
+            let trial = mag(f.y, f.z);
             let limits = FrictionLimits {
                 mu: self.mu(),
                 bmul: self.bmul,
@@ -388,7 +418,7 @@ impl SpringNetwork {
                 &mut s.dissipated,
             );
             if flags.shear && k.shear > 0.0 {
-                plastic = (trial - f.y.hypot(f.z)) / k.shear;
+                plastic = (trial - mag(f.y, f.z)) / k.shear;
             }
             if plastic > 0.0 {
                 self.dilate(s, &mut f, k.normal, plastic);
@@ -400,9 +430,6 @@ impl SpringNetwork {
         };
         slip_events(&mut events, s.slip_flags.shear, flags.shear);
         s.slip_flags = flags;
-        s.sigma = f.x / sec.area + m.y.hypot(m.z) * sec.radius / sec.inertia;
-        s.tau = f.y.hypot(f.z) / sec.area + m.x.abs() * sec.radius / sec.polar;
-        s.strength = 0.0;
         s.force = f;
         s.moment = m;
         s.pois_force = Vector3::zeros();

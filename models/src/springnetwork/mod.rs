@@ -279,12 +279,6 @@ pub struct SpringNetworkState {
     pub active: bool,
     /// Area used in the last step (m²), for the energies.
     pub area: f64,
-    /// Peripheral normal stress `σ` of the last step (Pa, tension positive, without `P_p`).
-    pub sigma: f64,
-    /// Peripheral shear stress `τ` of the last step (Pa).
-    pub tau: f64,
-    /// Shear strength of the last step (Pa): `S_peak` intact, `S(s)` sliding, 0 unbonded.
-    pub strength: f64,
     /// Accumulated dissipation (the `strain` field is unused; see `energies`).
     pub dissipated: Energies,
 }
