@@ -1,0 +1,149 @@
+//! SVG line plots of recorded histories: one line per contact, columns chosen by name.
+//!
+//! Uses plotters' SVG backend without font features: text is emitted as SVG `<text>` elements
+//! with the `sans-serif` family, rendered by the viewer.
+
+use crate::driver::ContactHistory;
+use crate::error::HarnessError;
+use crate::record::column;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// What to plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotSpec {
+    /// Title above the plot.
+    pub title: String,
+    /// Column on the x axis (a name of [`crate::record::COLUMNS`]).
+    pub x: String,
+    /// Column on the y axis.
+    pub y: String,
+    /// Picture size in pixels (width, height).
+    pub size: (u32, u32),
+}
+
+impl PlotSpec {
+    /// A 900 × 600 plot of `y` against `x`.
+    pub fn new(title: impl Into<String>, x: &str, y: &str) -> Self {
+        PlotSpec {
+            title: title.into(),
+            x: x.to_string(),
+            y: y.to_string(),
+            size: (900, 600),
+        }
+    }
+}
+
+fn plot_err(e: impl std::fmt::Debug) -> HarnessError {
+    HarnessError::Write {
+        path: "<svg>".into(),
+        reason: format!("plotting: {e:?}"),
+    }
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else if lo != 0.0 {
+        0.05 * lo.abs()
+    } else {
+        1.0
+    };
+    (lo - pad, hi + pad)
+}
+
+fn tick(v: f64, span: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else if !(1e-2..1e5).contains(&span) {
+        format!("{v:.2e}")
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// Renders the plot as SVG text.
+pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, HarnessError> {
+    let xc = column(&spec.x)?;
+    let yc = column(&spec.y)?;
+    let lines: Vec<(String, Vec<(f64, f64)>)> = histories
+        .iter()
+        .map(|h| {
+            let pts = h
+                .records
+                .iter()
+                .filter_map(|r| Some((xc.value(r)?, yc.value(r)?)))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            (h.label.clone(), pts)
+        })
+        .collect();
+    if lines.iter().all(|(_, p)| p.is_empty()) {
+        return Err(HarnessError::Empty(format!(
+            "no finite ({}, {}) values to plot",
+            spec.x, spec.y
+        )));
+    }
+    let all = || lines.iter().flat_map(|(_, p)| p.iter());
+    let (x0, x1) = range(all().map(|p| p.0));
+    let (y0, y1) = range(all().map(|p| p.1));
+    let (xs, ys) = (x1 - x0, y1 - y0);
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&spec.title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(plot_err)?;
+        let xfmt = move |v: &f64| tick(*v, xs);
+        let yfmt = move |v: &f64| tick(*v, ys);
+        chart
+            .configure_mesh()
+            .x_desc(xc.axis_label())
+            .y_desc(yc.axis_label())
+            .x_label_formatter(&xfmt)
+            .y_label_formatter(&yfmt)
+            .draw()
+            .map_err(plot_err)?;
+        for (i, (label, pts)) in lines.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(out)
+}
+
+/// Writes the plot (see [`svg`]) to `path` atomically.
+pub fn write_svg(
+    path: &Path,
+    histories: &[ContactHistory],
+    spec: &PlotSpec,
+) -> Result<(), HarnessError> {
+    let text = svg(histories, spec)?;
+    super::write_atomic(path, text.as_bytes())
+}
