@@ -1,0 +1,5 @@
+//! One module per subcommand.
+
+pub mod models;
+pub mod protocol;
+pub mod verify;

@@ -1,0 +1,34 @@
+//! `bondlab models`: the property tables of the built-in models.
+
+use anyhow::Result;
+use contact_api::Access;
+use std::process::ExitCode;
+
+/// Prints every model (or the one named) with its properties.
+pub fn run(name: Option<&str>) -> Result<ExitCode> {
+    let catalog = models::catalog();
+    if let Some(n) = name {
+        if !catalog.iter().any(|m| m.name == n) {
+            return Err(models::UnknownModel(n.to_string()).into());
+        }
+    }
+    for info in catalog.iter().filter(|m| name.is_none_or(|n| n == m.name)) {
+        println!("{}\n  {}\n", info.name, info.description);
+        println!(
+            "  {:<14} {:<8} {:<10} {:<4} {:<28} {}",
+            "property", "unit", "default", "rw", "range", "meaning"
+        );
+        for p in info.properties {
+            let rw = match p.access {
+                Access::ReadWrite => "rw",
+                Access::ReadOnly => "ro",
+            };
+            println!(
+                "  {:<14} {:<8} {:<10} {:<4} {:<28} {}",
+                p.name, p.unit, p.default, rw, p.range, p.description
+            );
+        }
+        println!();
+    }
+    Ok(ExitCode::SUCCESS)
+}
