@@ -215,3 +215,29 @@ pub(crate) fn scalar_property<M: ContactModel>(
     v.as_scalar()
         .ok_or_else(|| HarnessError::invalid(format!("property {name}"), v, "a scalar"))
 }
+
+/// Parses `--set` arguments of the form `name=value` (value as [`PropertyValue::parse`] reads
+/// it: a number, `true`/`false`, `[x, y, z]` or `[[m, d], ...]`).
+pub fn parse_overrides<S: AsRef<str>>(
+    args: &[S],
+) -> Result<Vec<(String, PropertyValue)>, HarnessError> {
+    args.iter()
+        .map(|a| {
+            let a = a.as_ref();
+            let (name, value) = a
+                .split_once('=')
+                .ok_or_else(|| HarnessError::invalid("--set", a, "name=value, e.g. kn=2e6"))?;
+            let name = name.trim();
+            if name.is_empty() {
+                return Err(HarnessError::invalid(
+                    "--set",
+                    a,
+                    "a property name before `=`",
+                ));
+            }
+            let value = PropertyValue::parse(value)
+                .map_err(|e| HarnessError::invalid(format!("--set {name}"), value, &e))?;
+            Ok((name.to_string(), value))
+        })
+        .collect()
+}

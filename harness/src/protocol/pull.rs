@@ -51,7 +51,11 @@ pub fn run<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessEr
         histories,
         checks,
         plot: PlotSpec::new(
-            format!("pull: {} contact, {y} vs normal displacement", M::NAME),
+            format!(
+                "pull: {} contact, {} vs normal displacement",
+                M::NAME,
+                y.replace('_', " ")
+            ),
             "normal_displacement",
             y,
         ),
@@ -72,6 +76,9 @@ fn linear_checks<M: ContactModel>(
     let peak_rec = recs
         .iter()
         .min_by(|a, b| a.gap.total_cmp(&b.gap))
+        .ok_or_else(|| HarnessError::Empty("pull recorded nothing".into()))?;
+    let last = recs
+        .last()
         .ok_or_else(|| HarnessError::Empty("pull recorded nothing".into()))?;
     let measured_peak = h.peaks.compression.map_or(0.0, |e| -e.force);
     let line_dev = recs
@@ -123,6 +130,13 @@ fn linear_checks<M: ContactModel>(
             "strain energy at peak overlap = kn*overlap^2/2 (J)",
             0.5 * kn * overlap * overlap,
             peak_rec.energies.strain,
+            1e-9,
+        ),
+        Check::scaled(
+            "energy balance at end: work = strain + dissipated (J, rel. to peak work)",
+            last.energies.strain + last.energies.total_dissipated(),
+            last.work,
+            0.5 * kn * overlap * overlap,
             1e-9,
         ),
     ])

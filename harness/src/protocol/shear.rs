@@ -59,7 +59,11 @@ pub fn run<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessEr
         histories,
         checks,
         plot: PlotSpec::new(
-            format!("shear: {} contact, {y} vs shear displacement", M::NAME),
+            format!(
+                "shear: {} contact, {} vs shear displacement",
+                M::NAME,
+                y.replace('_', " ")
+            ),
             "shear_displacement",
             y,
         ),
@@ -109,6 +113,12 @@ fn linear_checks<M: ContactModel>(
             fric * last.normal_force.abs(),
             last.shear_force_magnitude(),
             1e-12,
+        ),
+        Check::relative(
+            "energy balance at end: work = strain + dissipated (J)",
+            last.energies.strain + last.energies.total_dissipated(),
+            last.work,
+            1e-9,
         ),
     ])
 }

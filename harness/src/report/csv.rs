@@ -5,7 +5,7 @@
 //! (units in their rustdoc and in [`column_units`]), then `bond_status` (label) and `events`
 //! (`|`-separated event names since the previous record). Values not defined (a stress on a
 //! model without area) are empty cells. Numbers are written with Rust's shortest round-trip
-//! formatting, so a reload is bit-exact.
+//! formatting (scientific outside [1e-3, 1e6)), so a reload is bit-exact.
 
 use crate::driver::ContactHistory;
 use crate::error::HarnessError;
@@ -19,8 +19,14 @@ fn csv_err(e: impl std::fmt::Display) -> HarnessError {
     }
 }
 
+/// Shortest round-trip text of a number: plain for magnitudes in [1e-3, 1e6) (and 0),
+/// scientific otherwise (`4.9999999999999996e-6`); `None` is an empty cell.
 fn cell(v: Option<f64>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
+    match v {
+        None => String::new(),
+        Some(x) if x == 0.0 || (1e-3..1e6).contains(&x.abs()) || !x.is_finite() => x.to_string(),
+        Some(x) => format!("{x:e}"),
+    }
 }
 
 /// `(name, unit)` of every long-format column, in order.

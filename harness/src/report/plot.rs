@@ -101,7 +101,7 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
         let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&spec.title, ("sans-serif", 22))
+            .caption(&spec.title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
@@ -111,6 +111,8 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
         let yfmt = move |v: &f64| tick(*v, ys);
         chart
             .configure_mesh()
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
             .x_desc(xc.axis_label())
             .y_desc(yc.axis_label())
             .x_label_formatter(&xfmt)
@@ -131,6 +133,7 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
+            .label_font(("sans-serif", 16))
             .draw()
             .map_err(plot_err)?;
         root.present().map_err(plot_err)?;
