@@ -91,7 +91,7 @@ pub struct FinishedContact<M: ContactModel> {
     pub geometry: ContactGeometry,
 }
 
-/// Result of [`run`].
+/// Result of [`crate::driver::run`].
 #[derive(Debug, Clone)]
 pub struct Run<M: ContactModel> {
     /// One entry per contact, in setup order.

@@ -131,7 +131,7 @@ macro_rules! col {
     };
 }
 
-/// Every numeric column, in CSV order. The long CSV adds `contact` first, and `bond_status`
+/// Every numeric column, in CSV order (name, unit, description). The long CSV adds `contact` first, and `bond_status`
 /// (text label) and `events` (`|`-separated names) after these.
 pub const COLUMNS: &[Column] = &[
     col!("step", "-", "step number (0 = initial state)", |r| Some(
