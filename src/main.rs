@@ -80,7 +80,8 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Our errors already embed their causes in their message.
+            eprintln!("error: {e}");
             ExitCode::from(2)
         }
     }

@@ -236,7 +236,8 @@ fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessEr
         motion,
         context,
     } = setup;
-    let err = |e: ContactError| HarnessError::model(&label, e);
+    let where_ = format!("contact `{label}`");
+    let err = |e: ContactError| HarnessError::model(&where_, e);
     if !(geometry.gap.is_finite() && geometry.ends.is_valid()) {
         return Err(HarnessError::invalid(
             format!("geometry of contact `{label}`"),

@@ -11,9 +11,9 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum HarnessError {
     /// The model rejected a property, a method, or its parameter set, for one contact.
-    #[error("contact `{contact}`: {source}")]
+    #[error("{contact}: {source}")]
     Model {
-        /// Label of the contact (or `protocol <name>` while a protocol sets defaults).
+        /// Where it happened: ``contact `c1` ``, ``protocol `pull` defaults``, ``--set kn=-1``.
         contact: String,
         /// The model's own error (property, value, allowed range).
         #[source]

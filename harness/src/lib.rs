@@ -42,6 +42,6 @@ pub mod verify;
 pub use driver::{ContactSetup, ContextSource, DriverConfig, Run, StopRule, run};
 pub use error::HarnessError;
 pub use motion::Segment;
-pub use protocol::{ProtocolReport, parse_overrides, protocol_names, run_protocol};
+pub use protocol::{ProtocolReport, VERIFY_PLAN, parse_overrides, protocol_names, run_protocol};
 pub use record::Record;
 pub use verify::Check;

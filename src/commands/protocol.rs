@@ -6,10 +6,25 @@ use std::process::ExitCode;
 
 /// Lists the protocols.
 pub fn list() -> Result<ExitCode> {
-    anyhow::bail!("protocols are not wired yet")
+    for (name, description) in harness::protocol_names() {
+        println!("{name:<12} {description}");
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
-/// Runs a protocol.
-pub fn run(_name: &str, _model: &str, _sets: &[String], _out: &Path) -> Result<ExitCode> {
-    anyhow::bail!("protocols are not wired yet")
+/// Runs protocol `name` on `model` with `--set` overrides, writing into `out`. Exits 1 when a
+/// closed-form check of the protocol fails.
+pub fn run(name: &str, model: &str, sets: &[String], out: &Path) -> Result<ExitCode> {
+    let overrides = harness::parse_overrides(sets)?;
+    let report =
+        models::with_model!(model, M => harness::run_protocol::<M>(name, &overrides, Some(out)))??;
+    print!("{}", report.render());
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "error: a closed-form check of `{name}` on `{model}` failed (see the table above)"
+        );
+        ExitCode::from(1)
+    })
 }

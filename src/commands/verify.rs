@@ -1,10 +1,83 @@
-//! `bondlab verify`: every closed-form check, as a table.
+//! `bondlab verify`: every protocol of [`harness::VERIFY_PLAN`] with its closed-form checks,
+//! printed as one table and written to `OUT/verify.md`; exit status 1 if any check fails.
 
 use anyhow::Result;
+use harness::Check;
+use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
+use std::time::Instant;
 
-/// Runs all checks.
-pub fn run(_out: &Path) -> Result<ExitCode> {
-    anyhow::bail!("verify is not wired yet")
+struct Row {
+    protocol: &'static str,
+    model: &'static str,
+    check: Check,
+}
+
+/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`.
+pub fn run(out: &Path) -> Result<ExitCode> {
+    let start = Instant::now();
+    let mut rows = Vec::new();
+    let mut markdown = String::from("# bondlab verify\n\n");
+    for &(protocol, model) in harness::VERIFY_PLAN {
+        let dir = out.join(model);
+        let t = Instant::now();
+        let report = models::with_model!(model, M => harness::run_protocol::<M>(protocol, &[], Some(&dir)))??;
+        let _ = writeln!(
+            markdown,
+            "## `{protocol}` on `{model}` ({:.2} s)\n\n{}\n",
+            t.elapsed().as_secs_f64(),
+            harness::verify::markdown_table(&report.checks)
+        );
+        rows.extend(report.checks.into_iter().map(|check| Row {
+            protocol,
+            model,
+            check,
+        }));
+    }
+    print_table(&rows);
+    let failed = rows.iter().filter(|r| !r.check.passed).count();
+    println!(
+        "\n{} checks, {} passed, {} failed in {:.2} s",
+        rows.len(),
+        rows.len() - failed,
+        failed,
+        start.elapsed().as_secs_f64()
+    );
+    harness::report::ensure_dir(out)?;
+    let path = out.join("verify.md");
+    harness::report::write_atomic(&path, markdown.as_bytes())?;
+    println!("wrote {}", path.display());
+    Ok(if failed == 0 && !rows.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn print_table(rows: &[Row]) {
+    let w = rows
+        .iter()
+        .map(|r| r.check.name.chars().count())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    println!(
+        "{:<10} {:<14} {:<w$}  {:>13}  {:>13}  {:>9}  {:>9}  result",
+        "protocol", "model", "check", "expected", "measured", "deviation", "tolerance"
+    );
+    for r in rows {
+        let c = &r.check;
+        println!(
+            "{:<10} {:<14} {:<w$}  {:>13.6e}  {:>13.6e}  {:>9.2e}  {:>9.2e}  {}",
+            r.protocol,
+            r.model,
+            c.name,
+            c.expected,
+            c.measured,
+            c.deviation,
+            c.tolerance,
+            if c.passed { "pass" } else { "FAIL" }
+        );
+    }
 }

@@ -31,6 +31,10 @@ pub const PROTOCOLS: &[(&str, &str)] = &[
     ),
 ];
 
+/// The `(protocol, model)` runs `bondlab verify` makes: every protocol on every built-in model
+/// it has closed-form checks for.
+pub const VERIFY_PLAN: &[(&str, &str)] = &[("pull", "linear"), ("shear", "linear")];
+
 /// Names and one-line descriptions of every protocol.
 pub fn protocol_names() -> &'static [(&'static str, &'static str)] {
     PROTOCOLS
@@ -133,7 +137,7 @@ pub fn prepare<M: ContactModel>(
     for (name, value) in overrides {
         model
             .set_property(name, value)
-            .map_err(|e| HarnessError::model(&format!("override {name}={value}"), e))?;
+            .map_err(|e| HarnessError::model(&format!("--set {name}={value}"), e))?;
     }
     model
         .validate()

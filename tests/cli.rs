@@ -1,0 +1,104 @@
+//! The `bondlab` binary end to end: outputs exist, errors are one clear line with exit 2.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bondlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bondlab"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bondlab-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn models_lists_every_model_with_units() {
+    let out = bondlab(&["models"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in models::MODEL_NAMES {
+        assert!(text.contains(name), "{name} missing from `bondlab models`");
+    }
+    assert!(text.contains("kn") && text.contains("N/m"));
+}
+
+#[test]
+fn protocol_pull_writes_csv_and_svg_and_prints_peaks() {
+    let dir = scratch("pull");
+    let out = bondlab(&[
+        "protocol",
+        "pull",
+        "--model",
+        "linear",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("peak compressive force"));
+    let csv = std::fs::read_to_string(dir.join("pull.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("normal_displacement") && header.contains("normal_force"));
+    assert!(csv.lines().count() > 10);
+    let svg = std::fs::read_to_string(dir.join("pull.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("normal displacement"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn set_overrides_reach_the_model() {
+    let dir = scratch("set");
+    let out = bondlab(&[
+        "protocol",
+        "pull",
+        "--set",
+        "kn=2e6",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    // The peak force doubles with kn (1e-5 m overlap): 20 N.
+    assert!(String::from_utf8_lossy(&out.stdout).contains("-2.000000e1 N"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2() {
+    for (args, needle) in [
+        (vec!["protocol", "pull", "--set", "kn=-1"], "kn"),
+        (vec!["protocol", "pull", "--set", "kn_typo=1"], "kn_typo"),
+        (vec!["protocol", "pull", "--set", "kn"], "name=value"),
+        (vec!["protocol", "nope"], "unknown protocol"),
+        (vec!["protocol", "pull", "--model", "nope"], "unknown model"),
+        (vec!["models", "nope"], "unknown model"),
+    ] {
+        let out = bondlab(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error:") && err.contains(needle),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn verify_passes_and_writes_a_report() {
+    let dir = scratch("verify");
+    let out = bondlab(&["verify", "--out", dir.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains(" 0 failed"));
+    assert!(dir.join("verify.md").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
