@@ -7,16 +7,16 @@ use std::process::ExitCode;
 /// Prints every model (or the one named) with its properties.
 pub fn run(name: Option<&str>) -> Result<ExitCode> {
     let catalog = models::catalog();
-    if let Some(n) = name {
-        if !catalog.iter().any(|m| m.name == n) {
-            return Err(models::UnknownModel(n.to_string()).into());
-        }
+    if let Some(n) = name
+        && !catalog.iter().any(|m| m.name == n)
+    {
+        return Err(models::UnknownModel(n.to_string()).into());
     }
     for info in catalog.iter().filter(|m| name.is_none_or(|n| n == m.name)) {
         println!("{}\n  {}\n", info.name, info.description);
         println!(
-            "  {:<14} {:<8} {:<10} {:<4} {:<28} {}",
-            "property", "unit", "default", "rw", "range", "meaning"
+            "  {:<14} {:<8} {:<10} {:<4} {:<28} meaning",
+            "property", "unit", "default", "rw", "range"
         );
         for p in info.properties {
             let rw = match p.access {
