@@ -100,6 +100,8 @@ pub use frame::ContactFrame;
 pub use geometry::{ContactEnds, ContactGeometry};
 pub use method::{GapInterval, Method};
 pub use model::{BondStatus, ContactModel};
-pub use property::{Access, PropertySpec, PropertyValue, integer_in, known_names, scalar_in};
+pub use property::{
+    Access, PropertySpec, PropertyValue, integer_in, known_names, scalar_in, scalar_or_infinity,
+};
 pub use step::{ContactResponse, Events, StepInput};
 pub use stiffness::{EffectiveStiffness, dashpot_corrected};

@@ -141,7 +141,8 @@ pub fn known_names(specs: &[PropertySpec]) -> String {
     specs.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
 }
 
-/// Checks a scalar: finite and within `[lo, hi]` (either bound may be infinite).
+/// Checks a scalar: **finite** and within `[lo, hi]` (the bounds may be infinite, the value may
+/// not: `kn = inf` is rejected). Use [`scalar_or_infinity`] where `+inf` is meaningful.
 pub fn scalar_in(
     model: &'static str,
     name: &str,
@@ -152,7 +153,20 @@ pub fn scalar_in(
 ) -> Result<f64, crate::ContactError> {
     match value {
         PropertyValue::Scalar(x) if x.is_finite() && *x >= lo && *x <= hi => Ok(*x),
-        PropertyValue::Scalar(x) if x.is_infinite() && *x == hi && hi.is_infinite() => Ok(*x),
+        _ => Err(crate::ContactError::invalid(model, name, value, allowed)),
+    }
+}
+
+/// Checks a scalar that may be `+inf` (e.g. "never"): finite and `>= lo`, or `+inf`.
+pub fn scalar_or_infinity(
+    model: &'static str,
+    name: &str,
+    value: &PropertyValue,
+    lo: f64,
+    allowed: &str,
+) -> Result<f64, crate::ContactError> {
+    match value {
+        PropertyValue::Scalar(x) if *x == f64::INFINITY || (x.is_finite() && *x >= lo) => Ok(*x),
         _ => Err(crate::ContactError::invalid(model, name, value, allowed)),
     }
 }
