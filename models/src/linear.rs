@@ -413,7 +413,10 @@ impl ContactModel for Linear {
         } else {
             cap_vector(&mut fs, -self.fric * fn_new)
         };
-        s.dissipated.slip += slip_work(&fs_old, &fs, &dus, self.ks);
+        if s.slipping {
+            // On an elastic step the plastic slip is zero: nothing to book.
+            s.dissipated.slip += slip_work(&fs_old, &fs, &dus, self.ks);
+        }
         if s.slipping && !was_slipping {
             events.insert(Events::SLIP_STARTED);
         } else if was_slipping && !s.slipping {
