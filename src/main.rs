@@ -35,13 +35,17 @@ enum Command {
     /// Drive a model through a named single-contact protocol.
     Protocol {
         /// Protocol name (`bondlab protocol --list` shows them).
-        #[arg(required_unless_present = "list")]
+        #[arg(required_unless_present_any = ["list", "file"], conflicts_with = "file")]
         name: Option<String>,
+        /// Run a protocol written in TOML instead (see `harness/protocols/`); its name is the
+        /// file stem and its model the file's `model` key.
+        #[arg(long, value_name = "FILE.toml")]
+        file: Option<PathBuf>,
         /// Contact model to drive.
-        #[arg(long, short, default_value = "linear")]
+        #[arg(long, short, default_value = "linear", conflicts_with = "file")]
         model: String,
         /// Override a model property, e.g. `--set kn=2e6` or `--set sn_tentab=[[0.5,1e-6]]`.
-        #[arg(long = "set", value_name = "PROP=VALUE")]
+        #[arg(long = "set", value_name = "PROP=VALUE", conflicts_with = "file")]
         sets: Vec<String>,
         /// Output directory for CSV, SVG and summary.
         #[arg(long, short, default_value = "out")]
@@ -64,6 +68,7 @@ fn main() -> ExitCode {
         Command::Models { name } => commands::models::run(name.as_deref()),
         Command::Protocol {
             name,
+            file,
             model,
             sets,
             out,
@@ -71,6 +76,8 @@ fn main() -> ExitCode {
         } => {
             if list {
                 commands::protocol::list()
+            } else if let Some(file) = file {
+                commands::protocol::run_file(&file, &out)
             } else {
                 commands::protocol::run(name.as_deref().unwrap_or_default(), &model, &sets, &out)
             }

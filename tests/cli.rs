@@ -102,3 +102,28 @@ fn verify_passes_and_writes_a_report() {
     assert!(dir.join("verify.md").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn protocol_from_a_toml_file() {
+    let dir = scratch("file");
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/harness/protocols/linear-load-slide-unload.toml"
+    );
+    let out = bondlab(&["protocol", "--file", file, "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("linear-load-slide-unload.csv").exists());
+    assert!(dir.join("linear-load-slide-unload_wide.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+    let bad = std::env::temp_dir().join(format!("bondlab-bad-{}.toml", std::process::id()));
+    std::fs::write(&bad, "model = \"nope\"\ndt = 1e-6\ncontacts = []\n").unwrap();
+    let out = bondlab(&["protocol", "--file", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("model") && err.contains("nope"), "{err}");
+    let _ = std::fs::remove_file(&bad);
+}

@@ -100,6 +100,15 @@ pub enum HarnessError {
     /// A run with nothing to report (no contact, or no record).
     #[error("nothing to report: {0}")]
     Empty(String),
+    /// A protocol file that cannot be read or does not parse (the message names the line and
+    /// the key).
+    #[error("{}: {message}", path.display())]
+    ProtocolFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the line and key where the parser knows them.
+        message: String,
+    },
 }
 
 impl HarnessError {

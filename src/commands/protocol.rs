@@ -28,3 +28,12 @@ pub fn run(name: &str, model: &str, sets: &[String], out: &Path) -> Result<ExitC
         ExitCode::from(1)
     })
 }
+
+/// Runs a protocol written in TOML.
+pub fn run_file(path: &Path, out: &Path) -> Result<ExitCode> {
+    let file = harness::protocol::file::read(path)?;
+    let report = models::with_model!(&file.model, M => harness::protocol::file::run_file::<M>(path, &file, Some(out)))
+        .map_err(|e| anyhow::anyhow!("{}: key `model`: {e}", path.display()))??;
+    print!("{}", report.render());
+    Ok(ExitCode::SUCCESS)
+}

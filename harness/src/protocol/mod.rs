@@ -5,6 +5,7 @@
 //! [`ProtocolOutput`], then add one row to [`PROTOCOLS`] and one arm to [`run_protocol`].
 
 pub mod defaults;
+pub mod file;
 pub mod pull;
 pub mod shear;
 
