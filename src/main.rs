@@ -41,9 +41,10 @@ enum Command {
         /// file stem and its model the file's `model` key.
         #[arg(long, value_name = "FILE.toml")]
         file: Option<PathBuf>,
-        /// Contact model to drive.
-        #[arg(long, short, default_value = "linear", conflicts_with = "file")]
-        model: String,
+        /// Contact model to drive (default: `springnetwork` for the `sn-*` decks, else
+        /// `linear`).
+        #[arg(long, short, conflicts_with = "file")]
+        model: Option<String>,
         /// Override a model property, e.g. `--set kn=2e6` or `--set sn_tentab=[[0.5,1e-6]]`.
         #[arg(long = "set", value_name = "PROP=VALUE", conflicts_with = "file")]
         sets: Vec<String>,
@@ -79,7 +80,11 @@ fn main() -> ExitCode {
             } else if let Some(file) = file {
                 commands::protocol::run_file(&file, &out)
             } else {
-                commands::protocol::run(name.as_deref().unwrap_or_default(), &model, &sets, &out)
+                let name = name.as_deref().unwrap_or_default();
+                let model = model
+                    .as_deref()
+                    .unwrap_or_else(|| harness::protocol::default_model(name));
+                commands::protocol::run(name, model, &sets, &out)
             }
         }
         Command::Verify { out } => commands::verify::run(&out),

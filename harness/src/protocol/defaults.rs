@@ -59,6 +59,26 @@ pub fn model_defaults(model: &str) -> ModelDefaults {
             ],
             ..generic
         },
+        // protocols.md §2: per-area stiffness kn = 1e11 Pa/m, κ = 1 (assign-stiffness, no
+        // Poisson correction) on a 0.5 m × 0.5 m block face (A = 0.25 m², lattice length 0.5 m),
+        // dt = 1.5e-4 s and 1e-4 m/s (scale/1000 per step); the seed's strengths: σt = 1e6 Pa,
+        // bond friction angle 15°, residual friction tan 10°.
+        "springnetwork" => ModelDefaults {
+            geometry: ContactGeometry::faces(0.25, 0.5),
+            properties: vec![
+                ("sn_ten", PropertyValue::Scalar(1e6)),
+                ("sn_fa", PropertyValue::Scalar(15.0)),
+                ("fric", PropertyValue::Scalar(10f64.to_radians().tan())),
+            ],
+            methods: vec![Method::AssignStiffness {
+                kn: 1e11,
+                kratio: 1.0,
+            }],
+            dt: 1.5e-4,
+            inertial_mass: 1.0,
+            displacement_scale: 1.5e-5,
+            ..generic
+        },
         _ => generic,
     }
 }

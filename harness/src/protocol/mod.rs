@@ -8,6 +8,9 @@ pub mod defaults;
 pub mod file;
 pub mod pull;
 pub mod shear;
+pub mod sn_deck;
+pub mod sn_shear;
+pub mod sn_tension;
 
 use crate::driver::ContactHistory;
 use crate::error::HarnessError;
@@ -30,11 +33,36 @@ pub const PROTOCOLS: &[(&str, &str)] = &[
         "slide one contact under a held compressive normal stress (models without area: a fixed \
          overlap); shows Coulomb slip at fric*|Fn|",
     ),
+    (
+        "sn-tension",
+        "protocols.md 2.1 (spring network): three bonded contacts (brittle, sn_tendc, sn_tentab) \
+         opened 1000 steps, closed 200, reopened 2500; normal stress vs opening",
+    ),
+    (
+        "sn-shear",
+        "protocols.md 2.2 (spring network): six bonded contacts under -1e6 Pa slid 2000 steps, \
+         held 200, slid 2000 (slip weakening, healing, cohesion); shear stress vs displacement",
+    ),
 ];
+
+/// The model a protocol runs on when none is named: `springnetwork` for the `sn-*` decks,
+/// `linear` otherwise.
+pub fn default_model(protocol: &str) -> &'static str {
+    if protocol.starts_with("sn-") {
+        "springnetwork"
+    } else {
+        "linear"
+    }
+}
 
 /// The `(protocol, model)` runs `bondlab verify` makes: every protocol on every built-in model
 /// it has closed-form checks for.
-pub const VERIFY_PLAN: &[(&str, &str)] = &[("pull", "linear"), ("shear", "linear")];
+pub const VERIFY_PLAN: &[(&str, &str)] = &[
+    ("pull", "linear"),
+    ("shear", "linear"),
+    ("sn-tension", "springnetwork"),
+    ("sn-shear", "springnetwork"),
+];
 
 /// Names and one-line descriptions of every protocol.
 pub fn protocol_names() -> &'static [(&'static str, &'static str)] {
@@ -92,6 +120,9 @@ pub struct Prepared<M: ContactModel> {
     pub defaults: ModelDefaults,
     /// Whether `Method::Bond` bonds this model at the default geometry.
     pub bondable: bool,
+    /// The user's overrides, in order (protocols that set per-contact properties re-apply them
+    /// afterwards so the user's values win).
+    pub overrides: Vec<(String, PropertyValue)>,
 }
 
 /// What a protocol function hands back to [`run_protocol`].
@@ -105,6 +136,9 @@ pub struct ProtocolOutput {
     pub plot: PlotSpec,
     /// For multi-contact protocols, the `(x, y)` columns of an extra `<name>_wide.csv`.
     pub wide: Option<(String, String)>,
+    /// Write the long-format `<name>.csv` (true for most protocols). When false and `wide` is
+    /// set, the wide table is the protocol's one CSV and is written as `<name>.csv`.
+    pub long_csv: bool,
 }
 
 /// The bond method protocols use: bond at gaps `<= 0`.
@@ -155,6 +189,7 @@ pub fn prepare<M: ContactModel>(
         model,
         defaults,
         bondable,
+        overrides: overrides.to_vec(),
     })
 }
 
@@ -171,6 +206,8 @@ pub fn run_protocol<M: ContactModel>(
     let runner: Runner<M> = match name {
         "pull" => pull::run::<M>,
         "shear" => shear::run::<M>,
+        "sn-tension" => sn_tension::run::<M>,
+        "sn-shear" => sn_shear::run::<M>,
         _ => {
             return Err(HarnessError::UnknownProtocol {
                 name: name.to_string(),
@@ -185,14 +222,21 @@ pub fn run_protocol<M: ContactModel>(
     let out = runner(&prepared)?;
     let mut files = Vec::new();
     if let Some(dir) = out_dir {
-        let csv = dir.join(format!("{name}.csv"));
-        report::csv::write_long_csv(&csv, &out.histories)?;
-        files.push(csv);
+        if out.long_csv || out.wide.is_none() {
+            let csv = dir.join(format!("{name}.csv"));
+            report::csv::write_long_csv(&csv, &out.histories)?;
+            files.push(csv);
+        }
         let svg = dir.join(format!("{name}.svg"));
         report::plot::write_svg(&svg, &out.histories, &out.plot)?;
         files.push(svg);
         if let Some((x, y)) = &out.wide {
-            let wide = dir.join(format!("{name}_wide.csv"));
+            let file = if out.long_csv {
+                format!("{name}_wide.csv")
+            } else {
+                format!("{name}.csv")
+            };
+            let wide = dir.join(file);
             report::csv::write_wide_csv(&wide, &out.histories, x, y)?;
             files.push(wide);
         }

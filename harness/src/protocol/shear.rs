@@ -68,6 +68,7 @@ pub fn run<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessEr
             y,
         ),
         wide: None,
+        long_csv: true,
     })
 }
 

@@ -325,26 +325,10 @@ fn krot_value(value: &PropertyValue) -> Result<Vector3<f64>, ContactError> {
     Ok(v)
 }
 
-/// `scalar_in`, and finite (an infinite stiffness or strength is never meant).
-fn finite_in(
-    name: &str,
-    value: &PropertyValue,
-    lo: f64,
-    hi: f64,
-    allowed: &str,
-) -> Result<f64, ContactError> {
-    let x = scalar_in(NAME, name, value, lo, hi, allowed)?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(ContactError::invalid(NAME, name, value, allowed))
-    }
-}
-
 impl SpringNetwork {
     pub(crate) fn set(&mut self, name: &str, value: &PropertyValue) -> Result<(), ContactError> {
         let inf = f64::INFINITY;
-        let nonneg = |v: &PropertyValue| finite_in(name, v, 0.0, inf, "[0, inf)");
+        let nonneg = |v: &PropertyValue| scalar_in(NAME, name, v, 0.0, inf, "[0, inf)");
         match name {
             "kn" => self.kn = nonneg(value)?,
             "ks" => self.ks = nonneg(value)?,
@@ -379,7 +363,7 @@ impl SpringNetwork {
                 self.pois = p;
             }
             "sn_non_diag" => self.non_diag = integer_in(NAME, name, value, 0, 1)? == 1,
-            "sn_porp" => self.porp = finite_in(name, value, -inf, inf, "a finite stress")?,
+            "sn_porp" => self.porp = scalar_in(NAME, name, value, -inf, inf, "a finite stress")?,
             "sn_mode" => {
                 self.mode = match integer_in(NAME, name, value, 0, 1)? {
                     0 => NormalUpdate::Absolute,
@@ -387,7 +371,7 @@ impl SpringNetwork {
                 }
             }
             "sn_rmul" => {
-                let r = finite_in(name, value, 0.0, inf, "(0, inf)")?;
+                let r = scalar_in(NAME, name, value, 0.0, inf, "(0, inf)")?;
                 if r <= 0.0 {
                     return Err(ContactError::invalid(NAME, name, value, "(0, inf)"));
                 }
@@ -395,7 +379,7 @@ impl SpringNetwork {
             }
             "sn_bmul" => self.bmul = nonneg(value)?,
             "sn_tmul" => self.tmul = nonneg(value)?,
-            "rgap" => self.rgap = finite_in(name, value, -inf, inf, "a finite length")?,
+            "rgap" => self.rgap = scalar_in(NAME, name, value, -inf, inf, "a finite length")?,
             "user_area" => self.user_area = nonneg(value)?,
             _ => {
                 if !self.dashpot.set(NAME, name, value)? {
