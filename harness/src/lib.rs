@@ -1,1 +1,2 @@
 //! harness (under construction)
+pub mod conformance;
