@@ -24,6 +24,14 @@
 //!   step's work. The unbonded history keeps the contact closed (a step that crosses the touch
 //!   gap is not trapezoidal: the force path has a kink inside the step), and a bonded history runs
 //!   with `elastic_only` (a breakage inside a step is not trapezoidal either).
+//! * **Non-negative dissipation** is asserted only where it is a theorem of the discrete update:
+//!   on histories whose normal compression never decreases (and on bonded elastic ones). A Coulomb
+//!   step turns the trial force `F_t = F0 + k*du` into `F1 = s*F_t` (`0 <= s < 1`); the booked slip
+//!   `(F0+F1)/2 . (F_t - F1)/k = (1-s)/(2k) * (F0 . F_t + s|F_t|^2)` is >= 0 because
+//!   `|F0| <= mu|Fn0| <= mu|Fn1| = s|F_t|`. When the cone shrinks inside a step *and* the shear
+//!   reverses by more than the elastic shear displacement, the trapezoidal identity books a
+//!   negative slip increment, so the two halves of the `Energies` contract (trapezoidal balance,
+//!   totals never negative) cannot both hold for such a step; the suite asserts the balance there.
 //! * **Dashpot, `energy_tol` × (|F_total| + |F_spring|)·|du|**: at constant velocity the dashpot force
 //!   is constant, so each step dissipates `F_d·du` exactly; `F_d` is the difference of two runs and
 //!   carries the rounding of the larger force.
@@ -502,9 +510,22 @@ fn frame_from(u: f64, v: f64, w: f64) -> ContactFrame {
     let phi = 2.0 * std::f64::consts::PI * v;
     let rho = (1.0 - z * z).max(0.0).sqrt();
     let n = V3::new(rho * phi.cos(), rho * phi.sin(), z);
-    let psi = 2.0 * std::f64::consts::PI * w;
-    let hint = V3::new(psi.cos(), psi.sin(), 0.3);
-    ContactFrame::from_normal_and_t1(n, hint)
+    // `from_normal` picks the least-aligned axis, so the basis is orthonormal to round-off;
+    // then turn the shear axes by a random angle in the plane.
+    spin(
+        &ContactFrame::from_normal(n),
+        2.0 * std::f64::consts::PI * w,
+    )
+}
+
+/// The same normal with the shear axes turned by `alpha` about it.
+fn spin(f: &ContactFrame, alpha: f64) -> ContactFrame {
+    let (sn, cs) = alpha.sin_cos();
+    ContactFrame {
+        normal: f.normal,
+        t1: f.t1 * cs - f.t2 * sn,
+        t2: f.t1 * sn + f.t2 * cs,
+    }
 }
 
 fn objectivity_local<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (u32, Outcome) {
@@ -514,13 +535,7 @@ fn objectivity_local<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) ->
         let mut a = Run::at_touch(s, case.model.clone(), case.ends);
         let mut b = Run::at_touch(s, case.model.clone(), case.ends);
         a.frame = frame_from(case.aux[1], case.aux[2], case.aux[3]);
-        let (sn, cs) = alpha.sin_cos();
-        let f = a.frame;
-        b.frame = ContactFrame {
-            normal: f.normal,
-            t1: f.t1 * cs - f.t2 * sn,
-            t2: f.t1 * sn + f.t2 * cs,
-        };
+        b.frame = spin(&a.frame, alpha);
         if case.bonded {
             a.bond()?;
             b.bond()?;
@@ -548,9 +563,13 @@ fn objectivity_local<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) ->
             .map_err(|e| format!("shear axes turned by α = {alpha}: {e}"))?;
         }
         let (ea, eb) = (a.model.energies(&a.state), b.model.energies(&b.state));
-        let scale = ea.strain + ea.total_dissipated();
-        let de =
-            (ea.strain - eb.strain).abs() + (ea.total_dissipated() - eb.total_dissipated()).abs();
+        let scale: f64 = ea.named().iter().map(|(_, x)| x.abs()).sum();
+        let de: f64 = ea
+            .named()
+            .iter()
+            .zip(eb.named())
+            .map(|((_, x), (_, y))| (x - y).abs())
+            .sum();
         ensure(de <= c.energy_tol * scale, || {
             format!("energies differ: {ea:?} vs {eb:?}")
         })
@@ -636,8 +655,14 @@ fn action_reaction<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (
         let mut a = Run::at_touch(s, case.model.clone(), case.ends);
         let mut b = Run::at_touch(s, case.model.clone(), swapped);
         a.frame = frame_from(case.aux[0], case.aux[1], case.aux[2]);
-        let hint = frame_from(case.aux[3], case.aux[1], case.aux[0]).normal;
-        b.frame = ContactFrame::from_normal_and_t1(-a.frame.normal, hint);
+        // End 1 and 2 swapped: normal reversed, shear axes at a random angle.
+        let f = a.frame;
+        let flipped = ContactFrame {
+            normal: -f.normal,
+            t1: f.t1,
+            t2: -f.t2,
+        };
+        b.frame = spin(&flipped, 2.0 * std::f64::consts::PI * case.aux[3]);
         if case.bonded {
             a.bond()?;
             b.bond()?;
@@ -680,14 +705,20 @@ fn energy_balance<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (u
             run.elastic_only = true;
         }
         let touch = run.touch();
+        // Half the unbonded histories only ever close the contact (see the module docs: then
+        // every trapezoidal slip increment is provably >= 0, so the running totals must be too).
+        let monotone = !case.bonded && case.aux[0] < 0.5;
         let (mut work, mut scale, mut kfloor) = (0.0, 0.0, 0.0);
         let mut prev = ContactResponse::default();
         for k in 0..case.steps.len() {
             let (mut du, dth) = case.motion(k, -0.35);
-            if !case.bonded {
+            if monotone {
+                du.x = -du.x.abs();
+            } else if !case.bonded {
                 du.x = du.x.min(touch - run.geometry.gap);
             }
             let r = run.step(du, dth);
+            let du = run.last_du;
             let (fa, ma) = ((prev.force + r.force) * 0.5, (prev.moment + r.moment) * 0.5);
             work += fa.dot(&du) + ma.dot(&dth);
             scale += fa.norm() * du.norm() + ma.norm() * dth.norm();
@@ -708,8 +739,15 @@ fn energy_balance<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (u
                     show(&r)
                 )
             })?;
-            for (name, x) in e.named() {
-                ensure(x >= -tol, || format!("step {k}: {name} = {x:e} < 0"))?;
+            ensure(e.strain >= 0.0, || {
+                format!("step {k}: strain = {:e} < 0", e.strain)
+            })?;
+            if monotone || case.bonded {
+                for (name, x) in e.named() {
+                    ensure(x >= -tol, || {
+                        format!("step {k}: {name} = {x:e} < 0 under monotone normal loading")
+                    })?;
+                }
             }
         }
         Ok(())
@@ -740,6 +778,8 @@ fn dashpot_energy<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (u
         for k in 0..case.steps.len() {
             let rp = plain.step(du, dth);
             let rd = d.step(du, dth);
+            let du = d.last_du;
+            ensure(du == plain.last_du, || "driver: runs diverged".into())?;
             let (fd, md) = (rd.force - rp.force, rd.moment - rp.moment);
             any_force |= fd.norm() > 0.0;
             let expected = fd.dot(&du) + md.dot(&dth);

@@ -117,6 +117,8 @@ pub(crate) struct Run<'s, M: ContactModel> {
     pub mass: f64,
     pub elastic_only: bool,
     pub last: ContactResponse,
+    /// The translation actually passed in the last step (after the gap rounding of [`Run::input`]).
+    pub last_du: V3,
 }
 
 impl<'s, M: ContactModel> Run<'s, M> {
@@ -133,6 +135,7 @@ impl<'s, M: ContactModel> Run<'s, M> {
             mass: 1.0,
             elastic_only: false,
             last: ContactResponse::default(),
+            last_du: V3::zeros(),
         }
     }
 
@@ -160,8 +163,14 @@ impl<'s, M: ContactModel> Run<'s, M> {
     }
 
     /// The input of one step (the gap is advanced by `du.x`).
-    pub fn input(&mut self, du: V3, dtheta: V3) -> StepInput {
-        self.geometry.gap += du.x;
+    ///
+    /// `du.x` is first rounded to the increment the stored gap can represent exactly
+    /// (`(gap + du.x) − gap`, exact by Sterbenz/Fast2Sum), so that `gap_new − gap_old == du.x` holds
+    /// without rounding and a model may use either without the two disagreeing.
+    pub fn input(&mut self, mut du: V3, dtheta: V3) -> StepInput {
+        let new_gap = self.geometry.gap + du.x;
+        du.x = new_gap - self.geometry.gap;
+        self.geometry.gap = new_gap;
         let mut input = StepInput::new(self.geometry, du, dtheta, self.dt);
         input.inertial_mass = self.mass;
         input.elastic_only = self.elastic_only;
@@ -171,6 +180,7 @@ impl<'s, M: ContactModel> Run<'s, M> {
     /// One step with contact-frame increments.
     pub fn step(&mut self, du: V3, dtheta: V3) -> ContactResponse {
         let input = self.input(du, dtheta);
+        self.last_du = input.du;
         let ctx = (self.subject.context)(&self.frame, &input);
         self.last = self.model.step(&mut self.state, &input, &ctx);
         self.last

@@ -179,7 +179,7 @@ impl<M: ContactModel> Subject<M> {
 /// How hard the suite tries, and how strict it is.
 #[derive(Debug, Clone)]
 pub struct SuiteConfig {
-    /// Proptest cases per property (default 64; env `BONDLAB_CONFORMANCE_CASES` overrides in
+    /// Proptest cases per property (default 256; env `BONDLAB_CONFORMANCE_CASES` overrides in
     /// [`SuiteConfig::from_env`]).
     pub cases: u32,
     /// Longest loading history, in steps (default 32).
@@ -199,7 +199,7 @@ pub struct SuiteConfig {
 impl Default for SuiteConfig {
     fn default() -> Self {
         SuiteConfig {
-            cases: 64,
+            cases: 256,
             max_steps: 32,
             seed: *b"bondlab conformance suite seed 1",
             max_shrink_iters: 400,
