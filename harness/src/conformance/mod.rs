@@ -3,13 +3,14 @@
 //! The suite is generic over the trait, so a model written by a user gets the same checks as the
 //! built-in ones by describing it once, in a [`Subject`]:
 //!
-//! ```ignore
+//! ```no_run
 //! use harness::conformance::{Subject, assert_conforms};
-//! #[test]
-//! fn my_model_conforms() {
-//!     let params = (1e3..1e9f64, 0.0..2.0f64).prop_map(|(k, mu)| MyModel { k, mu, ..Default::default() });
-//!     assert_conforms(&Subject::new("my_model", params.boxed()));
-//! }
+//! use proptest::prelude::*;
+//!
+//! // inside a #[test]: valid parameter sets (dashpots off), then the whole suite
+//! let params = (1e3..1e9f64, 0.0..2.0f64)
+//!     .prop_map(|(kn, fric)| models::Linear { kn, ks: kn / 2.0, fric, ..Default::default() });
+//! assert_conforms(&Subject::new("linear", params.boxed()));
 //! ```
 //!
 //! [`run_suite`] returns a [`SuiteReport`] (one row per property: cases run, pass/fail, the first
@@ -40,7 +41,14 @@
 //!   contact with a larger gap carries nothing.
 //! * The law sees only contact-frame components (and the context the subject builds from the frame),
 //!   is isotropic in the shear plane, and symmetric in its two ends.
-//! * Models that can bond accept `Method::Bond { gap: (-inf, touch_gap] }` at the touch gap.
+//! * Models that can bond accept `Method::Bond { gap: (-inf, touch_gap] }` at the touch gap, start
+//!   stress-free, and (when `has_tension_when_bonded`) carry tension when opened with
+//!   `elastic_only`. Bonded runs take half the cases of every history property.
+//! * Property ranges are written `[lo, hi)`-style (`inf` for infinity); a range the suite cannot
+//!   parse (`0 or 1`) is only tested with NaN. An infinite bound is accepted only when the
+//!   range is closed there (`[0, inf]`).
+//! * A context that depends on the frame must be built from the `&ContactFrame` the closure
+//!   receives, so the frame checks can move it consistently.
 
 mod checks;
 mod drive;
