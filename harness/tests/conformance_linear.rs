@@ -1,8 +1,6 @@
 //! The conformance suite on the PFC linear model.
 
-use harness::conformance::{
-    GeometryKind, Outcome, Subject, SuiteConfig, assert_conforms, run_suite,
-};
+use harness::conformance::{GeometryKind, Subject, assert_conforms};
 use models::common::{Dashpot, DashpotMode};
 use models::{Linear, NormalUpdate};
 use proptest::prelude::*;
@@ -88,58 +86,43 @@ fn subject() -> Subject<Linear> {
         })
 }
 
-/// Known defect, reported to the lead: `Linear::set_property` accepts `+inf` for `kn`, `ks`,
-/// `fric`, `user_area`, `dp_nratio`, `dp_sratio` (and `rgap`), whose ranges are open at infinity;
-/// `validate()` then rejects the same model, and a closed contact's step returns `-inf`
-/// (and `-inf * 0 = NaN`, hidden by `f64::min`, at zero overlap). The root cause is
-/// `contact_api::scalar_in`, whose second arm accepts `x == hi` when `hi` is infinite. Until it is
-/// fixed, this test tolerates exactly that failure and nothing else; `linear_conforms_strict`
-/// (ignored) is the full check.
-const KNOWN_DEFECT: &str = ", inf) with range `[0, inf)` gave Ok(())";
-
 #[test]
 fn linear_conforms() {
-    let report = run_suite(&subject(), &SuiteConfig::from_env());
-    println!("{report}");
-    for r in &report.results {
-        if let Outcome::Failed(text) = &r.outcome {
-            let known = r.name == "static_contract" && text.contains(KNOWN_DEFECT);
-            assert!(known, "{report}");
-        }
-    }
-}
-
-#[test]
-#[ignore = "fails until Linear rejects +inf stiffness (see KNOWN_DEFECT)"]
-fn linear_conforms_strict() {
     println!("{}", assert_conforms(&subject()));
 }
 
 #[test]
-fn infinite_stiffness_is_the_known_defect() {
-    // Pins down the defect the tolerated failure stands for, so the tolerance cannot hide
-    // another one: the write is accepted, validation refuses it, and a step returns a non-finite force.
-    use contact_api::{ContactGeometry, ContactModel, PropertyValue, StepInput};
-    let mut m = Linear {
-        kn: 1e6,
-        ..Default::default()
-    };
-    if m.set_property("kn", &PropertyValue::Scalar(f64::INFINITY))
-        .is_err()
-    {
-        return; // fixed: linear_conforms_strict should now be un-ignored
+fn infinite_values_are_rejected() {
+    // Regression: `scalar_in` used to accept `+inf` for ranges open at infinity, so `kn = inf`
+    // was accepted, `validate()` then refused the model, and a closed contact's step returned
+    // `-inf` (and `-inf * 0 = NaN`, hidden by `f64::min`, at zero overlap). The suite's
+    // `static_contract` caught it; this pins the named cases.
+    use contact_api::{ContactModel, PropertyValue};
+    for name in [
+        "kn",
+        "ks",
+        "fric",
+        "user_area",
+        "dp_nratio",
+        "dp_sratio",
+        "rgap",
+    ] {
+        let mut m = Linear {
+            kn: 1e6,
+            ..Default::default()
+        };
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            let err = m
+                .set_property(name, &PropertyValue::Scalar(bad))
+                .expect_err(name);
+            assert!(err.to_string().contains(name), "{err}");
+        }
+        assert_eq!(
+            m,
+            Linear {
+                kn: 1e6,
+                ..Default::default()
+            }
+        );
     }
-    assert!(m.validate().is_err());
-    let g = ContactGeometry::balls(1e-3, 1e-3).with_gap(-1e-9);
-    let out = m.step(
-        &mut Default::default(),
-        &StepInput::new(
-            g,
-            nalgebra::Vector3::new(-1e-9, 0.0, 0.0),
-            nalgebra::Vector3::zeros(),
-            1e-6,
-        ),
-        &(),
-    );
-    assert!(!out.force.x.is_finite());
 }
