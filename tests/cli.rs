@@ -98,7 +98,8 @@ fn verify_passes_and_writes_a_report() {
     let out = bondlab(&["verify", "--out", dir.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
-    assert!(text.contains(" 0 failed"));
+    assert!(text.contains(": 0 failed"), "{text}");
+    assert!(text.contains("energy_balance"));
     assert!(dir.join("verify.md").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -5,9 +5,18 @@ use serde::{Deserialize, Serialize};
 /// Energy bookkeeping of one contact (J).
 ///
 /// `strain` is the elastic energy stored now (not accumulated). Every other field is a running
-/// total since the contact was created, never negative. The balance a model must keep is
-/// `work done on the contact = strain + total_dissipated()` where the work is integrated with the
-/// trapezoidal rule over the spring forces and moments, plus `dashpot` for the viscous part.
+/// total since the contact was created. The balance a model keeps is
+/// `work done on the contact = strain + total_dissipated()`, with the work integrated by the
+/// trapezoidal rule over the spring forces and moments (`½(F_old + F_new)·du`), plus `dashpot`
+/// for the viscous part (`F_d·du`, which is the dashpot's work by definition).
+///
+/// Frictional increments are booked as *trapezoidal work minus the change of stored energy*, so
+/// the balance holds to round-off on every step whose law is smooth within the step. The balance
+/// takes precedence over sign: on a step where the friction limit shrinks while the shear force
+/// reverses by more than its elastic range, the trapezoid over-estimates the work returned and
+/// the increment can be slightly negative; the running totals stay non-negative on monotone
+/// loading. Steps with a kink inside them (a contact that touches or separates, a bond that
+/// breaks) are not trapezoidal; models document their bound for such steps.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Energies {
     /// Stored strain energy in the springs (J).

@@ -44,9 +44,12 @@ impl ContactFrame {
     pub fn from_normal_and_t1(normal: Vector3<f64>, t1_hint: Vector3<f64>) -> Self {
         let n = normal.normalize();
         let t = t1_hint - n * n.dot(&t1_hint);
-        if t.norm() < 1e-12 * t1_hint.norm().max(f64::MIN_POSITIVE) {
+        // A hint (nearly) parallel to n carries no direction: fall back to the default axis.
+        if t.norm() < 1e-6 * t1_hint.norm().max(f64::MIN_POSITIVE) {
             return Self::from_normal(n);
         }
+        // Second Gram-Schmidt pass: one pass leaves n·t1 ~ ε/|t| when the hint is close to n.
+        let t = t - n * n.dot(&t);
         let t1 = t.normalize();
         ContactFrame {
             normal: n,
@@ -137,6 +140,20 @@ mod tests {
             rot * Vector3::new(0.0, 2.0, 0.0),
             epsilon = 1e-14
         );
+    }
+
+    #[test]
+    fn a_hint_nearly_parallel_to_the_normal_still_gives_an_orthonormal_frame() {
+        let n = Vector3::new(0.3, -0.4, 0.866).normalize();
+        for eps in [1e-3, 1e-5, 1e-7, 1e-11] {
+            let f = ContactFrame::from_normal_and_t1(n, n + Vector3::new(eps, 0.0, 0.0));
+            assert!(
+                f.normal.dot(&f.t1).abs() < 1e-15,
+                "eps {eps}: n·t1 = {}",
+                f.normal.dot(&f.t1)
+            );
+            assert_relative_eq!(f.t1.norm(), 1.0, epsilon = 1e-15);
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use anyhow::Result;
 use harness::Check;
+use harness::conformance::Outcome;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
@@ -36,11 +37,29 @@ pub fn run(out: &Path) -> Result<ExitCode> {
         }));
     }
     print_table(&rows);
-    let failed = rows.iter().filter(|r| !r.check.passed).count();
+    let mut failed = rows.iter().filter(|r| !r.check.passed).count();
+
+    println!("\nconformance suite (property-based, fixed seed)");
+    println!("{:<14} {:<28} {:>7}  result", "model", "property", "cases");
+    let config = harness::conformance::SuiteConfig::default();
+    for suite in harness::conformance::builtin::run_all(&config) {
+        for r in &suite.results {
+            let result = match &r.outcome {
+                Outcome::Passed => "pass".to_string(),
+                Outcome::Failed(why) => format!("FAIL: {why}"),
+                Outcome::Skipped(why) => format!("skipped ({why})"),
+            };
+            println!(
+                "{:<14} {:<28} {:>7}  {result}",
+                suite.subject, r.name, r.cases_run
+            );
+        }
+        failed += suite.failures().len();
+        let _ = writeln!(markdown, "{suite}");
+    }
     println!(
-        "\n{} checks, {} passed, {} failed in {:.2} s",
+        "\n{} closed-form checks and the conformance suites: {} failed in {:.2} s",
         rows.len(),
-        rows.len() - failed,
         failed,
         start.elapsed().as_secs_f64()
     );

@@ -50,6 +50,7 @@
 //! * A context that depends on the frame must be built from the `&ContactFrame` the closure
 //!   receives, so the frame checks can move it consistently.
 
+pub mod builtin;
 mod checks;
 mod drive;
 
