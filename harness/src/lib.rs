@@ -30,6 +30,7 @@
 
 #![warn(missing_docs)]
 
+pub mod conformance;
 pub mod driver;
 pub mod error;
 pub mod history;
