@@ -134,30 +134,49 @@ fn contact_checks<M: ContactModel>(
         ten,
         kn * du / ten,
     ));
-    let break_at = dp + if brittle { 0.0 } else { tendc };
+    // Where m first reaches 0 (brittle: at the peak), and whether the deck gets there.
+    let zero_at = if brittle {
+        Some(0.0)
+    } else if tendc > 0.0 {
+        Some(tendc)
+    } else {
+        rows.iter().find(|r| r[0] <= 0.0).map(|r| r[1])
+    };
+    let reach = (OPEN - CLOSE + REOPEN) as f64 * du;
     let broke = h.peaks.breakage;
-    out.push(Check::scaled(
-        format!("{l}: breaks at opening sigma_t/kn + sn_tendc, within one step (m)"),
-        break_at,
-        broke.map_or(f64::NAN, |b| b.normal_displacement),
-        break_at,
-        du / break_at,
-    ));
-    let after = broke.map_or(f64::NAN, |b| {
-        max_of(
-            h.records
-                .iter()
-                .filter(|r| r.step >= b.step)
-                .map(|r| stress(r).abs()),
-        )
-    });
-    out.push(Check::scaled(
-        format!("{l}: |sigma| after breakage = 0 (Pa, rel. sigma_t)"),
-        0.0,
-        after,
-        ten,
-        0.0,
-    ));
+    match zero_at.map(|z| dp + z).filter(|b| *b <= reach) {
+        Some(break_at) => {
+            out.push(Check::scaled(
+                format!("{l}: breaks at opening sigma_t/kn + sn_tendc, within one step (m)"),
+                break_at,
+                broke.map_or(f64::NAN, |b| b.normal_displacement),
+                break_at,
+                du / break_at,
+            ));
+            let after = broke.map_or(f64::NAN, |b| {
+                max_of(
+                    h.records
+                        .iter()
+                        .filter(|r| r.step >= b.step)
+                        .map(|r| stress(r).abs()),
+                )
+            });
+            out.push(Check::scaled(
+                format!("{l}: |sigma| after breakage = 0 (Pa, rel. sigma_t)"),
+                0.0,
+                after,
+                ten,
+                0.0,
+            ));
+        }
+        None => out.push(Check::scaled(
+            format!("{l}: m > 0 over the deck: the bond does not break (1 = broke)"),
+            0.0,
+            if broke.is_some() { 1.0 } else { 0.0 },
+            1.0,
+            0.0,
+        )),
+    }
     if !brittle {
         let at = |step: u64| h.records.iter().find(|r| r.step == step);
         let (left, closed_end, back) = (at(OPEN), at(OPEN + CLOSE), at(OPEN + 2 * CLOSE));
@@ -193,7 +212,7 @@ fn contact_checks<M: ContactModel>(
                 ));
             }
         }
-        if rows.is_empty() {
+        if rows.is_empty() && zero_at.is_some_and(|z| dp + z <= reach) {
             let last = h.records.last().expect("records");
             let gf = area * ten * (dp + tendc) / 2.0;
             out.push(Check::relative(
