@@ -125,6 +125,7 @@ impl SpringNetwork {
         }
     }
 
+    #[inline(always)]
     fn step_bonded(
         &self,
         s: &mut SpringNetworkState,
