@@ -108,6 +108,34 @@
 //! `3` broken in tension, `4` broken in shear, `5` sliding (slip weakening; takes precedence over
 //! 2 when a bond is both).
 //!
+//! ## Decisions taken here where decisions.md is silent
+//! * The [`PoissonInput`] context is the mean stress **in contact-frame components** (the law
+//!   sees nothing global); [`PoissonInput::from_global`] rotates it. The driver supplies the
+//!   previous step's block stresses; zero by default.
+//! * Failure tests are strict: a bond fails when `σ' > σt` or `τ > S_peak` (a zero-strength bond
+//!   at zero stress does not break).
+//! * The shear check uses the total shear force `Fs + F_Ps` (the physical traction), like the
+//!   normal check uses `Fn + F_Pn`.
+//! * The tension-softening elongation counts the normal opening only (not bending).
+//! * A sliding bond keeps its tensile strength and tension state; healing returns it to the
+//!   intact state. With `sn_cohres > 0` and no weakening curve the strength drops to the
+//!   residual at once.
+//! * Strengths floor at zero (`S_peak`, `S_res ≥ 0`) when σn' is tensile.
+//! * The break step returns zero force (no dashpot force either).
+//! * `Method::Bond` starts the contact stress-free (stored force dropped into `breakage`) and
+//!   selects the incremental mode; `Method::Unbond` is a full failure (forces reset);
+//!   `Method::FreezeArea` copies the area in use into `user_area`; `Method::Deformability` is not
+//!   supported (use compute- or assign-stiffness).
+//! * The area is not frozen while bonded (block faces from the tessellation are constant);
+//!   freeze it explicitly when the driver's area can change.
+//! * `sn_dilzero = 0` means "no limit" (reported values must be finite); the dilation counter
+//!   is the total plastic slip of the surface, not reset by healing, restarted at breakage.
+//! * `sn_sigma`, `sn_tau`, `sn_shear` are computed when read, from the stored spring, moment
+//!   and Poisson forces and the geometry given to `property` (they are not kept in the state).
+//!   `sn_sigma` excludes the pore pressure.
+//! * Extra read-only reports: `sn_wslip` (plastic slip `s` of the weakening law), `sn_elong`
+//!   (`e_max`), `sn_slipb`, `sn_slipt`, `sn_radius`.
+//!
 //! ## Example
 //! ```
 //! use contact_api::{ContactGeometry, ContactModel, GapInterval, Method, StepInput};
