@@ -483,3 +483,50 @@ fn extreme_inputs_stay_finite() {
         }
     }
 }
+
+#[test]
+fn bonded_sliding_dilates_and_events_are_raised_once() {
+    // A sliding bond under held normal motion: each plastic slip Δs adds kn·A·tan ψ·Δs of
+    // compression.
+    let psi = 5.0f64;
+    let mut d = Drive::bonded(with(&[
+        ("sn_ten", s(1e100)),
+        ("sn_fa", s(15.0)),
+        ("fric", s(0.2)),
+        ("sn_cohdc", s(1e-5)),
+        ("sn_dil", s(psi)),
+    ]));
+    d.open(-1e-5);
+    let fn0 = d.last.force.x;
+    let mut started = 0;
+    for _ in 0..400 {
+        let r = d.shear(V * DT);
+        if r.events.contains(contact_api::Events::SOFTENING_STARTED) {
+            started += 1;
+        }
+    }
+    assert_eq!(started, 1);
+    let plastic = d.state.slip_total;
+    assert!(plastic > 0.0 && (plastic - d.scalar("sn_wslip")).abs() < 1e-18);
+    let want = fn0 - KN * AREA * psi.to_radians().tan() * plastic;
+    assert!(
+        (d.last.force.x - want).abs() < 1e-9 * want.abs(),
+        "{} vs {want}",
+        d.last.force.x
+    );
+    assert!((d.work - d.energy()).abs() < 1e-9 * d.work.abs());
+
+    // Tension: softening starts once and the bond breaks once.
+    let mut d = Drive::bonded(with(&[
+        ("sn_ten", s(1e6)),
+        ("sn_coh", s(1e100)),
+        ("sn_tendc", s(1e-5)),
+    ]));
+    let (mut soft, mut broke) = (0, 0);
+    for _ in 0..2000 {
+        let r = d.open(V * DT);
+        soft += r.events.contains(contact_api::Events::SOFTENING_STARTED) as u32;
+        broke += r.events.contains(contact_api::Events::BOND_BROKE_TENSION) as u32;
+    }
+    assert_eq!((soft, broke), (1, 1));
+}
