@@ -1,1 +1,3 @@
 //! specimens (under construction)
+
+pub mod geometry;

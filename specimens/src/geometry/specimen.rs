@@ -1,0 +1,153 @@
+//! Ready-made block specimens: the cylinders of protocols.md §3 (tetrahedral and Laguerre).
+
+use nalgebra::{Point3, Vector3};
+
+use super::block::BlockSet;
+use super::contacts::{BlockContact, ContactOptions, ContactStats, contact_counts, face_contacts};
+use super::error::GeoResult;
+use super::laguerre::{GridPowerCells, laguerre_blocks};
+use super::packing::{PackingOptions, random_packing};
+use super::tetmesh::{TetMesh, TetMeshOptions};
+use super::trim::{Cylinder, SliverRule, TrimReport, trim_to_cylinder};
+
+/// Options shared by the cylinder specimens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderSpecimenOptions {
+    /// Lower corner of the block region (m).
+    pub min: Point3<f64>,
+    /// Upper corner of the block region (m).
+    pub max: Point3<f64>,
+    /// Trimming cylinder.
+    pub cylinder: Cylinder,
+    /// Sliver deletion thresholds.
+    pub slivers: SliverRule,
+    /// Contact area filter and `h` rule.
+    pub contacts: ContactOptions,
+    /// Delete blocks left without any contact (repeatedly, until none), so that no block floats
+    /// free.
+    pub remove_isolated: bool,
+    /// Append a copy shifted by this offset (m) with this group tag (the original is group 0).
+    pub replica: Option<(Vector3<f64>, u32)>,
+}
+
+impl CylinderSpecimenOptions {
+    /// protocols.md §3: box x ∈ [−30, −10], y ∈ [−10, 10], z ∈ [−20, 20]; cylinder radius 8,
+    /// height 32, centre (−20, 0, 0), axis z, 64 facets; slivers: aspect ratio > 10 or volume
+    /// < 1e-5; contacts below 1 % of the smaller surface area dropped; isolated blocks removed;
+    /// a replica shifted +20 in x with group 1.
+    pub fn protocol() -> Self {
+        CylinderSpecimenOptions {
+            min: Point3::new(-30.0, -10.0, -20.0),
+            max: Point3::new(-10.0, 10.0, 20.0),
+            cylinder: Cylinder::along_z(Point3::new(-20.0, 0.0, 0.0), 8.0, 32.0),
+            slivers: SliverRule::default(),
+            contacts: ContactOptions::default(),
+            remove_isolated: true,
+            replica: Some((Vector3::new(20.0, 0.0, 0.0), 1)),
+        }
+    }
+}
+
+/// What happened while building a specimen.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SpecimenReport {
+    /// Balls placed (Laguerre specimens only).
+    pub balls: usize,
+    /// Blocks generated in the box, before trimming.
+    pub generated: usize,
+    /// Laguerre sites whose cell was empty.
+    pub empty_cells: usize,
+    /// Trimming counts.
+    pub trim: TrimReport,
+    /// Blocks deleted for having no contact.
+    pub isolated: usize,
+    /// Contact counts of the final set (original and replica together).
+    pub contacts: ContactStats,
+    /// Blocks of one copy (the original) after all deletions.
+    pub blocks_per_copy: usize,
+}
+
+/// Blocks and their bonded face contacts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Specimen {
+    /// The blocks (original, then the replica if any).
+    pub blocks: BlockSet,
+    /// Contacts between face-adjacent blocks (indices into `blocks.blocks`).
+    pub contacts: Vec<BlockContact>,
+    /// Counts.
+    pub report: SpecimenReport,
+}
+
+fn finish(
+    mut blocks: BlockSet,
+    opts: &CylinderSpecimenOptions,
+    mut report: SpecimenReport,
+) -> GeoResult<Specimen> {
+    report.generated = blocks.len();
+    report.trim = trim_to_cylinder(&mut blocks, &opts.cylinder, &opts.slivers)?;
+    let (mut contacts, mut stats) = face_contacts(&blocks, &opts.contacts)?;
+    if opts.remove_isolated {
+        loop {
+            let counts = contact_counts(blocks.len(), &contacts);
+            let mut it = counts.iter();
+            let removed = blocks.retain(|_| *it.next().expect("one count per block") > 0);
+            if removed == 0 {
+                break;
+            }
+            report.isolated += removed;
+            (contacts, stats) = face_contacts(&blocks, &opts.contacts)?;
+        }
+    }
+    report.blocks_per_copy = blocks.len();
+    if let Some((offset, group)) = opts.replica {
+        let copy = blocks.replica(&offset, group);
+        blocks.append(copy)?;
+        (contacts, stats) = face_contacts(&blocks, &opts.contacts)?;
+    }
+    report.contacts = stats;
+    Ok(Specimen {
+        blocks,
+        contacts,
+        report,
+    })
+}
+
+/// The tetrahedral cylinder: a jittered Kuhn mesh of the box with target edge `edge` (m) and
+/// jitter `jitter` (fraction of the spacing, see [`TetMesh`]), trimmed, with contacts
+/// (`h` from projected centroids).
+pub fn cylinder_tet(
+    opts: &CylinderSpecimenOptions,
+    edge: f64,
+    jitter: f64,
+    seed: u64,
+) -> GeoResult<Specimen> {
+    let mesh = TetMesh::generate(&TetMeshOptions {
+        min: opts.min,
+        max: opts.max,
+        edge,
+        jitter,
+        seed,
+    })?;
+    finish(mesh.blocks()?, opts, SpecimenReport::default())
+}
+
+/// The Laguerre cylinder: a random ball packing of the box (`packing`'s box is replaced by the
+/// specimen box), its Laguerre cells (each block keeps its seed), trimmed, with contacts
+/// (`h` from projected seed distances).
+pub fn cylinder_laguerre(
+    opts: &CylinderSpecimenOptions,
+    packing: &PackingOptions,
+) -> GeoResult<Specimen> {
+    let sites = random_packing(&PackingOptions {
+        min: opts.min,
+        max: opts.max,
+        ..*packing
+    })?;
+    let (blocks, empty) = laguerre_blocks(&sites, opts.min, opts.max, &GridPowerCells)?;
+    let report = SpecimenReport {
+        balls: sites.len(),
+        empty_cells: empty,
+        ..SpecimenReport::default()
+    };
+    finish(blocks, opts, report)
+}

@@ -1,0 +1,329 @@
+//! A randomised tetrahedral mesh of a box: Kuhn (Freudenthal) subdivision of a cubic grid into
+//! 6 tetrahedra per cell, with seeded node jitter.
+//!
+//! * Grid: `n_a = ceil(L_a/h)` cells per axis, spacing `h_a = L_a/n_a ≤ h` (the target edge
+//!   length `h` is the length of the axis-parallel edges; face and body diagonals are √2 and √3
+//!   times longer before jitter).
+//! * Jitter: every coordinate of an interior node moves by a uniform amount in `[−J·h_a, J·h_a]`;
+//!   a node on one box face moves only tangentially; nodes on box edges and corners stay fixed,
+//!   so the box surface is reproduced exactly.
+//! * Quality, guaranteed for any seed (`J < 0.25`): `6V/(h_x h_y h_z) ≥` [`kuhn_volume_bound`]`(J)`
+//!   (> 0, so no tetrahedron inverts), and max edge / min edge ≤ [`edge_ratio_bound`].
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3, Point3, Vector3};
+
+use super::block::{Block, BlockSet};
+use super::error::{GeoResult, GeometryError, finite, positive};
+use super::polyhedron::{ConvexPolyhedron, FaceTag};
+use super::rng::SplitMix64;
+
+/// Largest number of tetrahedra a mesh may have (guards against absurd inputs).
+pub const MAX_TETS: usize = 20_000_000;
+
+/// Options of [`TetMesh::generate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TetMeshOptions {
+    /// Box lower corner (m).
+    pub min: Point3<f64>,
+    /// Box upper corner (m).
+    pub max: Point3<f64>,
+    /// Target edge length `h` (m): the grid spacing is `L/ceil(L/h)` per axis.
+    pub edge: f64,
+    /// Jitter amplitude `J` as a fraction of the spacing, in `[0, 0.25)`; 0.2 recommended.
+    pub jitter: f64,
+    /// RNG seed.
+    pub seed: u64,
+}
+
+/// A conforming tetrahedral mesh of a box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TetMesh {
+    /// Node positions (m).
+    pub nodes: Vec<Point3<f64>>,
+    /// Tetrahedra as node indices, positively oriented (`(b−a)·((c−a)×(d−a)) > 0`).
+    pub tets: Vec<[usize; 4]>,
+    /// Cells per axis.
+    pub divisions: [usize; 3],
+    /// Grid spacing per axis (m).
+    pub spacing: Vector3<f64>,
+    /// Box lower corner (m).
+    pub min: Point3<f64>,
+    /// Box upper corner (m).
+    pub max: Point3<f64>,
+}
+
+/// Quality figures of a mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TetQuality {
+    /// Smallest `6V/(h_x h_y h_z)` (1 for an unjittered Kuhn tetrahedron).
+    pub min_volume_ratio: f64,
+    /// Largest `6V/(h_x h_y h_z)`.
+    pub max_volume_ratio: f64,
+    /// Shortest edge (m).
+    pub min_edge: f64,
+    /// Longest edge (m).
+    pub max_edge: f64,
+    /// Largest per-tetrahedron ratio longest / shortest edge.
+    pub max_tet_edge_ratio: f64,
+}
+
+/// A rigorous lower bound on `6V/(h_x h_y h_z)` of a Kuhn tetrahedron whose four vertices are
+/// each moved by at most `J·h_a` along each axis `a`.
+///
+/// After scaling each axis by `1/h_a` the volume is `det(v₁−v₀, v₂−v₀, v₃−v₀)/6`, which is affine
+/// in each of the 12 jitter coordinates (each appears in one row only), so its minimum over the
+/// box of jitters is attained at one of the 2¹² corners, all of which are evaluated. The six Kuhn
+/// tetrahedra of a cell are images of each other under axis permutations, so one suffices.
+/// Values: J = 0.1 → 0.488, J = 0.2 → 0.104 (see the tests), ≤ 0 from J ≈ 0.25.
+pub fn kuhn_volume_bound(jitter: f64) -> f64 {
+    let base = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(1.0, 1.0, 0.0),
+        Vector3::new(1.0, 1.0, 1.0),
+    ];
+    let mut best = f64::INFINITY;
+    for m in 0u32..4096 {
+        let mut p = base;
+        for (k, pk) in p.iter_mut().enumerate() {
+            for a in 0..3 {
+                pk[a] += if (m >> (3 * k + a)) & 1 == 1 {
+                    jitter
+                } else {
+                    -jitter
+                };
+            }
+        }
+        let d = Matrix3::from_columns(&[p[1] - p[0], p[2] - p[0], p[3] - p[0]]).determinant();
+        best = best.min(d);
+    }
+    best
+}
+
+/// Upper bound on max edge / min edge of a Kuhn mesh with spacing `spacing` and jitter `J`:
+/// `(1+2J)·|h| / ((1−2J)·min_a h_a)` (every edge has a component of nominal length `h_a` on some
+/// axis, and the body diagonal is the longest nominal edge). For a cubic grid and J = 0.2: 4.04.
+pub fn edge_ratio_bound(jitter: f64, spacing: &Vector3<f64>) -> f64 {
+    (1.0 + 2.0 * jitter) * spacing.norm() / ((1.0 - 2.0 * jitter) * spacing.min())
+}
+
+impl TetMesh {
+    /// Builds the jittered Kuhn mesh (see the module docs). Deterministic given `opts.seed`.
+    pub fn generate(opts: &TetMeshOptions) -> GeoResult<TetMesh> {
+        let h = positive(opts.edge, "edge length")?;
+        let jitter = finite(opts.jitter, "jitter")?;
+        if !(0.0..0.25).contains(&jitter) {
+            return Err(GeometryError::InvalidInput(format!(
+                "jitter = {jitter} must be in [0, 0.25) (0.2 recommended)"
+            )));
+        }
+        let mut div = [0usize; 3];
+        let mut spacing = Vector3::zeros();
+        for a in 0..3 {
+            finite(opts.min[a], "box min")?;
+            finite(opts.max[a], "box max")?;
+            let len = opts.max[a] - opts.min[a];
+            if !(len > 0.0) {
+                return Err(GeometryError::InvalidInput(format!(
+                    "box extent on axis {a} is not positive"
+                )));
+            }
+            let n = (len / h).ceil();
+            if !(n >= 1.0 && n < 1e6) {
+                return Err(GeometryError::InvalidInput(format!(
+                    "edge {h} gives {n} cells on axis {a}"
+                )));
+            }
+            div[a] = n as usize;
+            spacing[a] = len / n;
+        }
+        let cells = div[0] * div[1] * div[2];
+        if cells.saturating_mul(6) > MAX_TETS {
+            return Err(GeometryError::InvalidInput(format!(
+                "{} tetrahedra exceed the limit {MAX_TETS}",
+                cells * 6
+            )));
+        }
+        let (nx, ny, nz) = (div[0] + 1, div[1] + 1, div[2] + 1);
+        let node = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+        let mut rng = SplitMix64::new(opts.seed);
+        let mut nodes = Vec::with_capacity(nx * ny * nz);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let idx = [i, j, k];
+                    let on: [bool; 3] = [0, 1, 2].map(|a| idx[a] == 0 || idx[a] == div[a]);
+                    let n_on = on.iter().filter(|&&b| b).count();
+                    let mut p = Point3::origin();
+                    for a in 0..3 {
+                        // Exact box coordinates on the boundary; draws in a fixed order.
+                        p[a] = if idx[a] == div[a] {
+                            opts.max[a]
+                        } else {
+                            opts.min[a] + idx[a] as f64 * spacing[a]
+                        };
+                        let r = rng.range(-jitter, jitter);
+                        if n_on <= 1 && !on[a] {
+                            p[a] += r * spacing[a];
+                        }
+                    }
+                    nodes.push(p);
+                }
+            }
+        }
+        let perms: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [0, 2, 1],
+            [2, 1, 0],
+            [1, 0, 2],
+        ];
+        let mut tets = Vec::with_capacity(cells * 6);
+        for k in 0..div[2] {
+            for j in 0..div[1] {
+                for i in 0..div[0] {
+                    for (pi, perm) in perms.iter().enumerate() {
+                        let mut c = [i, j, k];
+                        let mut t = [node(c[0], c[1], c[2]); 4];
+                        for (step, &a) in perm.iter().enumerate() {
+                            c[a] += 1;
+                            t[step + 1] = node(c[0], c[1], c[2]);
+                        }
+                        if pi >= 3 {
+                            // Odd permutation: negative orientation before the swap.
+                            t.swap(2, 3);
+                        }
+                        tets.push(t);
+                    }
+                }
+            }
+        }
+        Ok(TetMesh {
+            nodes,
+            tets,
+            divisions: div,
+            spacing,
+            min: opts.min,
+            max: opts.max,
+        })
+    }
+
+    /// Signed volume (m³) of tetrahedron `t`.
+    pub fn tet_volume(&self, t: usize) -> f64 {
+        let [a, b, c, d] = self.tets[t].map(|i| self.nodes[i]);
+        (b - a).dot(&(c - a).cross(&(d - a))) / 6.0
+    }
+
+    /// Volume ratios and edge lengths over the mesh.
+    pub fn quality(&self) -> TetQuality {
+        let cell = self.spacing.x * self.spacing.y * self.spacing.z;
+        let mut q = TetQuality {
+            min_volume_ratio: f64::INFINITY,
+            max_volume_ratio: f64::NEG_INFINITY,
+            min_edge: f64::INFINITY,
+            max_edge: 0.0,
+            max_tet_edge_ratio: 0.0,
+        };
+        for t in 0..self.tets.len() {
+            let r = 6.0 * self.tet_volume(t) / cell;
+            q.min_volume_ratio = q.min_volume_ratio.min(r);
+            q.max_volume_ratio = q.max_volume_ratio.max(r);
+            let v = self.tets[t].map(|i| self.nodes[i]);
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    let l = (v[a] - v[b]).norm();
+                    lo = lo.min(l);
+                    hi = hi.max(l);
+                }
+            }
+            q.min_edge = q.min_edge.min(lo);
+            q.max_edge = q.max_edge.max(hi);
+            q.max_tet_edge_ratio = q.max_tet_edge_ratio.max(hi / lo);
+        }
+        q
+    }
+
+    /// Face adjacency: for each tetrahedron and each local face `f` (opposite local vertex `f`),
+    /// its tag: `Neighbour(t')` for a face shared with tetrahedron `t'`, `Boundary(w)` for a face
+    /// on box wall `w` (see [`FaceTag`]). Errors if a face is shared by more than two
+    /// tetrahedra or an unshared face is not on the box surface.
+    pub fn face_tags(&self) -> GeoResult<Vec<[FaceTag; 4]>> {
+        let mut seen: HashMap<[usize; 3], (usize, usize)> =
+            HashMap::with_capacity(self.tets.len() * 2);
+        let mut tags: Vec<[Option<FaceTag>; 4]> = vec![[None; 4]; self.tets.len()];
+        for (t, tet) in self.tets.iter().enumerate() {
+            for f in 0..4 {
+                let mut key = [0usize; 3];
+                let mut m = 0;
+                for (v, &node) in tet.iter().enumerate() {
+                    if v != f {
+                        key[m] = node;
+                        m += 1;
+                    }
+                }
+                key.sort_unstable();
+                if let Some((t2, f2)) = seen.remove(&key) {
+                    if tags[t2][f2].is_some() || tags[t][f].is_some() {
+                        return Err(GeometryError::InvalidInput(format!(
+                            "face {key:?} shared by more than two tetrahedra"
+                        )));
+                    }
+                    tags[t2][f2] = Some(FaceTag::Neighbour(t));
+                    tags[t][f] = Some(FaceTag::Neighbour(t2));
+                } else {
+                    seen.insert(key, (t, f));
+                }
+            }
+        }
+        for (key, (t, f)) in seen {
+            if tags[t][f].is_some() {
+                return Err(GeometryError::InvalidInput(format!(
+                    "face {key:?} shared by more than two tetrahedra"
+                )));
+            }
+            let wall = (0..6).find(|&w| {
+                let a = w / 2;
+                let x = if w % 2 == 0 { self.min[a] } else { self.max[a] };
+                key.iter().all(|&n| self.nodes[n][a] == x)
+            });
+            match wall {
+                Some(w) => tags[t][f] = Some(FaceTag::Boundary(w)),
+                None => {
+                    return Err(GeometryError::InvalidInput(format!(
+                        "face {key:?} of tetrahedron {t} is unshared but not on the box"
+                    )));
+                }
+            }
+        }
+        Ok(tags
+            .into_iter()
+            .map(|t| t.map(|x| x.expect("every face tagged")))
+            .collect())
+    }
+
+    /// The tetrahedra as blocks (id = tetrahedron index, group 0, no seed), faces tagged as in
+    /// [`Self::face_tags`].
+    pub fn blocks(&self) -> GeoResult<BlockSet> {
+        let tags = self.face_tags()?;
+        let blocks = self
+            .tets
+            .iter()
+            .zip(tags)
+            .enumerate()
+            .map(|(t, (tet, tg))| {
+                Ok(Block {
+                    id: t,
+                    group: 0,
+                    shape: ConvexPolyhedron::tetrahedron(tet.map(|i| self.nodes[i]), tg)?,
+                    seed: None,
+                    seed_radius: None,
+                })
+            })
+            .collect::<GeoResult<Vec<_>>>()?;
+        Ok(BlockSet { blocks })
+    }
+}
