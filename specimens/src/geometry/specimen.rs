@@ -113,7 +113,7 @@ fn finish(
 }
 
 /// The tetrahedral cylinder: a jittered Kuhn mesh of the box with target edge `edge` (m) and
-/// jitter `jitter` (fraction of the spacing, see [`TetMesh`]), trimmed, with contacts
+/// jitter `jitter` (fraction of the spacing, see [`TetMesh`]; minimum `6V/h³` 0.1), trimmed, with contacts
 /// (`h` from projected centroids).
 pub fn cylinder_tet(
     opts: &CylinderSpecimenOptions,
@@ -122,11 +122,8 @@ pub fn cylinder_tet(
     seed: u64,
 ) -> GeoResult<Specimen> {
     let mesh = TetMesh::generate(&TetMeshOptions {
-        min: opts.min,
-        max: opts.max,
-        edge,
         jitter,
-        seed,
+        ..TetMeshOptions::new(opts.min, opts.max, edge, seed)
     })?;
     finish(mesh.blocks()?, opts, SpecimenReport::default())
 }

@@ -7,8 +7,14 @@
 //! * Jitter: every coordinate of an interior node moves by a uniform amount in `[−J·h_a, J·h_a]`;
 //!   a node on one box face moves only tangentially; nodes on box edges and corners stay fixed,
 //!   so the box surface is reproduced exactly.
-//! * Quality, guaranteed for any seed (`J < 0.25`): `6V/(h_x h_y h_z) ≥` [`kuhn_volume_bound`]`(J)`
-//!   (> 0, so no tetrahedron inverts), and max edge / min edge ≤ [`edge_ratio_bound`].
+//! * Repair: the worst case of that jitter is `6V/(h_x h_y h_z) = 1 − 6J` ([`kuhn_volume_bound`]),
+//!   which is ≤ 0 from `J = 1/6`, although such tetrahedra are rare. So after jittering, the
+//!   jitter of the four nodes of every tetrahedron with `6V/(h_x h_y h_z)` below
+//!   [`TetMeshOptions::min_volume_ratio`] is halved, repeatedly (at most 64 rounds), until none
+//!   is left.
+//! * Quality, guaranteed for any seed: `6V/(h_x h_y h_z) ≥ min_volume_ratio` (default 0.1; no
+//!   tetrahedron inverts), and max edge / min edge ≤ [`edge_ratio_bound`] (4.04 for J = 0.2 on a
+//!   cubic grid).
 
 use std::collections::HashMap;
 
@@ -35,6 +41,23 @@ pub struct TetMeshOptions {
     pub jitter: f64,
     /// RNG seed.
     pub seed: u64,
+    /// Guaranteed lower bound on `6V/(h_x h_y h_z)` (1 without jitter), in `[0, 0.9]`; nodes of
+    /// worse tetrahedra get their jitter halved until none is left. 0.1 by default.
+    pub min_volume_ratio: f64,
+}
+
+impl TetMeshOptions {
+    /// Options with jitter 0.2 and `min_volume_ratio` 0.1.
+    pub fn new(min: Point3<f64>, max: Point3<f64>, edge: f64, seed: u64) -> Self {
+        TetMeshOptions {
+            min,
+            max,
+            edge,
+            jitter: 0.2,
+            seed,
+            min_volume_ratio: 0.1,
+        }
+    }
 }
 
 /// A conforming tetrahedral mesh of a box.
@@ -52,6 +75,8 @@ pub struct TetMesh {
     pub min: Point3<f64>,
     /// Box upper corner (m).
     pub max: Point3<f64>,
+    /// Number of nodes whose jitter was reduced by the repair.
+    pub repaired_nodes: usize,
 }
 
 /// Quality figures of a mesh.
@@ -76,7 +101,7 @@ pub struct TetQuality {
 /// in each of the 12 jitter coordinates (each appears in one row only), so its minimum over the
 /// box of jitters is attained at one of the 2¹² corners, all of which are evaluated. The six Kuhn
 /// tetrahedra of a cell are images of each other under axis permutations, so one suffices.
-/// Values: J = 0.1 → 0.488, J = 0.2 → 0.104 (see the tests), ≤ 0 from J ≈ 0.25.
+/// The result is `1 − 6J` (tested): positive, so no inversion is possible, only for `J < 1/6`.
 pub fn kuhn_volume_bound(jitter: f64) -> f64 {
     let base = [
         Vector3::new(0.0, 0.0, 0.0),
@@ -148,8 +173,15 @@ impl TetMesh {
         }
         let (nx, ny, nz) = (div[0] + 1, div[1] + 1, div[2] + 1);
         let node = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+        let q_min = finite(opts.min_volume_ratio, "min_volume_ratio")?;
+        if !(0.0..=0.9).contains(&q_min) {
+            return Err(GeometryError::InvalidInput(format!(
+                "min_volume_ratio = {q_min} must be in [0, 0.9]"
+            )));
+        }
         let mut rng = SplitMix64::new(opts.seed);
         let mut nodes = Vec::with_capacity(nx * ny * nz);
+        let mut disp = Vec::with_capacity(nx * ny * nz);
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
@@ -157,6 +189,7 @@ impl TetMesh {
                     let on: [bool; 3] = [0, 1, 2].map(|a| idx[a] == 0 || idx[a] == div[a]);
                     let n_on = on.iter().filter(|&&b| b).count();
                     let mut p = Point3::origin();
+                    let mut u = Vector3::zeros();
                     for a in 0..3 {
                         // Exact box coordinates on the boundary; draws in a fixed order.
                         p[a] = if idx[a] == div[a] {
@@ -166,10 +199,11 @@ impl TetMesh {
                         };
                         let r = rng.range(-jitter, jitter);
                         if n_on <= 1 && !on[a] {
-                            p[a] += r * spacing[a];
+                            u[a] = r * spacing[a];
                         }
                     }
                     nodes.push(p);
+                    disp.push(u);
                 }
             }
         }
@@ -201,14 +235,50 @@ impl TetMesh {
                 }
             }
         }
-        Ok(TetMesh {
-            nodes,
+        let grid = nodes;
+        let place = |disp: &[Vector3<f64>]| -> Vec<Point3<f64>> {
+            grid.iter().zip(disp).map(|(p, u)| p + u).collect()
+        };
+        let mut mesh = TetMesh {
+            nodes: place(&disp),
             tets,
             divisions: div,
             spacing,
             min: opts.min,
             max: opts.max,
-        })
+            repaired_nodes: 0,
+        };
+        let cell = spacing.x * spacing.y * spacing.z;
+        let mut repaired = vec![false; disp.len()];
+        for round in 0..=64 {
+            let bad: Vec<usize> = (0..mesh.tets.len())
+                .filter(|&t| !(6.0 * mesh.tet_volume(t) / cell >= q_min))
+                .collect();
+            if bad.is_empty() {
+                break;
+            }
+            if round == 64 {
+                return Err(GeometryError::InvalidInput(format!(
+                    "{} tetrahedra still below min_volume_ratio {q_min} after 64 repair rounds",
+                    bad.len()
+                )));
+            }
+            let mut mark = vec![false; disp.len()];
+            for t in bad {
+                for &n in &mesh.tets[t] {
+                    mark[n] = true;
+                }
+            }
+            for (k, m) in mark.iter().enumerate() {
+                if *m {
+                    disp[k] *= 0.5;
+                    repaired[k] = true;
+                }
+            }
+            mesh.nodes = place(&disp);
+        }
+        mesh.repaired_nodes = repaired.iter().filter(|&&r| r).count();
+        Ok(mesh)
     }
 
     /// Signed volume (m³) of tetrahedron `t`.

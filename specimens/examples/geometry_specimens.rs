@@ -1,0 +1,126 @@
+//! Builds the protocols.md §3 cylinder specimens and prints timings and counts.
+//!
+//! `cargo run -p specimens --release --example geometry_specimens [out_dir]`; with `out_dir`,
+//! writes `cylinder-tet.vtu` and `cylinder-laguerre.vtu` there.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use specimens::geometry::laguerre::{GridPowerCells, laguerre_blocks};
+use specimens::geometry::packing::{PackingOptions, random_packing};
+use specimens::geometry::specimen::{
+    CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
+};
+use specimens::geometry::tetmesh::{TetMesh, TetMeshOptions};
+use specimens::geometry::vtu::PolyhedraVtu;
+
+fn summary(name: &str, sp: &Specimen, secs: f64) {
+    let r = &sp.report;
+    let n = r.blocks_per_copy;
+    let vol: f64 = sp.blocks.blocks[..n].iter().map(|b| b.shape.volume()).sum();
+    let ar = sp.blocks.blocks[..n]
+        .iter()
+        .map(|b| b.shape.aspect_ratio())
+        .fold(0.0, f64::max);
+    let per_copy = sp.contacts.iter().filter(|c| c.j < n).count();
+    let (amin, amax) = sp
+        .contacts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), c| {
+            (a.min(c.area), b.max(c.area))
+        });
+    let (hmin, hmax) = sp
+        .contacts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), c| {
+            (a.min(c.h), b.max(c.h))
+        });
+    println!("{name}: {secs:.3} s");
+    println!(
+        "  generated {} blocks (balls {}, empty cells {})",
+        r.generated, r.balls, r.empty_cells
+    );
+    println!(
+        "  trim: kept {} (cut {}), outside {}, slivers {}; isolated removed {}",
+        r.trim.kept, r.trim.cut, r.trim.outside, r.trim.slivers, r.isolated
+    );
+    println!(
+        "  per copy: {n} blocks, {per_copy} contacts, volume {vol:.4}, max aspect ratio {ar:.2}; total {} blocks, {} contacts",
+        sp.blocks.len(),
+        sp.contacts.len()
+    );
+    println!(
+        "  contacts: area {amin:.3e}..{amax:.3e}, h {hmin:.3}..{hmax:.3}; filtered {}, one-sided {}, max area mismatch {:.1e}",
+        r.contacts.below_area_filter, r.contacts.one_sided, r.contacts.max_area_mismatch
+    );
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = std::env::args().nth(1).map(PathBuf::from);
+    let opts = CylinderSpecimenOptions::protocol();
+    println!(
+        "faceted cylinder volume {:.4} ({} facets)",
+        opts.cylinder.faceted_volume(),
+        opts.cylinder.facets
+    );
+
+    let t = Instant::now();
+    let mesh = TetMesh::generate(&TetMeshOptions::new(opts.min, opts.max, 3.0, 1))?;
+    let tm = t.elapsed().as_secs_f64();
+    println!(
+        "tet mesh (edge 3): {} tets, divisions {:?}, {tm:.3} s, quality {:?}, repaired nodes {}",
+        mesh.tets.len(),
+        mesh.divisions,
+        mesh.quality(),
+        mesh.repaired_nodes
+    );
+    let t = Instant::now();
+    let tet = cylinder_tet(&opts, 3.0, 0.2, 1)?;
+    summary(
+        "cylinder_tet (edge 3, J 0.2)",
+        &tet,
+        t.elapsed().as_secs_f64(),
+    );
+
+    let t = Instant::now();
+    let sites = random_packing(&PackingOptions::protocol(opts.min, opts.max, 1))?;
+    let tp = t.elapsed().as_secs_f64();
+    let solid: f64 = sites
+        .iter()
+        .map(|s| 4.0 / 3.0 * std::f64::consts::PI * s.radius.powi(3))
+        .sum();
+    println!(
+        "packing: {} balls, solid fraction {:.3}, {tp:.3} s",
+        sites.len(),
+        solid / 16000.0
+    );
+    let t = Instant::now();
+    let (cells, empty) = laguerre_blocks(&sites, opts.min, opts.max, &GridPowerCells)?;
+    println!(
+        "laguerre cells: {} ({} empty), Σ V = {:.10}, {:.3} s",
+        cells.len(),
+        empty,
+        cells.total_volume(),
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
+    let lag = cylinder_laguerre(&opts, &PackingOptions::protocol(opts.min, opts.max, 1))?;
+    summary(
+        "cylinder_laguerre (r 0.5-0.6)",
+        &lag,
+        t.elapsed().as_secs_f64(),
+    );
+
+    if let Some(dir) = out {
+        std::fs::create_dir_all(&dir)?;
+        let t = Instant::now();
+        PolyhedraVtu::from_blocks(&tet.blocks)?.write(&dir.join("cylinder-tet.vtu"))?;
+        PolyhedraVtu::from_blocks(&lag.blocks)?.write(&dir.join("cylinder-laguerre.vtu"))?;
+        println!(
+            "VTU written to {} in {:.3} s",
+            dir.display(),
+            t.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
