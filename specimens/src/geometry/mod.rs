@@ -9,6 +9,11 @@
 //!
 //! Every generator is deterministic given its seed.
 
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
+)]
+
 pub mod block;
 pub mod contacts;
 pub mod error;

@@ -69,7 +69,7 @@ pub fn random_packing(opts: &PackingOptions) -> GeoResult<Vec<Site>> {
     }
     let mut dims = [0usize; 3];
     let cell = 2.0 * r_max;
-    for a in 0..3 {
+    for (a, dim) in dims.iter_mut().enumerate() {
         finite(opts.min[a], "box min")?;
         finite(opts.max[a], "box max")?;
         let len = opts.max[a] - opts.min[a];
@@ -84,7 +84,7 @@ pub fn random_packing(opts: &PackingOptions) -> GeoResult<Vec<Site>> {
                 "box extent {len} on axis {a} is too large for the grid"
             )));
         }
-        dims[a] = n.max(1.0) as usize;
+        *dim = n.max(1.0) as usize;
     }
     let ncell = dims[0]
         .checked_mul(dims[1])

@@ -156,7 +156,7 @@ impl TetMesh {
                 )));
             }
             let n = (len / h).ceil();
-            if !(n >= 1.0 && n < 1e6) {
+            if !(1.0..1e6).contains(&n) {
                 return Err(GeometryError::InvalidInput(format!(
                     "edge {h} gives {n} cells on axis {a}"
                 )));
