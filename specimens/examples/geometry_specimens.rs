@@ -74,6 +74,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mesh.quality(),
         mesh.repaired_nodes
     );
+    let mut ars: Vec<f64> = mesh
+        .blocks()?
+        .blocks
+        .iter()
+        .map(|b| b.shape.aspect_ratio())
+        .collect();
+    ars.sort_by(f64::total_cmp);
+    println!(
+        "  uncut tet aspect ratios: median {:.2}, 99% {:.2}, max {:.2}",
+        ars[ars.len() / 2],
+        ars[ars.len() * 99 / 100],
+        ars[ars.len() - 1]
+    );
     let t = Instant::now();
     let tet = cylinder_tet(&opts, 3.0, 0.2, 1)?;
     summary(

@@ -397,6 +397,7 @@ fn trimming_reproduces_the_faceted_cylinder() {
     let keep_all = SliverRule {
         min_volume: 0.0,
         max_aspect_ratio: f64::INFINITY,
+        only_cut: false,
     };
     let (min, max) = (Point3::origin(), Point3::new(4.0, 4.0, 6.0));
     // Tets.
@@ -554,4 +555,98 @@ fn small_cylinder_specimens() {
         )
         .unwrap()
     );
+}
+
+#[test]
+fn laguerre_cells_locate_points_by_least_power() {
+    // Independent oracle: a random point belongs to the cell of the site of least power.
+    let (min, max) = (Point3::origin(), Point3::new(5.0, 5.0, 6.0));
+    let sites = small_packing(21);
+    let (set, _) = laguerre_blocks(&sites, min, max, &GridPowerCells).unwrap();
+    let index = set.index_of_ids();
+    let mut rng = specimens::geometry::rng::SplitMix64::new(5);
+    for _ in 0..2000 {
+        let x = Point3::new(
+            rng.range(0.0, 5.0),
+            rng.range(0.0, 5.0),
+            rng.range(0.0, 6.0),
+        );
+        let pw: Vec<f64> = sites.iter().map(|s| power(s, &x)).collect();
+        let best = (0..sites.len())
+            .min_by(|&a, &b| pw[a].total_cmp(&pw[b]))
+            .unwrap();
+        let second = (0..sites.len())
+            .filter(|&k| k != best)
+            .map(|k| pw[k])
+            .fold(f64::INFINITY, f64::min);
+        let cell = &set.blocks[index[&best]].shape;
+        assert!(
+            cell.contains(&x, 1e-12),
+            "{x:?} not in the cell of site {best}"
+        );
+        if second - pw[best] > 1e-9 {
+            for (k, b) in set.blocks.iter().enumerate() {
+                if k != index[&best] {
+                    assert!(
+                        !b.shape.contains(&x, -1e-10),
+                        "{x:?} also inside cell {}",
+                        b.id
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn tag_queries_and_plate_specimen() {
+    let cyl = Cylinder::along_z(Point3::new(2.0, 2.0, 3.0), 1.8, 4.0);
+    let mut set = mesh(Point3::origin(), Point3::new(4.0, 4.0, 6.0), 0.8, 0.2, 5)
+        .blocks()
+        .unwrap();
+    trim_to_cylinder(&mut set, &cyl, &SliverRule::default()).unwrap();
+    let n = cyl.facets;
+    let top = set.ids_with_tag(FaceTag::Clip(n + 1));
+    let bottom = set.ids_with_tag(FaceTag::Clip(n));
+    let outer = set.ids_where_any_face(|t| matches!(t, FaceTag::Clip(k) if k < n));
+    assert!(!top.is_empty() && !bottom.is_empty() && outer.len() > top.len());
+    // Cap cross-section: the faceted disk less the slivers cut off at its rim.
+    let disk = cyl.faceted_volume() / cyl.height;
+    let a_top = set.tagged_area(FaceTag::Clip(n + 1));
+    assert!(
+        a_top <= disk * (1.0 + 1e-12) && a_top > 0.97 * disk,
+        "{a_top} vs {disk}"
+    );
+
+    use specimens::geometry::specimen::{PlateSpecimenOptions, plate_with_hole_tet};
+    let p = PlateSpecimenOptions::protocol();
+    let small = PlateSpecimenOptions {
+        min: Point3::new(-10.0, -1.0, -10.0),
+        max: Point3::new(10.0, 1.0, 10.0),
+        edge: 2.0,
+        hole: Cylinder {
+            axis: Vector3::y_axis(),
+            ..Cylinder::along_z(Point3::origin(), 3.0, 4.0)
+        },
+        replica: Some((Vector3::new(30.0, 0.0, 0.0), 1)),
+        ..p
+    };
+    let plate = plate_with_hole_tet(&small).unwrap();
+    let blocks = &plate.specimen.blocks;
+    let per = plate.specimen.report.blocks_per_copy;
+    assert_eq!(blocks.len(), 2 * per);
+    assert!(close(blocks.total_volume(), 2.0 * 800.0, 1e-12));
+    let index = blocks.index_of_ids();
+    let hole_vol: f64 = plate
+        .hole_ids
+        .iter()
+        .map(|id| blocks.blocks[index[id]].shape.volume())
+        .sum();
+    // The hole blocks approximate the hole volume (π·3²·2 per copy).
+    let want = 2.0 * std::f64::consts::PI * 9.0 * 2.0;
+    assert!(
+        (hole_vol - want).abs() < 0.25 * want,
+        "{hole_vol} vs {want}"
+    );
+    assert_eq!(plate.hole_ids.len() % 2, 0);
 }

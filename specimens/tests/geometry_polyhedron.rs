@@ -155,6 +155,18 @@ fn tetrahedron_closed_forms() {
     )
     .unwrap();
     assert!(close(r.aspect_ratio(), 1.0, 1e-12));
+    // Kuhn tetrahedron of the unit cube: aspect ratio 1 + √2.
+    let k = ConvexPolyhedron::tetrahedron(
+        [
+            Point3::origin(),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(1.0, 1.0, 1.0),
+        ],
+        NO_TAGS,
+    )
+    .unwrap();
+    assert!(close(k.aspect_ratio(), 1.0 + 2f64.sqrt(), 1e-12));
     assert!(close(r.volume(), 8.0 / 3.0, 1e-14));
 }
 

@@ -102,6 +102,35 @@ impl BlockSet {
         Ok(())
     }
 
+    /// Ids of the blocks with at least one face tagged `tag` (e.g. `FaceTag::Clip(k)` of a
+    /// trimming cylinder's cap: the platen blocks; or a side facet: the outer-surface blocks).
+    pub fn ids_with_tag(&self, tag: FaceTag) -> Vec<usize> {
+        self.ids_where_any_face(|t| t == tag)
+    }
+
+    /// Ids of the blocks with at least one face whose tag satisfies `pred`.
+    pub fn ids_where_any_face(&self, mut pred: impl FnMut(FaceTag) -> bool) -> Vec<usize> {
+        self.blocks
+            .iter()
+            .filter(|b| b.shape.faces().iter().any(|f| pred(f.tag)))
+            .map(|b| b.id)
+            .collect()
+    }
+
+    /// Total area (m²) of the faces tagged `tag` over all blocks (e.g. the cross-section at a
+    /// trimming cylinder's cap).
+    pub fn tagged_area(&self, tag: FaceTag) -> f64 {
+        self.blocks
+            .iter()
+            .map(|b| {
+                (0..b.shape.faces().len())
+                    .filter(|&k| b.shape.faces()[k].tag == tag)
+                    .map(|k| b.shape.face_area(k))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
     /// Keeps the blocks for which `keep` is true; returns how many were removed.
     pub fn retain(&mut self, keep: impl FnMut(&Block) -> bool) -> usize {
         let before = self.blocks.len();

@@ -84,7 +84,7 @@ impl MassProperties {
     ///
     /// It is the ratio of the longest to the shortest semi-axis of the ellipsoid with the same
     /// second moments, unique even when the principal axes are not (cube, regular tetrahedron:
-    /// 1; `a×b×c` box: `max/min` of the edges; Kuhn tetrahedron of a cube: ≈ 3.7).
+    /// 1; `a×b×c` box: `max/min` of the edges; Kuhn tetrahedron of a cube: `1 + √2`).
     pub fn aspect_ratio(&self) -> f64 {
         let e = self.principal_second_moments();
         if !(e[0] > 0.0) || !e[2].is_finite() {

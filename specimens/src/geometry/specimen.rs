@@ -148,3 +148,88 @@ pub fn cylinder_laguerre(
     };
     finish(blocks, opts, report)
 }
+
+/// Options of [`plate_with_hole_tet`] (protocols.md §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlateSpecimenOptions {
+    /// Lower corner of the plate (m).
+    pub min: Point3<f64>,
+    /// Upper corner of the plate (m).
+    pub max: Point3<f64>,
+    /// Target edge length (m) of the tetrahedral mesh.
+    pub edge: f64,
+    /// Jitter (fraction of the spacing).
+    pub jitter: f64,
+    /// RNG seed.
+    pub seed: u64,
+    /// The hole: blocks whose centroid lies inside this (circular) cylinder are the hole blocks.
+    pub hole: Cylinder,
+    /// Contact area filter and `h` rule.
+    pub contacts: ContactOptions,
+    /// Append a copy shifted by this offset (m) with this group tag (the original is group 0).
+    pub replica: Option<(Vector3<f64>, u32)>,
+}
+
+impl PlateSpecimenOptions {
+    /// protocols.md §4: x ∈ [−50 + x0, 50 + x0] with x0 = −100/1.5, y ∈ [−5, 5],
+    /// z ∈ [−50, 50]; edge 10/3, jitter 0.2; a hole of radius 10 along y through
+    /// (x0, 0, 0); a replica shifted by −2·x0 = +133.3 in x (the two plates sit side by side,
+    /// symmetric about x = 0, 33.3 apart), group 1.
+    pub fn protocol() -> Self {
+        let x0 = -100.0 / 1.5;
+        PlateSpecimenOptions {
+            min: Point3::new(-50.0 + x0, -5.0, -50.0),
+            max: Point3::new(50.0 + x0, 5.0, 50.0),
+            edge: 10.0 / 3.0,
+            jitter: 0.2,
+            seed: 1,
+            hole: Cylinder {
+                axis: Vector3::y_axis(),
+                ..Cylinder::along_z(Point3::new(x0, 0.0, 0.0), 10.0, 20.0)
+            },
+            contacts: ContactOptions::default(),
+            replica: Some((Vector3::new(-2.0 * x0, 0.0, 0.0), 1)),
+        }
+    }
+}
+
+/// A plate with the blocks of its hole still in place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateSpecimen {
+    /// Blocks (hole blocks included) and contacts.
+    pub specimen: Specimen,
+    /// Ids of the hole blocks (both copies), to delete after the first equilibrium.
+    pub hole_ids: Vec<usize>,
+}
+
+/// The tetrahedral plate of protocols.md §4 with its hole blocks selected by centroid (the hole
+/// is as jagged as the mesh; nothing is cut).
+pub fn plate_with_hole_tet(opts: &PlateSpecimenOptions) -> GeoResult<PlateSpecimen> {
+    let mesh = TetMesh::generate(&TetMeshOptions {
+        jitter: opts.jitter,
+        ..TetMeshOptions::new(opts.min, opts.max, opts.edge, opts.seed)
+    })?;
+    let mut blocks = mesh.blocks()?;
+    let mut hole = super::trim::ids_with_centroid_inside(&blocks, &opts.hole);
+    let mut report = SpecimenReport {
+        generated: blocks.len(),
+        blocks_per_copy: blocks.len(),
+        ..SpecimenReport::default()
+    };
+    if let Some((offset, group)) = opts.replica {
+        let shift = blocks.next_id();
+        let copy = blocks.replica(&offset, group);
+        blocks.append(copy)?;
+        hole.extend(hole.clone().iter().map(|id| id + shift));
+    }
+    let (contacts, stats) = face_contacts(&blocks, &opts.contacts)?;
+    report.contacts = stats;
+    Ok(PlateSpecimen {
+        specimen: Specimen {
+            blocks,
+            contacts,
+            report,
+        },
+        hole_ids: hole,
+    })
+}

@@ -121,6 +121,9 @@ pub struct SliverRule {
     /// Blocks with an aspect ratio ([`MassProperties::aspect_ratio`](super::MassProperties::aspect_ratio))
     /// above this are slivers.
     pub max_aspect_ratio: f64,
+    /// In [`trim_to_cylinder`], test only the blocks that the trim cut (default `true`), so that
+    /// an elongated but uncut interior block is never deleted (which would leave a void).
+    pub only_cut: bool,
 }
 
 impl Default for SliverRule {
@@ -128,6 +131,7 @@ impl Default for SliverRule {
         SliverRule {
             min_volume: 1e-5,
             max_aspect_ratio: 10.0,
+            only_cut: true,
         }
     }
 }
@@ -148,13 +152,13 @@ pub struct TrimReport {
     pub cut: usize,
     /// Blocks wholly outside, deleted.
     pub outside: usize,
-    /// Blocks (cut or not) deleted as slivers.
+    /// Blocks deleted as slivers.
     pub slivers: usize,
 }
 
 /// Clips every block to the faceted cylinder (so the specimen surface is exactly the faceted
-/// cylinder), deletes blocks left empty, then deletes slivers per `rule` (applied to every
-/// block, cut or not). New faces carry the cylinder's `Clip` tags. Face tags of the survivors
+/// cylinder), deletes blocks left empty, then deletes slivers per `rule` (only among the blocks
+/// that were cut, unless `rule.only_cut` is false). New faces carry the cylinder's `Clip` tags. Face tags of the survivors
 /// still name deleted neighbours; contacts are only made between blocks that both exist.
 pub fn trim_to_cylinder(
     set: &mut BlockSet,
@@ -179,7 +183,7 @@ pub fn trim_to_cylinder(
         }
         if keep[k] {
             let m = b.shape.mass_properties();
-            if rule.is_sliver(m.volume, m.aspect_ratio()) {
+            if (was_cut || !rule.only_cut) && rule.is_sliver(m.volume, m.aspect_ratio()) {
                 keep[k] = false;
                 report.slivers += 1;
             } else if was_cut {
@@ -193,7 +197,7 @@ pub fn trim_to_cylinder(
     Ok(report)
 }
 
-/// Deletes the slivers of a set per `rule`; returns how many.
+/// Deletes the slivers of a set per `rule` (every block, whatever `only_cut`); returns how many.
 pub fn remove_slivers(set: &mut BlockSet, rule: &SliverRule) -> usize {
     set.retain(|b| {
         let m = b.shape.mass_properties();
