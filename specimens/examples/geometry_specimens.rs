@@ -9,7 +9,8 @@ use std::time::Instant;
 use specimens::geometry::laguerre::{GridPowerCells, laguerre_blocks};
 use specimens::geometry::packing::{PackingOptions, random_packing};
 use specimens::geometry::specimen::{
-    CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
+    CylinderSpecimenOptions, PlateSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
+    plate_with_hole_tet,
 };
 use specimens::geometry::tetmesh::{TetMesh, TetMeshOptions};
 use specimens::geometry::vtu::PolyhedraVtu;
@@ -35,7 +36,15 @@ fn summary(name: &str, sp: &Specimen, secs: f64) {
         .fold((f64::INFINITY, 0.0f64), |(a, b), c| {
             (a.min(c.h), b.max(c.h))
         });
+    let mut hs: Vec<f64> = sp.contacts.iter().map(|c| c.h).collect();
+    hs.sort_by(f64::total_cmp);
+    let med = hs[hs.len() / 2];
+    let small = hs.iter().filter(|&&h| h < 0.2 * med).count();
     println!("{name}: {secs:.3} s");
+    println!(
+        "  h: median {med:.3}, 1% {:.3}, {small} contacts with h < 0.2·median",
+        hs[hs.len() / 100]
+    );
     println!(
         "  generated {} blocks (balls {}, empty cells {})",
         r.generated, r.balls, r.empty_cells
@@ -124,11 +133,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.elapsed().as_secs_f64(),
     );
 
+    let t = Instant::now();
+    let plate = plate_with_hole_tet(&PlateSpecimenOptions::protocol())?;
+    println!(
+        "plate_with_hole_tet (§4, edge 10/3): {:.3} s, {} blocks per copy, {} in all, {} contacts, {} hole blocks",
+        t.elapsed().as_secs_f64(),
+        plate.specimen.report.blocks_per_copy,
+        plate.specimen.blocks.len(),
+        plate.specimen.contacts.len(),
+        plate.hole_ids.len()
+    );
+
     if let Some(dir) = out {
         std::fs::create_dir_all(&dir)?;
         let t = Instant::now();
         PolyhedraVtu::from_blocks(&tet.blocks)?.write(&dir.join("cylinder-tet.vtu"))?;
         PolyhedraVtu::from_blocks(&lag.blocks)?.write(&dir.join("cylinder-laguerre.vtu"))?;
+        PolyhedraVtu::from_blocks(&plate.specimen.blocks)?.write(&dir.join("plate-hole.vtu"))?;
         println!(
             "VTU written to {} in {:.3} s",
             dir.display(),
