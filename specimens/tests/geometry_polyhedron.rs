@@ -445,3 +445,61 @@ fn half_spaces_octahedron_and_translation() {
     assert!((p.centroid() - Point3::from(off)).norm() < 1e-12);
     assert!((p.mass_properties().inertia - i0).norm() < 1e-11);
 }
+
+#[test]
+fn near_coincident_planes_stay_valid() {
+    // Many planes within 1e-13..1e-7 of each other (in angle and offset), as in a Laguerre cell
+    // with nearly degenerate neighbours: the result stays closed, convex and consistent.
+    let mut rng = SplitMix64::new(99);
+    for trial in 0..200 {
+        let scale = [1e-13, 1e-11, 1e-9, 1e-7][trial % 4];
+        let mut p = unit_box();
+        let base = Vector3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+        if base.norm() < 0.1 {
+            continue;
+        }
+        let through = Point3::new(
+            rng.range(0.2, 0.8),
+            rng.range(0.2, 0.8),
+            rng.range(0.2, 0.8),
+        );
+        let v_ref = unit_box().clipped(
+            &Plane::from_point_normal(&through, base).unwrap(),
+            FaceTag::Clip(0),
+        );
+        for k in 0..6 {
+            let n = base
+                + Vector3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ) * scale;
+            let q = through
+                + Vector3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ) * scale;
+            p.clip(&Plane::from_point_normal(&q, n).unwrap(), FaceTag::Clip(k));
+            if p.is_empty() {
+                break;
+            }
+            assert!(p.is_closed(), "trial {trial} clip {k}");
+            let s: Vector3<f64> = (0..p.faces().len())
+                .map(|f| p.face_normal(f) * p.face_area(f))
+                .sum();
+            assert!(s.norm() <= 1e-9, "trial {trial}: Σ A n = {s:?}");
+        }
+        // The volume is that of the single reference cut, to the perturbation size.
+        let v = p.volume();
+        let want = v_ref.map_or(0.0, |r| r.volume());
+        assert!(
+            (v - want).abs() < 1e-6_f64.max(100.0 * scale),
+            "trial {trial}: {v} vs {want}"
+        );
+    }
+}

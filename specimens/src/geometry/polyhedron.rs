@@ -91,6 +91,69 @@ pub(crate) fn polygon_measures(
     (0.5 * area2, n, centroid)
 }
 
+/// The loop that closes an open, consistently oriented surface with a single hole: the
+/// reversed boundary edges (edges whose reverse no face has), chained. `None` if the boundary
+/// is empty, branches, or is not a single loop.
+fn chain_boundary(faces: &[Face]) -> Option<Vec<usize>> {
+    let mut directed: HashMap<(usize, usize), u32> = HashMap::new();
+    for f in faces {
+        let n = f.vertices.len();
+        for k in 0..n {
+            *directed
+                .entry((f.vertices[k], f.vertices[(k + 1) % n]))
+                .or_insert(0) += 1;
+        }
+    }
+    // Cap edge v→u for every boundary edge u→v.
+    let mut next: HashMap<usize, usize> = HashMap::new();
+    for (&(u, v), &c) in &directed {
+        if c != 1 {
+            return None;
+        }
+        if !directed.contains_key(&(v, u)) && next.insert(v, u).is_some() {
+            return None;
+        }
+    }
+    let start = *next.keys().min()?;
+    let mut lp = vec![start];
+    let mut cur = next[&start];
+    while cur != start {
+        if lp.len() > next.len() {
+            return None;
+        }
+        lp.push(cur);
+        cur = *next.get(&cur)?;
+    }
+    (lp.len() == next.len()).then_some(lp)
+}
+
+/// Points `ids` ordered counter-clockwise about `plane`'s normal, around their mean.
+fn angle_sorted(vertices: &[Point3<f64>], ids: &[usize], plane: &Plane) -> Vec<usize> {
+    let mean = ids
+        .iter()
+        .fold(Vector3::zeros(), |acc, &i| acc + vertices[i].coords)
+        / ids.len() as f64;
+    let n = plane.normal.into_inner();
+    let helper = if n.x.abs() < 0.6 {
+        Vector3::x()
+    } else if n.y.abs() < 0.6 {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let u = n.cross(&helper).normalize();
+    let v = n.cross(&u);
+    let mut keyed: Vec<(f64, usize)> = ids
+        .iter()
+        .map(|&i| {
+            let d = vertices[i].coords - mean;
+            (d.dot(&v).atan2(d.dot(&u)), i)
+        })
+        .collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
 impl ConvexPolyhedron {
     /// Builds a polyhedron from raw parts, checking indices and finiteness.
     ///
@@ -271,7 +334,10 @@ impl ConvexPolyhedron {
     /// Clips the polyhedron to the inside `n·x ≤ d` of `plane`, tagging the new cap face `tag`.
     ///
     /// Sutherland–Hodgman on each face loop (points on cut edges are shared between the two
-    /// faces of the edge) plus a cap face ordered by angle about its mean point. Vertices within
+    /// faces of the edge) plus a cap face that closes the surface: the chain of the clipped
+    /// surface's boundary edges, reversed (so the result is watertight by construction), or, if
+    /// round-off makes that boundary degenerate, the cap points ordered by angle about their
+    /// mean. Vertices within
     /// [`CLIP_REL_TOL`]·size of the plane count as on it, so a plane through a vertex, an edge or
     /// a face never makes zero-length edges or zero-area faces; a plane that misses or only
     /// touches the solid leaves it untouched, and one with the solid wholly outside (or on it)
@@ -346,31 +412,16 @@ impl ConvexPolyhedron {
                 });
             }
         }
-        if cap.len() >= 3 {
-            let mean = cap
-                .iter()
-                .fold(Vector3::zeros(), |acc, &i| acc + new_vertices[i].coords)
-                / cap.len() as f64;
-            let n = plane.normal.into_inner();
-            let helper = if n.x.abs() < 0.6 {
-                Vector3::x()
-            } else if n.y.abs() < 0.6 {
-                Vector3::y()
-            } else {
-                Vector3::z()
-            };
-            let u = n.cross(&helper).normalize();
-            let v = n.cross(&u);
-            let mut keyed: Vec<(f64, usize)> = cap
-                .iter()
-                .map(|&i| {
-                    let d = new_vertices[i].coords - mean;
-                    (d.dot(&v).atan2(d.dot(&u)), i)
-                })
-                .collect();
-            keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let cap_loop = match chain_boundary(&new_faces) {
+            Some(lp) => Some(lp),
+            None if cap.len() >= 3 => Some(angle_sorted(&new_vertices, &cap, plane)),
+            None => None,
+        };
+        if let Some(lp) = cap_loop
+            && lp.len() >= 3
+        {
             new_faces.push(Face {
-                vertices: keyed.into_iter().map(|(_, i)| i).collect(),
+                vertices: lp,
                 plane: *plane,
                 tag,
             });
