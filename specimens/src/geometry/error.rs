@@ -49,3 +49,18 @@ pub(crate) fn positive(x: f64, what: &str) -> GeoResult<f64> {
         )))
     }
 }
+
+/// Checks an axis-aligned box: finite corners with `min < max` on every axis.
+pub(crate) fn check_box(min: &nalgebra::Point3<f64>, max: &nalgebra::Point3<f64>) -> GeoResult<()> {
+    for a in 0..3 {
+        finite(min[a], "box min")?;
+        finite(max[a], "box max")?;
+        if !(max[a] > min[a]) {
+            return Err(GeometryError::InvalidInput(format!(
+                "box extent on axis {a} is not positive: [{}, {}]",
+                min[a], max[a]
+            )));
+        }
+    }
+    Ok(())
+}

@@ -12,7 +12,7 @@
 use nalgebra::{Point3, Unit};
 
 use super::block::{Block, BlockSet};
-use super::error::{GeoResult, GeometryError, finite};
+use super::error::{GeoResult, GeometryError, check_box};
 use super::packing::Site;
 use super::plane::Plane;
 use super::polyhedron::{ClipOutcome, ConvexPolyhedron, FaceTag};
@@ -50,15 +50,7 @@ pub fn radical_plane(i: &Site, j: &Site) -> GeoResult<Plane> {
 }
 
 fn validate(sites: &[Site], min: &Point3<f64>, max: &Point3<f64>) -> GeoResult<()> {
-    for a in 0..3 {
-        finite(min[a], "box min")?;
-        finite(max[a], "box max")?;
-        if !(max[a] > min[a]) {
-            return Err(GeometryError::InvalidInput(format!(
-                "box extent on axis {a} is not positive"
-            )));
-        }
-    }
+    check_box(min, max)?;
     for (k, s) in sites.iter().enumerate() {
         if !(s.radius.is_finite() && s.radius >= 0.0) {
             return Err(GeometryError::InvalidInput(format!(

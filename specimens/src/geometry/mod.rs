@@ -9,6 +9,7 @@
 //!
 //! Every generator is deterministic given its seed.
 
+#![deny(missing_docs)]
 #![allow(
     clippy::neg_cmp_op_on_partial_ord,
     reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"

@@ -2,7 +2,7 @@
 
 use nalgebra::Point3;
 
-use super::error::{GeoResult, GeometryError, finite, positive};
+use super::error::{GeoResult, GeometryError, check_box, positive};
 use super::rng::SplitMix64;
 
 /// A ball: a Laguerre site with weight `radius²`.
@@ -69,9 +69,8 @@ pub fn random_packing(opts: &PackingOptions) -> GeoResult<Vec<Site>> {
     }
     let mut dims = [0usize; 3];
     let cell = 2.0 * r_max;
+    check_box(&opts.min, &opts.max)?;
     for (a, dim) in dims.iter_mut().enumerate() {
-        finite(opts.min[a], "box min")?;
-        finite(opts.max[a], "box max")?;
         let len = opts.max[a] - opts.min[a];
         if !(len > 2.0 * r_max) {
             return Err(GeometryError::InvalidInput(format!(

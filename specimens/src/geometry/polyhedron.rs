@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Point3, Vector3};
 
-use super::error::{GeoResult, GeometryError, finite};
+use super::error::{GeoResult, GeometryError, check_box, finite};
 use super::mass::MassProperties;
 use super::plane::Plane;
 
@@ -187,16 +187,7 @@ impl ConvexPolyhedron {
     ///
     /// Errors unless `min < max` on every axis and all values are finite.
     pub fn cuboid(min: Point3<f64>, max: Point3<f64>) -> GeoResult<Self> {
-        for a in 0..3 {
-            finite(min[a], "box min")?;
-            finite(max[a], "box max")?;
-            if !(max[a] > min[a]) {
-                return Err(GeometryError::InvalidInput(format!(
-                    "box extent on axis {a} is not positive: [{}, {}]",
-                    min[a], max[a]
-                )));
-            }
-        }
+        check_box(&min, &max)?;
         // Vertex index bit b0 -> x, b1 -> y, b2 -> z.
         let vertices: Vec<Point3<f64>> = (0..8)
             .map(|i| {

@@ -21,7 +21,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use super::block::{Block, BlockSet};
-use super::error::{GeoResult, GeometryError, finite, positive};
+use super::error::{GeoResult, GeometryError, check_box, finite, positive};
 use super::polyhedron::{ConvexPolyhedron, FaceTag};
 use super::rng::SplitMix64;
 
@@ -146,15 +146,9 @@ impl TetMesh {
         }
         let mut div = [0usize; 3];
         let mut spacing = Vector3::zeros();
+        check_box(&opts.min, &opts.max)?;
         for a in 0..3 {
-            finite(opts.min[a], "box min")?;
-            finite(opts.max[a], "box max")?;
             let len = opts.max[a] - opts.min[a];
-            if !(len > 0.0) {
-                return Err(GeometryError::InvalidInput(format!(
-                    "box extent on axis {a} is not positive"
-                )));
-            }
             let n = (len / h).ceil();
             if !(1.0..1e6).contains(&n) {
                 return Err(GeometryError::InvalidInput(format!(
