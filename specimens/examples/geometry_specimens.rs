@@ -116,6 +116,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sites.len(),
         solid / 16000.0
     );
+    // Saturation estimate: random candidate centres where a ball of r_min would still fit.
+    let mut rng = specimens::geometry::rng::SplitMix64::new(7);
+    let free = (0..20_000)
+        .filter(|_| {
+            let c = nalgebra::Point3::new(
+                rng.range(-29.5, -10.5),
+                rng.range(-9.5, 9.5),
+                rng.range(-19.5, 19.5),
+            );
+            sites
+                .iter()
+                .all(|b| (b.centre - c).norm() >= b.radius + 0.5)
+        })
+        .count();
+    println!("  free candidate centres for an r = 0.5 ball: {free} of 20000 samples");
     let t = Instant::now();
     let (cells, empty) = laguerre_blocks(&sites, opts.min, opts.max, &GridPowerCells)?;
     println!(

@@ -650,3 +650,40 @@ fn tag_queries_and_plate_specimen() {
     );
     assert_eq!(plate.hole_ids.len() % 2, 0);
 }
+
+#[test]
+fn saturation_phase_fills_the_box() {
+    let (min, max) = (Point3::origin(), Point3::new(5.0, 5.0, 6.0));
+    let base = PackingOptions {
+        max_consecutive_failures: 20_000,
+        ..PackingOptions::protocol(min, max, 8)
+    };
+    let plain = random_packing(&PackingOptions {
+        saturate: false,
+        ..base
+    })
+    .unwrap();
+    let full = random_packing(&base).unwrap();
+    // Where could a ball of radius r_min still go? Sample candidate centres.
+    let mut rng = specimens::geometry::rng::SplitMix64::new(1);
+    let free = |s: &[Site], rng: &mut specimens::geometry::rng::SplitMix64| {
+        (0..100_000)
+            .filter(|_| {
+                let c = Point3::new(
+                    rng.range(0.5, 4.5),
+                    rng.range(0.5, 4.5),
+                    rng.range(0.5, 5.5),
+                );
+                s.iter().all(|b| (b.centre - c).norm() >= b.radius + 0.5)
+            })
+            .count()
+    };
+    let (f_plain, f_full) = (free(&plain, &mut rng), free(&full, &mut rng));
+    println!(
+        "plain {} balls ({f_plain} free samples), saturated {} balls ({f_full} free)",
+        plain.len(),
+        full.len()
+    );
+    assert!(full.len() > plain.len());
+    assert!(f_full * 10 < f_plain.max(10), "{f_full} vs {f_plain}");
+}
