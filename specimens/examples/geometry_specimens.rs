@@ -13,6 +13,7 @@ use specimens::geometry::specimen::{
     plate_with_hole_tet,
 };
 use specimens::geometry::tetmesh::{TetMesh, TetMeshOptions};
+use specimens::geometry::trim::SliverRule;
 use specimens::geometry::vtu::PolyhedraVtu;
 
 fn summary(name: &str, sp: &Specimen, secs: f64) {
@@ -101,6 +102,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     summary(
         "cylinder_tet (edge 3, J 0.2)",
         &tet,
+        t.elapsed().as_secs_f64(),
+    );
+
+    let rel = CylinderSpecimenOptions {
+        slivers: SliverRule {
+            min_volume_fraction: 0.05,
+            ..SliverRule::default()
+        },
+        ..opts
+    };
+    let t = Instant::now();
+    let tet_rel = cylinder_tet(&rel, 3.0, 0.2, 1)?;
+    summary(
+        "cylinder_tet with pieces < 5% of their tet also deleted",
+        &tet_rel,
         t.elapsed().as_secs_f64(),
     );
 

@@ -397,6 +397,7 @@ fn trimming_reproduces_the_faceted_cylinder() {
     let keep_all = SliverRule {
         min_volume: 0.0,
         max_aspect_ratio: f64::INFINITY,
+        min_volume_fraction: 0.0,
         only_cut: false,
     };
     let (min, max) = (Point3::origin(), Point3::new(4.0, 4.0, 6.0));
@@ -428,6 +429,22 @@ fn trimming_reproduces_the_faceted_cylinder() {
     assert_eq!(r2.kept + r2.outside + r2.slivers, n0);
     for b in &set2.blocks {
         assert!(b.shape.volume() >= 1e-5 && b.shape.aspect_ratio() <= 10.0);
+    }
+    // A relative threshold removes the small cut pieces as well.
+    let mut set3 = mesh(min, max, 0.8, 0.2, 5).blocks().unwrap();
+    let vols: std::collections::HashMap<usize, f64> = set3
+        .blocks
+        .iter()
+        .map(|b| (b.id, b.shape.volume()))
+        .collect();
+    let rel = SliverRule {
+        min_volume_fraction: 0.05,
+        ..SliverRule::default()
+    };
+    let r3 = trim_to_cylinder(&mut set3, &cyl, &rel).unwrap();
+    assert!(r3.slivers > r2.slivers);
+    for b in &set3.blocks {
+        assert!(b.shape.volume() >= 0.05 * vols[&b.id] * (1.0 - 1e-12));
     }
     // Laguerre.
     let sites = small_packing(2);

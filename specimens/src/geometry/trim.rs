@@ -121,6 +121,10 @@ pub struct SliverRule {
     /// Blocks with an aspect ratio ([`MassProperties::aspect_ratio`](super::MassProperties::aspect_ratio))
     /// above this are slivers.
     pub max_aspect_ratio: f64,
+    /// In [`trim_to_cylinder`], a cut piece whose volume is below this fraction of the block's
+    /// volume before the cut is a sliver too (default 0: protocols.md §3 gives only absolute
+    /// thresholds; PFC's `rblock cut` uses `size relative 0.05` by default).
+    pub min_volume_fraction: f64,
     /// In [`trim_to_cylinder`], test only the blocks that the trim cut (default `true`), so that
     /// an elongated but uncut interior block is never deleted (which would leave a void).
     pub only_cut: bool,
@@ -131,6 +135,7 @@ impl Default for SliverRule {
         SliverRule {
             min_volume: 1e-5,
             max_aspect_ratio: 10.0,
+            min_volume_fraction: 0.0,
             only_cut: true,
         }
     }
@@ -166,10 +171,21 @@ pub fn trim_to_cylinder(
     rule: &SliverRule,
 ) -> GeoResult<TrimReport> {
     let planes = cylinder.planes()?;
+    if !(0.0..1.0).contains(&rule.min_volume_fraction) {
+        return Err(GeometryError::InvalidInput(format!(
+            "min_volume_fraction = {} must be in [0, 1)",
+            rule.min_volume_fraction
+        )));
+    }
     let mut report = TrimReport::default();
     let mut keep = vec![true; set.blocks.len()];
     for (k, b) in set.blocks.iter_mut().enumerate() {
         let mut was_cut = false;
+        let v0 = if rule.min_volume_fraction > 0.0 {
+            b.shape.volume()
+        } else {
+            0.0
+        };
         for (plane, tag) in &planes {
             match b.shape.clip(plane, *tag) {
                 ClipOutcome::Untouched => {}
@@ -183,7 +199,10 @@ pub fn trim_to_cylinder(
         }
         if keep[k] {
             let m = b.shape.mass_properties();
-            if (was_cut || !rule.only_cut) && rule.is_sliver(m.volume, m.aspect_ratio()) {
+            let small_piece = was_cut && !(m.volume >= rule.min_volume_fraction * v0);
+            if small_piece
+                || ((was_cut || !rule.only_cut) && rule.is_sliver(m.volume, m.aspect_ratio()))
+            {
                 keep[k] = false;
                 report.slivers += 1;
             } else if was_cut {
