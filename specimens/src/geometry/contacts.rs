@@ -40,7 +40,8 @@ impl Default for ContactOptions {
     }
 }
 
-/// A contact between two face-adjacent blocks.
+/// A contact between two face-adjacent blocks; all of them are bonded at creation, and their
+/// geometry (area, `h`) is meant to be frozen while bonded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BlockContact {
     /// Index of end 1 in [`BlockSet::blocks`] (`i < j`).

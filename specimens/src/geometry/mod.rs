@@ -2,12 +2,35 @@
 //! tetrahedral mesh of a box, a random ball packing and its Laguerre tessellation), trimming to a
 //! faceted cylinder, face-adjacency contacts, and a polyhedral VTU writer.
 //!
-//! Units are model units (m in SI runs). Face normals point out of their block; a contact normal
-//! points from block `i` to block `j`. The contact length `h` follows decisions.md: the
-//! seed-to-seed distance projected on the normal for blocks built from seeds (Laguerre), the
-//! centroid-to-centroid distance projected on the normal otherwise.
+//! Conventions:
+//! * units are model units (m in SI runs); inertia is per unit density;
+//! * every face loop runs counter-clockwise seen from outside and every face plane `n·x = d` has
+//!   its unit normal `n` pointing **out** of its block; a contact normal points from block `i`
+//!   to block `j`;
+//! * the contact length `h` follows decisions.md: the seed-to-seed distance projected on the
+//!   normal for blocks built from seeds (Laguerre), the centroid-to-centroid distance projected
+//!   on the normal otherwise ([`LengthRule`]);
+//! * faces carry a [`FaceTag`] (`Neighbour(id)`, `Clip(k)`, `Boundary(wall)`) through every
+//!   clip, so contacts come from the tessellation, never from a geometric search;
+//! * every generator is deterministic given its seed ([`rng::SplitMix64`]); bad input gives a
+//!   [`GeometryError`], never a panic.
 //!
-//! Every generator is deterministic given its seed.
+//! Layout (one concept per file):
+//! * [`plane`], [`polyhedron`], [`mass`]: [`Plane`], [`ConvexPolyhedron`] (box, tetrahedron,
+//!   half-spaces, [`ConvexPolyhedron::clip`]), [`MassProperties`] (volume, centroid, inertia,
+//!   aspect ratio);
+//! * [`block`]: [`Block`] (id, group, shape, optional seed) and [`BlockSet`] (replication, tag
+//!   queries);
+//! * [`tetmesh`]: [`tetmesh::TetMesh`], the jittered Kuhn mesh with guaranteed quality;
+//! * [`packing`], [`laguerre`]: random ball packing ([`packing::random_packing`]) and power
+//!   cells ([`laguerre::Tessellator`], [`laguerre::GridPowerCells`], with
+//!   [`laguerre::BruteForcePowerCells`] as a reference);
+//! * [`trim`]: [`trim::Cylinder`], [`trim::trim_to_cylinder`], [`trim::SliverRule`];
+//! * [`contacts`]: [`face_contacts`] → [`BlockContact`] (area, centroid, normal, `h`;
+//!   [`BlockContact::ends`] gives the model's `ContactEnds::Faces`);
+//! * [`specimen`]: the protocols.md §3 cylinders ([`specimen::cylinder_tet`],
+//!   [`specimen::cylinder_laguerre`]) and the §4 plate ([`specimen::plate_with_hole_tet`]);
+//! * [`vtu`]: [`vtu::PolyhedraVtu`] (VTK_POLYHEDRON cells) and [`vtu::write_pvd`].
 
 #![deny(missing_docs)]
 #![allow(
