@@ -159,9 +159,10 @@ impl Tessellator for GridPowerCells {
             let q = cell_of(&si.centre);
             let mut cell = boxp.clone();
             let mut empty = false;
+            let mut r = cell.max_vertex_distance(&si.centre);
+            let reach_of = |r: f64| r + (r * r - wi + w_max).max(0.0).sqrt();
             for k in 0..=kmax {
-                let r = cell.max_vertex_distance(&si.centre);
-                let reach = r + (r * r - wi + w_max).max(0.0).sqrt();
+                let reach = reach_of(r);
                 if k >= 1 && (k - 1) as f64 * cmin >= reach {
                     break;
                 }
@@ -191,18 +192,26 @@ impl Tessellator for GridPowerCells {
                 }
                 cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 for &(d2, j) in &cand {
+                    // Sorted by distance: once one is out of reach, all the rest are.
+                    let reach = reach_of(r);
+                    if d2 >= reach * reach {
+                        break;
+                    }
                     let sj = &sites[j];
                     let d = d2.sqrt();
                     // Distance from pᵢ to the radical plane along the seed line.
                     let di = (d2 + wi - sj.radius * sj.radius) / (2.0 * d.max(f64::MIN_POSITIVE));
-                    let r = cell.max_vertex_distance(&si.centre);
                     if di > r {
                         continue;
                     }
                     let plane = radical_plane(si, sj)?;
-                    if cell.clip(&plane, FaceTag::Neighbour(j)) == ClipOutcome::Removed {
-                        empty = true;
-                        break;
+                    match cell.clip(&plane, FaceTag::Neighbour(j)) {
+                        ClipOutcome::Removed => {
+                            empty = true;
+                            break;
+                        }
+                        ClipOutcome::Cut => r = cell.max_vertex_distance(&si.centre),
+                        ClipOutcome::Untouched => {}
                     }
                 }
                 if empty {
