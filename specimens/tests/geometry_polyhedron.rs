@@ -503,3 +503,17 @@ fn near_coincident_planes_stay_valid() {
         );
     }
 }
+
+#[test]
+fn from_parts_validates() {
+    let b = unit_box();
+    let again = ConvexPolyhedron::from_parts(b.vertices().to_vec(), b.faces().to_vec()).unwrap();
+    assert_eq!(again, b);
+    let mut bad = b.faces().to_vec();
+    bad[0].vertices[0] = 99;
+    assert!(ConvexPolyhedron::from_parts(b.vertices().to_vec(), bad).is_err());
+    assert!(ConvexPolyhedron::from_parts(b.vertices().to_vec(), b.faces()[..3].to_vec()).is_err());
+    let mut nan = b.vertices().to_vec();
+    nan[0].x = f64::NAN;
+    assert!(ConvexPolyhedron::from_parts(nan, b.faces().to_vec()).is_err());
+}

@@ -1,5 +1,6 @@
 //! Rigid blocks (a convex polyhedron plus identity, group and optional seed) and sets of them.
 
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use nalgebra::{Point3, Vector3};
@@ -11,7 +12,7 @@ use super::polyhedron::{ConvexPolyhedron, FaceTag};
 ///
 /// `id` is stable through trimming and deletion; `FaceTag::Neighbour(j)` on a face names the
 /// block whose `id` is `j`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Block {
     /// Stable identifier, unique within a [`BlockSet`].
     pub id: usize,
@@ -26,7 +27,7 @@ pub struct Block {
 }
 
 /// An ordered collection of blocks with unique ids.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct BlockSet {
     /// The blocks, in generation order.
     pub blocks: Vec<Block>,

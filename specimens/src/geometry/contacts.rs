@@ -2,13 +2,14 @@
 
 use contact_api::geometry::ContactEnds;
 use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::block::BlockSet;
 use super::error::{GeoResult, GeometryError, finite};
 use super::polyhedron::{FaceTag, polygon_measures};
 
 /// How the contact length `h` is measured (decisions.md; background-springnetwork.md §2.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum LengthRule {
     /// `Seed` when both blocks have a seed, `CentroidProjected` otherwise (the project rule).
     #[default]
@@ -22,7 +23,7 @@ pub enum LengthRule {
 }
 
 /// Options of [`face_contacts`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactOptions {
     /// Contacts whose area is below this fraction of the smaller of the two blocks' total
     /// surface areas are not made (PFC `facet-total`, protocols.md §3: 0.01).
@@ -42,7 +43,7 @@ impl Default for ContactOptions {
 
 /// A contact between two face-adjacent blocks; all of them are bonded at creation, and their
 /// geometry (area, `h`) is meant to be frozen while bonded.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BlockContact {
     /// Index of end 1 in [`BlockSet::blocks`] (`i < j`).
     pub i: usize,
@@ -72,7 +73,7 @@ impl BlockContact {
 }
 
 /// Counts from [`face_contacts`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ContactStats {
     /// Contacts made.
     pub contacts: usize,

@@ -1,12 +1,13 @@
 //! Volume, centroid and inertia of a convex polyhedron (per unit density).
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::polyhedron::ConvexPolyhedron;
 
 /// Mass properties of a solid of unit density (multiply by the density ρ in kg/m³ for mass and
 /// inertia).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MassProperties {
     /// Volume V (m³); numerically mass per unit density.
     pub volume: f64,

@@ -3,12 +3,13 @@
 //! ("as many as fit") in seconds.
 
 use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::error::{GeoResult, GeometryError, check_box, positive};
 use super::rng::SplitMix64;
 
 /// A ball: a Laguerre site with weight `radius²`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Site {
     /// Centre (m).
     pub centre: Point3<f64>,
@@ -17,7 +18,7 @@ pub struct Site {
 }
 
 /// Options of [`random_packing`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PackingOptions {
     /// Box lower corner (m).
     pub min: Point3<f64>,

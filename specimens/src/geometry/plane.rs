@@ -1,6 +1,7 @@
 //! Oriented planes `n·x = d` with unit normal `n`.
 
 use nalgebra::{Point3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::error::{GeoResult, GeometryError};
 
@@ -8,7 +9,7 @@ use super::error::{GeoResult, GeometryError};
 ///
 /// The half-space `n·x ≤ d` is the plane's *inside*: a face's plane has `n` pointing out of the
 /// polyhedron, and clipping by a plane keeps the inside.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Plane {
     /// Unit normal, pointing to the outside half-space.
     pub normal: Unit<Vector3<f64>>,

@@ -4,6 +4,7 @@
 //! seen from outside, so the right-hand rule gives the **outward** normal, and each face stores
 //! its plane `n·x = d` with `n` pointing out of the solid.
 
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use nalgebra::{Point3, Vector3};
@@ -17,7 +18,7 @@ use super::plane::Plane;
 pub const CLIP_REL_TOL: f64 = 1e-11;
 
 /// Where a face came from, kept through clipping so that contacts and boundaries can be found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum FaceTag {
     /// Shared with the block of this id (a tessellation neighbour).
     Neighbour(usize),
@@ -30,7 +31,7 @@ pub enum FaceTag {
 
 /// One planar face: a vertex loop (indices into the polyhedron's vertices, counter-clockwise
 /// seen from outside), its outward plane and its tag.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Face {
     /// Vertex indices, counter-clockwise seen from outside; at least 3.
     pub vertices: Vec<usize>,
@@ -41,7 +42,7 @@ pub struct Face {
 }
 
 /// Result of [`ConvexPolyhedron::clip`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ClipOutcome {
     /// The plane misses the solid (or only touches it): nothing changed.
     Untouched,
@@ -55,10 +56,32 @@ pub enum ClipOutcome {
 ///
 /// May be *empty* (no vertices, no faces) after clipping everything away; measures of an empty
 /// polyhedron are zero.
-#[derive(Debug, Clone, PartialEq, Default)]
+///
+/// Serialises as `{ vertices, faces }`; deserialising validates like [`Self::from_parts`]
+/// (an empty polyhedron is accepted).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(try_from = "PolyhedronParts")]
 pub struct ConvexPolyhedron {
     vertices: Vec<Point3<f64>>,
     faces: Vec<Face>,
+}
+
+/// The raw fields of a [`ConvexPolyhedron`], checked on deserialisation.
+#[derive(Deserialize)]
+struct PolyhedronParts {
+    vertices: Vec<Point3<f64>>,
+    faces: Vec<Face>,
+}
+
+impl TryFrom<PolyhedronParts> for ConvexPolyhedron {
+    type Error = GeometryError;
+
+    fn try_from(p: PolyhedronParts) -> GeoResult<Self> {
+        if p.vertices.is_empty() && p.faces.is_empty() {
+            return Ok(ConvexPolyhedron::default());
+        }
+        ConvexPolyhedron::from_parts(p.vertices, p.faces)
+    }
 }
 
 /// Area (m²), unit outward normal and area centroid of a planar vertex loop.

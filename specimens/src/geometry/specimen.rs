@@ -1,6 +1,7 @@
 //! Ready-made block specimens: the cylinders of protocols.md §3 (tetrahedral and Laguerre).
 
 use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::block::BlockSet;
 use super::contacts::{BlockContact, ContactOptions, ContactStats, contact_counts, face_contacts};
@@ -11,7 +12,7 @@ use super::tetmesh::{TetMesh, TetMeshOptions};
 use super::trim::{Cylinder, SliverRule, TrimReport, trim_to_cylinder};
 
 /// Options shared by the cylinder specimens.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CylinderSpecimenOptions {
     /// Lower corner of the block region (m).
     pub min: Point3<f64>,
@@ -49,7 +50,7 @@ impl CylinderSpecimenOptions {
 }
 
 /// What happened while building a specimen.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SpecimenReport {
     /// Balls placed (Laguerre specimens only).
     pub balls: usize,
@@ -68,7 +69,7 @@ pub struct SpecimenReport {
 }
 
 /// Blocks and their bonded face contacts.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Specimen {
     /// The blocks (original, then the replica if any).
     pub blocks: BlockSet,
@@ -150,7 +151,7 @@ pub fn cylinder_laguerre(
 }
 
 /// Options of [`plate_with_hole_tet`] (protocols.md §4).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlateSpecimenOptions {
     /// Lower corner of the plate (m).
     pub min: Point3<f64>,
@@ -194,7 +195,7 @@ impl PlateSpecimenOptions {
 }
 
 /// A plate with the blocks of its hole still in place.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlateSpecimen {
     /// Blocks (hole blocks included) and contacts.
     pub specimen: Specimen,

@@ -16,6 +16,7 @@
 //!   tetrahedron inverts), and max edge / min edge ≤ [`edge_ratio_bound`] (4.04 for J = 0.2 on a
 //!   cubic grid).
 
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -29,7 +30,7 @@ use super::rng::SplitMix64;
 pub const MAX_TETS: usize = 20_000_000;
 
 /// Options of [`TetMesh::generate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TetMeshOptions {
     /// Box lower corner (m).
     pub min: Point3<f64>,
@@ -80,7 +81,7 @@ pub struct TetMesh {
 }
 
 /// Quality figures of a mesh.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TetQuality {
     /// Smallest `6V/(h_x h_y h_z)` (1 for an unjittered Kuhn tetrahedron).
     pub min_volume_ratio: f64,

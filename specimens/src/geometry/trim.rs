@@ -1,5 +1,6 @@
 //! Trimming block sets to a faceted cylinder, sliver removal, and selection by cylinder.
 
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 use nalgebra::{Point3, Unit, Vector3};
@@ -20,7 +21,7 @@ pub const DEFAULT_FACETS: usize = 64;
 /// `centre` along `axis`. Clip tags: `Clip(k)` for side facet `k` (`k < facets`, facet `k`
 /// centred at angle `2π(k + ½)/facets` from the first perpendicular axis), `Clip(facets)` for the
 /// bottom cap and `Clip(facets + 1)` for the top cap.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Cylinder {
     /// Centre of the axis segment (m).
     pub centre: Point3<f64>,
@@ -114,7 +115,7 @@ impl Cylinder {
 }
 
 /// Sliver thresholds (protocols.md §3: aspect ratio > 10, volume < 1e-5).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SliverRule {
     /// Blocks with a volume below this (m³, absolute) are slivers.
     pub min_volume: f64,
@@ -149,7 +150,7 @@ impl SliverRule {
 }
 
 /// What [`trim_to_cylinder`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TrimReport {
     /// Blocks left.
     pub kept: usize,
