@@ -209,9 +209,9 @@ impl SpringNetwork {
                 events.insert(Events::SOFTENING_STARTED);
             }
             if s.sliding {
-                let strength = self.sliding_strength(peak, sn, s.slip);
+                let res = (self.cohres - sn * self.mu()).max(0.0);
+                let strength = self.weakened(peak, res, s.slip);
                 if tau > strength {
-                    let res = (self.cohres - sn * self.mu()).max(0.0);
                     let ds = if self.cohesion.is_none() {
                         if self.ks > 0.0 {
                             (tau - res) / self.ks
@@ -228,7 +228,7 @@ impl SpringNetwork {
                             peak - res,
                         )
                     };
-                    let target = self.sliding_strength(peak, sn, s.slip + ds);
+                    let target = self.weakened(peak, res, s.slip + ds);
                     let trial_mag = fs_tot.norm();
                     if target < twist {
                         m.x = (target / r_j).copysign(m.x);
@@ -283,7 +283,12 @@ impl SpringNetwork {
     /// when no weakening curve is given (residual at once).
     #[inline]
     fn sliding_strength(&self, peak: f64, sn: f64, slip: f64) -> f64 {
-        let res = (self.cohres - sn * self.mu()).max(0.0);
+        self.weakened(peak, (self.cohres - sn * self.mu()).max(0.0), slip)
+    }
+
+    /// `S_res + m_c(s)·(S_peak − S_res)` for given peak and residual strengths (Pa).
+    #[inline]
+    fn weakened(&self, peak: f64, res: f64, slip: f64) -> f64 {
         if self.cohesion.is_none() {
             res
         } else {
