@@ -128,3 +128,19 @@ fn protocol_from_a_toml_file() {
     assert!(err.contains("model") && err.contains("nope"), "{err}");
     let _ = std::fs::remove_file(&bad);
 }
+
+#[test]
+fn spring_network_decks_run_without_naming_the_model() {
+    for deck in ["sn-tension", "sn-shear"] {
+        let dir = scratch(deck);
+        let out = bondlab(&["protocol", deck, "--out", dir.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{deck}: {text}");
+        assert!(text.contains("on model `springnetwork`"), "{text}");
+        assert!(!text.contains("FAIL"), "{text}");
+        assert!(dir.join(format!("{deck}.csv")).is_file());
+        assert!(dir.join(format!("{deck}.svg")).is_file());
+        assert!(!dir.join(format!("{deck}_wide.csv")).exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
