@@ -51,11 +51,6 @@ impl Softening {
         })
     }
 
-    /// The linear law `m = max(0, 1 − d/critical)` (no table).
-    pub fn linear(model: &'static str, critical: f64) -> Result<Self, ContactError> {
-        Self::new(model, "critical distance", &[], critical)
-    }
-
     /// The table rows `[multiplier, distance]` as given.
     pub fn rows(&self) -> &[[f64; 2]] {
         &self.rows
