@@ -91,3 +91,40 @@ fn the_decks_need_spring_network_properties() {
     );
     assert_eq!(harness::protocol::default_model("pull"), "linear");
 }
+
+#[test]
+fn the_driver_feeds_the_poisson_context() {
+    // A bonded compute-stiffness contact held still under a mean block stress σ̄ = −1e6·I:
+    // the Poisson force is ν·A·(σ̄_t1t1 + σ̄_t2t2) = 0.25·0.25·(−2e6) = −1.25e5 N, only while
+    // bonded.
+    use contact_api::{ContactGeometry, GapInterval, Method};
+    use harness::{ContactSetup, DriverConfig, Segment, run};
+    use models::PoissonInput;
+    use nalgebra::Matrix3;
+    let g = ContactGeometry::faces(0.25, 0.5);
+    let model = SpringNetwork {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let setup = ContactSetup::new("p", model, g)
+        .with_methods([
+            Method::ComputeStiffness {
+                emod: 80e9,
+                poisson: 0.25,
+            },
+            Method::Bond {
+                gap: GapInterval::default(),
+            },
+        ])
+        .with_motion([Segment::hold(5)])
+        .with_context(PoissonInput::local(Matrix3::identity() * -1e6));
+    let r = run(&DriverConfig::default(), vec![setup]).unwrap();
+    let last = r.contacts[0].history.records.last().unwrap();
+    assert!(
+        (last.normal_force + 1.25e5).abs() < 1e-6,
+        "{}",
+        last.normal_force
+    );
+    assert_eq!(last.shear_force, [0.0, 0.0]);
+}
