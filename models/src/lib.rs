@@ -1,6 +1,8 @@
 //! # models — bondlab's reference contact models
 //!
 //! * [`linear`]: PFC's linear law (springs with Coulomb slip, dashpots, deformability).
+//! * [`softbond`]: PFC's soft-bond law (area-based springs with force and moment, tensile
+//!   softening, Mohr–Coulomb shear strength, friction-limited unbonded law).
 //!
 //! Each model implements [`contact_api::ContactModel`]; its value is the parameter set of one
 //! contact and its `State` the history. The small parts every law shares (dashpots, Coulomb
@@ -10,6 +12,8 @@
 pub mod common;
 pub mod linear;
 pub mod registry;
+pub mod softbond;
 
 pub use linear::{Linear, LinearState, NormalUpdate};
 pub use registry::{MODEL_NAMES, ModelInfo, UnknownModel, catalog};
+pub use softbond::{BondState, SoftBond, SoftBondState};

@@ -7,7 +7,7 @@
 use contact_api::{ContactModel, PropertySpec};
 
 /// Names of the built-in models, in the order `bondlab models` lists them.
-pub const MODEL_NAMES: &[&str] = &[crate::Linear::NAME];
+pub const MODEL_NAMES: &[&str] = &[crate::Linear::NAME, crate::SoftBond::NAME];
 
 /// Name, description and property table of one model.
 #[derive(Debug, Clone, Copy)]
@@ -62,6 +62,11 @@ macro_rules! with_model {
             "linear" => {
                 #[allow(dead_code)]
                 type $m = $crate::Linear;
+                Ok($body)
+            }
+            "softbond" => {
+                #[allow(dead_code)]
+                type $m = $crate::SoftBond;
                 Ok($body)
             }
             other => Err($crate::registry::UnknownModel(other.to_string())),

@@ -4,8 +4,9 @@ use contact_api::ContactEnds;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// A circular cross-section of radius `radius` in the contact plane.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// A circular cross-section of radius `radius` in the contact plane. `Default` is the empty
+/// section (all zero).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct BondSection {
     /// Radius R̄ (m).
     pub radius: f64,
