@@ -16,4 +16,4 @@ pub mod softbond;
 
 pub use linear::{Linear, LinearState, NormalUpdate};
 pub use registry::{MODEL_NAMES, ModelInfo, UnknownModel, catalog};
-pub use softbond::{BondState, SoftBond, SoftBondState};
+pub use softbond::{BondState, FrictionAngle, SoftBond, SoftBondState};

@@ -22,8 +22,8 @@ fn with_fa(r: &mut Rig, fa: f64) {
 
 #[test]
 fn mohr_coulomb_shear_strength_at_three_normal_stresses() {
-    for fa in [0.0, 30.0] {
-        let tan = (fa as f64).to_radians().tan();
+    for fa in [0.0_f64, 30.0] {
+        let tan = f64::to_radians(fa).tan();
         for sigma_n in [-10e6, 0.0, 5e6] {
             let mut r = Rig::bonded(0.0, 1.0);
             with_fa(&mut r, fa);

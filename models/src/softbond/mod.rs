@@ -113,7 +113,7 @@
 //! use nalgebra::Vector3;
 //!
 //! let g = ContactGeometry::balls(1.25e-3, 1.25e-3);
-//! let mut m = SoftBond::default();
+//! let mut m = SoftBond { ten: 20e6, coh: 100e6, ..Default::default() };
 //! let mut s = Default::default();
 //! m.apply_method(&mut s, &g, &Method::Deformability { emod: 50e9, kratio: 2.5 }).unwrap();
 //! m.apply_method(&mut s, &g, &Method::Bond { gap: GapInterval::up_to(0.0) }).unwrap();
@@ -128,7 +128,7 @@ mod methods;
 mod params;
 mod state;
 
-pub use params::SoftBond;
+pub use params::{FrictionAngle, SoftBond};
 pub use state::{BondState, SoftBondState};
 
 use crate::common::{BondSection, MomentLimitLaw, unbonded};

@@ -15,8 +15,8 @@ use super::state::SoftBondState;
 /// and friction, absolute normal update, `sb_rmul = sb_bmul = sb_tmul = 1`, brittle (`ζ = 0`,
 /// `γ = 0`), Jiang moment limits.
 ///
-/// The friction angle is private because the law uses its tangent, which is computed once when
-/// the angle is set ([`SoftBond::set_friction_angle`]).
+/// The friction angle is a [`FrictionAngle`], which keeps the angle and the tangent the law
+/// uses together (the tangent is computed once, when the angle is set).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SoftBond {
     /// Normal stiffness per unit area `kn` (Pa/m), ≥ 0. Force stiffness `kn·A`, bending `kn·I`.
@@ -34,10 +34,8 @@ pub struct SoftBond {
     pub ten: f64,
     /// Cohesion c (Pa), ≥ 0 (`sb_coh`).
     pub coh: f64,
-    /// Friction angle φ (degrees), in [0, 90) (`sb_fa`); private, see the type docs.
-    fa: f64,
-    /// `tan φ`, kept consistent with `fa`.
-    tan_fa: f64,
+    /// Friction angle φ of the bond shear strength (`sb_fa`).
+    pub fa: FrictionAngle,
     /// Softening factor ζ (-), ≥ 0 (`sb_soft`): the envelope slope is `kn/ζ` (Pa/m).
     pub soft: f64,
     /// Softening cut γ (-), in [0, 1] (`sb_cut`): the bond breaks when `σ_env ≤ γ·σc`.
@@ -66,8 +64,7 @@ impl Default for SoftBond {
             mode: NormalUpdate::Absolute,
             ten: 0.0,
             coh: 0.0,
-            fa: 0.0,
-            tan_fa: 0.0,
+            fa: FrictionAngle::ZERO,
             soft: 0.0,
             cut: 0.0,
             rmul: 1.0,
@@ -274,20 +271,22 @@ pub(super) const PROPS: &[PropertySpec] = &[
     ),
 ];
 
-impl SoftBond {
-    /// Friction angle φ of the bond shear strength (degrees).
-    pub fn friction_angle(&self) -> f64 {
-        self.fa
-    }
+/// A friction angle φ in `[0°, 90°)` with its tangent, computed once.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrictionAngle {
+    degrees: f64,
+    tan: f64,
+}
 
-    /// `tan φ` (-).
-    #[inline]
-    pub fn tan_friction_angle(&self) -> f64 {
-        self.tan_fa
-    }
+impl FrictionAngle {
+    /// φ = 0.
+    pub const ZERO: FrictionAngle = FrictionAngle {
+        degrees: 0.0,
+        tan: 0.0,
+    };
 
-    /// Sets the friction angle φ (degrees, in [0, 90)).
-    pub fn set_friction_angle(&mut self, degrees: f64) -> Result<(), ContactError> {
+    /// From degrees; errors (naming `sb_fa`) outside `[0, 90)` or for NaN.
+    pub fn from_degrees(degrees: f64) -> Result<Self, ContactError> {
         if !(degrees.is_finite() && (0.0..90.0).contains(&degrees)) {
             return Err(ContactError::invalid(
                 NAME,
@@ -296,11 +295,32 @@ impl SoftBond {
                 "[0, 90) degrees",
             ));
         }
-        self.fa = degrees;
-        self.tan_fa = degrees.to_radians().tan();
-        Ok(())
+        Ok(FrictionAngle {
+            degrees,
+            tan: degrees.to_radians().tan(),
+        })
     }
 
+    /// φ (degrees).
+    pub fn degrees(self) -> f64 {
+        self.degrees
+    }
+
+    /// tan φ (-).
+    #[inline]
+    pub fn tan(self) -> f64 {
+        self.tan
+    }
+
+    /// True when the stored tangent matches the angle (it always does unless deserialized from
+    /// edited data).
+    fn is_consistent(self) -> bool {
+        let t = self.degrees.to_radians().tan();
+        (self.tan - t).abs() <= 1e-12 * t.max(1.0)
+    }
+}
+
+impl SoftBond {
     /// True when tension failure is brittle (`ζ = 0` or `γ ≥ 1`).
     #[inline]
     pub fn is_brittle(&self) -> bool {
@@ -354,7 +374,7 @@ impl SoftBond {
     /// Shear strength `τc = c − min(Fn/A, σc)·tan φ` (Pa) for a normal force `fn_` (N).
     #[inline]
     pub fn shear_strength(&self, fn_: f64, inv_area: f64) -> f64 {
-        self.coh - (fn_ * inv_area).min(self.ten) * self.tan_fa
+        self.coh - (fn_ * inv_area).min(self.ten) * self.fa.tan
     }
 
     pub(super) fn set(&mut self, name: &str, value: &PropertyValue) -> Result<(), ContactError> {
@@ -375,7 +395,7 @@ impl SoftBond {
             "sb_coh" => self.coh = finite_in(name, value, 0.0, inf, pos)?,
             "sb_fa" => {
                 let x = finite_in(name, value, 0.0, inf, "[0, 90) degrees")?;
-                self.set_friction_angle(x)?
+                self.fa = FrictionAngle::from_degrees(x)?
             }
             "sb_soft" => self.soft = finite_in(name, value, 0.0, inf, pos)?,
             "sb_cut" => self.cut = finite_in(name, value, 0.0, 1.0, "[0, 1]")?,
@@ -420,7 +440,7 @@ impl SoftBond {
             }),
             "sb_ten" => props::scalar(self.ten),
             "sb_coh" => props::scalar(self.coh),
-            "sb_fa" => props::scalar(self.fa),
+            "sb_fa" => props::scalar(self.fa.degrees),
             "sb_soft" => props::scalar(self.soft),
             "sb_cut" => props::scalar(self.cut),
             "sb_rmul" => props::scalar(self.rmul),
@@ -466,22 +486,16 @@ impl SoftBond {
         props::check_field(NAME, "rgap", self.rgap, -inf, inf, "a finite length")?;
         props::check_field(NAME, "sb_ten", self.ten, 0.0, inf, pos)?;
         props::check_field(NAME, "sb_coh", self.coh, 0.0, inf, pos)?;
-        props::check_field(NAME, "sb_fa", self.fa, 0.0, 90.0, "[0, 90) degrees")?;
-        if self.fa >= 90.0 {
-            return Err(ContactError::invalid(
-                NAME,
-                "sb_fa",
-                self.fa,
-                "[0, 90) degrees",
-            ));
+        let fa = self.fa.degrees;
+        if !(fa.is_finite() && (0.0..90.0).contains(&fa)) {
+            return Err(ContactError::invalid(NAME, "sb_fa", fa, "[0, 90) degrees"));
         }
-        let expected_tan = self.fa.to_radians().tan();
-        if (self.tan_fa - expected_tan).abs() > 1e-12 * expected_tan.max(1.0) {
+        if !self.fa.is_consistent() {
             return Err(ContactError::invalid(
                 NAME,
                 "sb_fa",
-                format!("{} with a stored tangent {}", self.fa, self.tan_fa),
-                "a tangent consistent with the angle (set it with set_friction_angle)",
+                format!("{} with a stored tangent {}", fa, self.fa.tan),
+                "a tangent consistent with the angle (build it with FrictionAngle::from_degrees)",
             ));
         }
         props::check_field(NAME, "sb_soft", self.soft, 0.0, inf, pos)?;
