@@ -77,7 +77,8 @@ pub struct FrictionLimits {
 
 /// Applies the unbonded limits to a trial force and moment (contact frame, tension positive,
 /// `force.x` already ≤ 0) and books the dissipation of each limited part into `energies`
-/// (`slip`, `bending`, `twisting`). `old_*` are the values at the start of the step, `du`,
+/// (`slip`, `bending`, `twisting`; only for the parts whose limit is active this step).
+/// `old_*` are the values at the start of the step, `du`,
 /// `dtheta` the increments that produced the trial. Returns which limits were active.
 #[allow(clippy::too_many_arguments)]
 #[inline]
@@ -100,28 +101,34 @@ pub fn apply_limits(
 
     let mut fs = Vector2::new(force.y, force.z);
     let shear = cap_vector(&mut fs, limits.mu * fn_abs);
-    energies.slip += slip_work(
-        &Vector2::new(old_force.y, old_force.z),
-        &fs,
-        &Vector2::new(du.y, du.z),
-        k.shear,
-    );
+    // Each part books dissipation only on a step where its limit is active: on an elastic step
+    // the plastic part is zero (computing it would only add round-off).
+    if shear {
+        energies.slip += slip_work(
+            &Vector2::new(old_force.y, old_force.z),
+            &fs,
+            &Vector2::new(du.y, du.z),
+            k.shear,
+        );
+    }
 
     let mut mb = Vector2::new(moment.y, moment.z);
     let bend = cap_vector(&mut mb, mb_max);
-    energies.bending += slip_work(
-        &Vector2::new(old_moment.y, old_moment.z),
-        &mb,
-        &Vector2::new(dtheta.y, dtheta.z),
-        k.bend,
-    );
+    if bend {
+        energies.bending += slip_work(
+            &Vector2::new(old_moment.y, old_moment.z),
+            &mb,
+            &Vector2::new(dtheta.y, dtheta.z),
+            k.bend,
+        );
+    }
 
     let mut mt = moment.x;
     let twist = mt.abs() > mt_max;
     if twist {
         mt = mt_max.copysign(mt);
+        energies.twisting += slip_work_scalar(old_moment.x, mt, dtheta.x, k.twist);
     }
-    energies.twisting += slip_work_scalar(old_moment.x, mt, dtheta.x, k.twist);
 
     force.y = fs.x;
     force.z = fs.y;

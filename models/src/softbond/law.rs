@@ -26,7 +26,9 @@ impl SoftBond {
     /// Section and stiffnesses in force units for the given cross-section.
     #[inline]
     pub(super) fn section_quantities(&self, sec: BondSection) -> Section {
-        let inv = |x: f64| if x > 0.0 { 1.0 / x } else { 0.0 };
+        // One division: for a disk `R/I = 4/(A·R)`, `R/J = 2/(A·R)`, `1/A = R/(A·R)`.
+        let ar = sec.area * sec.radius;
+        let d = if ar > 0.0 { 1.0 / ar } else { 0.0 };
         Section {
             sec,
             k: SectionStiffness {
@@ -35,9 +37,9 @@ impl SoftBond {
                 bend: self.kn * sec.inertia,
                 twist: self.ks * sec.polar,
             },
-            inv_area: inv(sec.area),
-            r_over_i: sec.radius * inv(sec.inertia),
-            r_over_j: sec.radius * inv(sec.polar),
+            inv_area: d * sec.radius,
+            r_over_i: 4.0 * d,
+            r_over_j: 2.0 * d,
         }
     }
 
@@ -56,7 +58,9 @@ impl SoftBond {
     pub(super) fn law(&self, s: &mut SoftBondState, input: &StepInput) -> ContactResponse {
         let sec = self.section(&input.geometry);
         let q = self.section_quantities(sec);
-        s.section = sec;
+        if s.section != sec {
+            s.section = sec;
+        }
         let (mut events, bonded_now) = if s.bond.is_bonded() {
             (self.bonded_step(s, input, &q), true)
         } else {
@@ -211,14 +215,54 @@ impl SoftBond {
         }
 
         // Tension.
-        let mb = Vector2::new(moment.y, moment.z);
-        let mb_abs = mb.norm();
+        let mb_abs = (moment.y * moment.y + moment.z * moment.z).sqrt();
         let sigma = force.x * q.inv_area + mb_abs * q.r_over_i;
+        if s.bond == BondState::Softening || (sigma >= self.ten && sigma > 0.0) {
+            match self.tension(s, input, q, force, moment, sigma, mb_abs) {
+                Ok((ev, f, m)) => {
+                    events.insert(ev);
+                    force = f;
+                    moment = m;
+                }
+                Err(ev) => return ev,
+            }
+        }
+
+        // Shear.
+        let tau_c = self.shear_strength(force.x, q.inv_area);
+        let tau = (force.y * force.y + force.z * force.z).sqrt() * q.inv_area
+            + moment.x.abs() * q.r_over_j;
+        if (tau >= tau_c && tau > 0.0) || tau_c < 0.0 {
+            return events | self.break_bond(s, input, q, force, moment, BondState::BrokenShear);
+        }
+        s.force = force;
+        s.moment = moment;
+        events
+    }
+
+    /// Tension beyond the intact strength, or a softening bond: brittle breakage, entry into
+    /// softening, the elongation update and the cap onto the envelope. `Err` carries the events
+    /// of a breakage (the step is then complete).
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn tension(
+        &self,
+        s: &mut SoftBondState,
+        input: &StepInput,
+        q: &Section,
+        mut force: Vector3<f64>,
+        mut moment: Vector3<f64>,
+        sigma: f64,
+        mb_abs: f64,
+    ) -> Result<(Events, Vector3<f64>, Vector3<f64>), Events> {
+        let du = &input.du;
+        let dth = &input.dtheta;
+        let mut events = Events::NONE;
         let mut entered = false;
-        if s.bond == BondState::Bonded && sigma >= self.ten && sigma > 0.0 {
+        if s.bond == BondState::Bonded {
             if self.is_brittle() {
-                return events
-                    | self.break_bond(s, input, q, force, moment, BondState::BrokenTension);
+                return Err(self.break_bond(s, input, q, force, moment, BondState::BrokenTension));
             }
             entered = true;
             events.insert(Events::SOFTENING_STARTED);
@@ -232,59 +276,50 @@ impl SoftBond {
             s.soft_elongation = e;
             s.soft_elongation_max = e;
         }
-        if s.bond == BondState::Softening {
-            if !entered {
-                // Elongation increment at the critical point R̄·(n × b̂), b̂ = Mb/|Mb|.
-                let bend = if mb_abs > 0.0 {
-                    q.sec.radius * (dth.y * mb.x + dth.z * mb.y) / mb_abs
-                } else {
-                    0.0
-                };
-                s.soft_elongation += du.x + bend;
-                if s.soft_elongation > s.soft_elongation_max {
-                    s.soft_elongation_max = s.soft_elongation;
-                }
-            }
-            let cap = self.envelope(s.soft_elongation_max);
-            if cap <= self.cut * self.ten {
-                return events
-                    | self.break_bond(s, input, q, force, moment, BondState::BrokenTension);
-            }
-            if sigma > cap {
-                let old_f = s.force;
-                let old_m = s.moment;
-                if force.x >= 0.0 {
-                    // Scale the normal force and the bending moment together: keeps the shape
-                    // of the linear stress distribution over the section.
-                    let f = cap / sigma;
-                    force.x *= f;
-                    moment.y *= f;
-                    moment.z *= f;
-                } else {
-                    // Keep the compression, scale the bending part only.
-                    let f = (cap - force.x * q.inv_area) / (mb_abs * q.r_over_i);
-                    moment.y *= f;
-                    moment.z *= f;
-                }
-                s.dissipated.softening +=
-                    softening_work(q, &old_f, &old_m, &force, &moment, du, dth);
+        if !entered {
+            // Elongation increment at the critical point R̄·(n × b̂), b̂ = Mb/|Mb|.
+            let bend = if mb_abs > 0.0 {
+                q.sec.radius * (dth.y * moment.y + dth.z * moment.z) / mb_abs
+            } else {
+                0.0
+            };
+            s.soft_elongation += du.x + bend;
+            if s.soft_elongation > s.soft_elongation_max {
+                s.soft_elongation_max = s.soft_elongation;
             }
         }
-
-        // Shear.
-        let tau_c = self.shear_strength(force.x, q.inv_area);
-        let tau = force.y.hypot(force.z) * q.inv_area + moment.x.abs() * q.r_over_j;
-        if (tau >= tau_c && tau > 0.0) || tau_c < 0.0 {
-            return events | self.break_bond(s, input, q, force, moment, BondState::BrokenShear);
+        let cap = self.envelope(s.soft_elongation_max);
+        if cap <= self.cut * self.ten {
+            return Err(
+                events | self.break_bond(s, input, q, force, moment, BondState::BrokenTension)
+            );
         }
-        s.force = force;
-        s.moment = moment;
-        events
+        if sigma > cap {
+            let old_f = s.force;
+            let old_m = s.moment;
+            if force.x >= 0.0 {
+                // Scale the normal force and the bending moment together: keeps the shape of
+                // the linear stress distribution over the section.
+                let f = cap / sigma;
+                force.x *= f;
+                moment.y *= f;
+                moment.z *= f;
+            } else {
+                // Keep the compression, scale the bending part only.
+                let f = (cap - force.x * q.inv_area) / (mb_abs * q.r_over_i);
+                moment.y *= f;
+                moment.z *= f;
+            }
+            s.dissipated.softening += softening_work(q, &old_f, &old_m, &force, &moment, du, dth);
+        }
+        Ok((events, force, moment))
     }
 
     /// Breaks the bond with the current trial force and moment: applies the unbonded limits in
     /// the same step (tensile normal force to 0) and books the strain energy they release as
     /// `breakage`.
+    #[cold]
+    #[inline(never)]
     pub(super) fn break_bond(
         &self,
         s: &mut SoftBondState,
