@@ -59,6 +59,23 @@ pub fn model_defaults(model: &str) -> ModelDefaults {
             ],
             ..generic
         },
+        // The brick's soft-bond (protocols.md §1.2): deformability E* = 50e9 Pa, κ* = 2.5
+        // (kn = 2e13 Pa/m), σc = 20e6 Pa, c = 100e6 Pa, fric 0.5. The elastic opening at the
+        // tensile peak is σc/kn = 1e-6 m.
+        "softbond" => ModelDefaults {
+            properties: vec![
+                ("sb_ten", PropertyValue::Scalar(20e6)),
+                ("sb_coh", PropertyValue::Scalar(100e6)),
+                ("fric", PropertyValue::Scalar(0.5)),
+            ],
+            methods: vec![Method::Deformability {
+                emod: 50e9,
+                kratio: 2.5,
+            }],
+            displacement_scale: 1e-6,
+            shear_normal_stress: -1e6,
+            ..generic
+        },
         _ => generic,
     }
 }

@@ -8,6 +8,7 @@ pub mod defaults;
 pub mod file;
 pub mod pull;
 pub mod shear;
+pub mod softbond;
 
 use crate::driver::ContactHistory;
 use crate::error::HarnessError;
@@ -30,11 +31,39 @@ pub const PROTOCOLS: &[(&str, &str)] = &[
         "slide one contact under a held compressive normal stress (models without area: a fixed \
          overlap); shows Coulomb slip at fric*|Fn|",
     ),
+    (
+        "pull-unload",
+        "bonded contact opened into softening, closed back into compression and reopened to \
+         breakage: the softening envelope and the elastic unload/reload line",
+    ),
+    (
+        "shear-bond",
+        "bonded contacts held at normal stresses -10e6, 0, +5e6 Pa by feedback, sheared to \
+         failure, then sliding",
+    ),
+    (
+        "bend",
+        "imposed bending rotation: a bonded contact to failure, an unbonded one under \
+         compression to its rolling limit",
+    ),
+    (
+        "twist",
+        "imposed twist: a bonded contact to failure, an unbonded one under compression to its \
+         twisting limit",
+    ),
 ];
 
 /// The `(protocol, model)` runs `bondlab verify` makes: every protocol on every built-in model
 /// it has closed-form checks for.
-pub const VERIFY_PLAN: &[(&str, &str)] = &[("pull", "linear"), ("shear", "linear")];
+pub const VERIFY_PLAN: &[(&str, &str)] = &[
+    ("pull", "linear"),
+    ("shear", "linear"),
+    ("pull", "softbond"),
+    ("pull-unload", "softbond"),
+    ("shear-bond", "softbond"),
+    ("bend", "softbond"),
+    ("twist", "softbond"),
+];
 
 /// Names and one-line descriptions of every protocol.
 pub fn protocol_names() -> &'static [(&'static str, &'static str)] {
@@ -92,6 +121,9 @@ pub struct Prepared<M: ContactModel> {
     pub defaults: ModelDefaults,
     /// Whether `Method::Bond` bonds this model at the default geometry.
     pub bondable: bool,
+    /// The user's overrides, as given (already applied to `model`); protocols that run
+    /// variants use it to tell which properties the user fixed.
+    pub overrides: Vec<(String, PropertyValue)>,
 }
 
 /// What a protocol function hands back to [`run_protocol`].
@@ -155,6 +187,7 @@ pub fn prepare<M: ContactModel>(
         model,
         defaults,
         bondable,
+        overrides: overrides.to_vec(),
     })
 }
 
@@ -169,8 +202,13 @@ pub fn run_protocol<M: ContactModel>(
 ) -> Result<ProtocolReport, HarnessError> {
     type Runner<M> = fn(&Prepared<M>) -> Result<ProtocolOutput, HarnessError>;
     let runner: Runner<M> = match name {
+        "pull" if M::NAME == "softbond" => softbond::pull::<M>,
         "pull" => pull::run::<M>,
         "shear" => shear::run::<M>,
+        "pull-unload" => softbond::pull_unload::<M>,
+        "shear-bond" => softbond::shear_bond::<M>,
+        "bend" => softbond::bend::<M>,
+        "twist" => softbond::twist::<M>,
         _ => {
             return Err(HarnessError::UnknownProtocol {
                 name: name.to_string(),
