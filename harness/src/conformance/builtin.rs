@@ -3,7 +3,7 @@
 
 use super::{GeometryKind, Subject};
 use models::common::{Dashpot, DashpotMode};
-use models::{Linear, NormalUpdate};
+use models::{FrictionAngle, Linear, NormalUpdate, SoftBond};
 use proptest::prelude::*;
 
 fn mode(incremental: bool) -> NormalUpdate {
@@ -89,7 +89,120 @@ pub fn linear() -> Subject<Linear> {
         })
 }
 
+/// Ordinary soft-bond parameter sets, dashpots off: kn in [1e8, 1e14] Pa/m, ks/kn in [0, 1.5],
+/// μ in [0, 2], σc and c in [1e3, 1e9] Pa (so that bonds break and soften within the suite's
+/// histories), φ in [0, 60)°, ζ zero or in [0, 50], γ in [0, 1], λ in [0.5, 1.5], λb and λt in
+/// [0, 2], either normal mode, rgap zero or up to ±0.1 mm.
+fn softbond_params() -> BoxedStrategy<SoftBond> {
+    (
+        (
+            8.0..14.0f64,
+            0.0..1.5f64,
+            0.0..2.0f64,
+            3.0..9.0f64,
+            3.0..9.0f64,
+        ),
+        (
+            0.0..60.0f64,
+            prop_oneof![Just(0.0), 0.0..50.0f64],
+            0.0..=1.0f64,
+        ),
+        (0.5..1.5f64, 0.0..2.0f64, 0.0..2.0f64),
+        (any::<bool>(), prop_oneof![Just(0.0), -1e-4..1e-4f64]),
+    )
+        .prop_map(
+            |((k, r, fric, ten, coh), (fa, soft, cut), (rmul, bmul, tmul), (inc, rgap))| {
+                let kn = 10f64.powf(k);
+                SoftBond {
+                    kn,
+                    ks: kn * r,
+                    fric,
+                    rgap,
+                    mode: mode(inc),
+                    ten: 10f64.powf(ten),
+                    coh: 10f64.powf(coh),
+                    fa: FrictionAngle::from_degrees(fa).expect("in range"),
+                    soft,
+                    cut,
+                    rmul,
+                    bmul,
+                    tmul,
+                    ..Default::default()
+                }
+            },
+        )
+        .boxed()
+}
+
+/// Extreme soft-bond parameter sets: stiffnesses 1e-3..1e18 Pa/m, strengths 0..1e100 Pa,
+/// ζ up to 1e6, γ up to 0.999 or 1, λ 1e-3..1e3, dashpots off or up to β = 1e3 in any mode.
+fn softbond_extreme() -> BoxedStrategy<SoftBond> {
+    (
+        (-3.0..18.0f64, -3.0..18.0f64, 0.0..1e3f64),
+        (
+            prop_oneof![Just(0.0), Just(1e100), 0.0..1e12f64],
+            prop_oneof![Just(0.0), Just(1e100), 0.0..1e12f64],
+        ),
+        (
+            prop_oneof![Just(0.0), Just(1e6), 0.0..100.0f64],
+            prop_oneof![Just(0.0), Just(0.999), Just(1.0)],
+        ),
+        (
+            -3.0..3.0f64,
+            prop_oneof![Just(0.0), 0.0..1e3f64],
+            0..4i64,
+            any::<bool>(),
+        ),
+    )
+        .prop_map(
+            |((a, b, fric), (ten, coh), (soft, cut), (rm, beta, dp, inc))| SoftBond {
+                kn: 10f64.powf(a),
+                ks: 10f64.powf(b),
+                fric,
+                ten,
+                coh,
+                soft,
+                cut,
+                rmul: 10f64.powf(rm),
+                mode: mode(inc),
+                dashpot: Dashpot {
+                    nratio: beta,
+                    sratio: beta,
+                    mode: DashpotMode::from_code(dp).expect("0..4"),
+                },
+                ..Default::default()
+            },
+        )
+        .boxed()
+}
+
+/// The conformance subject of the built-in soft-bond model: bonds (with tension), an area and
+/// moments, all three geometries, every dashpot mode.
+pub fn softbond() -> Subject<SoftBond> {
+    Subject::new("softbond", softbond_params())
+        .with_extreme_params(softbond_extreme())
+        .with_geometries(&[
+            GeometryKind::BallBall,
+            GeometryKind::BallFacet,
+            GeometryKind::Faces,
+        ])
+        .bonding(true)
+        .with_area()
+        .with_moments()
+        .with_dashpots(|m, beta| SoftBond {
+            dashpot: Dashpot {
+                nratio: beta,
+                sratio: beta,
+                mode: DashpotMode::from_code(((beta * 1e6) as i64) % 4).expect("0..4"),
+            },
+            ..m.clone()
+        })
+}
+
 /// Runs the suite on every built-in model's subject (what `bondlab verify` reports).
 pub fn run_all(config: &super::SuiteConfig) -> Vec<super::SuiteReport> {
-    vec![super::run_suite(&linear(), config)]
+    vec![
+        super::run_suite(&linear(), config),
+        super::run_suite(&softbond(), config),
+    ]
 }
