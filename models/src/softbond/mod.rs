@@ -97,7 +97,14 @@
 //! * `dashpot`: `Σ F_d·du`.
 //!
 //! The trapezoidal work of the spring forces and moments equals `strain + dissipated` to
-//! round-off on every step without an activation kink.
+//! round-off on every step without a kink inside it. Two kinds of step have one: the step an
+//! unbonded contact touches (as linear) and the step a bond breaks, where the force path is
+//! elastic up to the trial force and then drops, so the contact books `½(F_old + F_trial)·du`
+//! while a driver's trapezoid with the post-breakage force sees `½(F_old + F_new)·du`.
+//!
+//! ## Extra read-only property
+//! `sb_elong` reports the elongation past the tensile peak at the critical point (m), the `e`
+//! of the envelope (0 unless softening).
 //!
 //! ## Timestep stiffness
 //! Translational `kn·A`, `ks·A` (dashpot-corrected), rotational twist `ks·J`, bend `kn·I`, in
