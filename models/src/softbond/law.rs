@@ -61,11 +61,11 @@ impl SoftBond {
         if s.section != sec {
             s.section = sec;
         }
-        let (mut events, bonded_now) = if s.bond.is_bonded() {
-            (self.bonded_step(s, input, &q), true)
+        let mut events = if s.bond.is_bonded() {
+            self.bonded_step(s, input, &q)
         } else {
             match self.unbonded_step(s, input, &q) {
-                Some(ev) => (ev, false),
+                Some(ev) => ev,
                 None => {
                     return ContactResponse {
                         events: self.separate(s, &q),
@@ -84,9 +84,9 @@ impl SoftBond {
         }
         s.dashpot_force = if self.dashpot.is_on() {
             let mut dp = self.dashpot;
-            if bonded_now {
+            if s.bond.is_bonded() {
                 // A bond carries tension: the no-tension restriction applies to unbonded
-                // contacts only.
+                // contacts only (including one whose bond broke in this step).
                 dp.mode = match dp.mode {
                     DashpotMode::NoTension => DashpotMode::Full,
                     DashpotMode::NoTensionSlipCut => DashpotMode::SlipCut,
