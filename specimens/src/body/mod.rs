@@ -1,0 +1,269 @@
+//! Bodies, stored as structures of arrays.
+//!
+//! Only balls for now ([`Balls`]). Every per-ball quantity lives in its own `Vec`, indexed by the
+//! ball id, so the hot loops stream through memory. The number of balls is fixed once they are
+//! added: the accessors hand out slices, which cannot change the length.
+
+use crate::error::{Result, check_range, invalid};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Per-component fixity of a body: bits 0–2 fix the velocity components x, y, z, bits 3–5 the
+/// spin components x, y, z.
+///
+/// A fixed component is not updated by forces and is excluded from calming; it keeps the value
+/// it was given, except that fixed *velocity* components follow the domain's affine field
+/// `v = ε̇·(x − centre)` while a domain strain rate is set (decisions.md, Assembly).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Fixity(pub u8);
+
+impl Fixity {
+    /// Nothing fixed.
+    pub const FREE: Fixity = Fixity(0);
+    /// All three velocity components fixed.
+    pub const VELOCITY: Fixity = Fixity(0b000_111);
+    /// All three spin components fixed.
+    pub const SPIN: Fixity = Fixity(0b111_000);
+    /// Velocity and spin fixed.
+    pub const ALL: Fixity = Fixity(0b111_111);
+
+    /// Fixity of velocity component `axis` only (0 = x, 1 = y, 2 = z); other axes give `FREE`.
+    pub fn velocity_axis(axis: usize) -> Fixity {
+        if axis < 3 {
+            Fixity(1 << axis)
+        } else {
+            Fixity::FREE
+        }
+    }
+
+    /// True when velocity component `axis` is fixed.
+    #[inline]
+    pub fn velocity(self, axis: usize) -> bool {
+        self.0 & (1 << axis) != 0
+    }
+
+    /// True when spin component `axis` is fixed.
+    #[inline]
+    pub fn spin(self, axis: usize) -> bool {
+        self.0 & (8 << axis) != 0
+    }
+
+    /// True when no translational component is fixed (the body counts in the mechanical ratio).
+    #[inline]
+    pub fn translation_free(self) -> bool {
+        self.0 & 0b111 == 0
+    }
+
+    /// Union of two fixities.
+    pub fn union(self, other: Fixity) -> Fixity {
+        Fixity(self.0 | other.0)
+    }
+}
+
+/// Balls in struct-of-arrays storage. SI units: positions (m), velocities (m/s), spins (rad/s),
+/// radii (m), masses (kg), moments of inertia (kg·m²), forces (N), moments (N·m).
+///
+/// `force` and `moment` hold the **unbalanced** (out-of-balance) resultant of the last force
+/// computation: contact forces + applied forces + gravity, before local damping.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Balls {
+    pos: Vec<Vector3<f64>>,
+    vel: Vec<Vector3<f64>>,
+    spin: Vec<Vector3<f64>>,
+    radius: Vec<f64>,
+    mass: Vec<f64>,
+    inertia: Vec<f64>,
+    force: Vec<Vector3<f64>>,
+    moment: Vec<Vector3<f64>>,
+    applied_force: Vec<Vector3<f64>>,
+    applied_moment: Vec<Vector3<f64>>,
+    fixity: Vec<Fixity>,
+    group: Vec<u32>,
+}
+
+macro_rules! slices {
+    ($($name:ident, $name_mut:ident, $ty:ty, $doc:literal;)*) => {$(
+        #[doc = concat!("All balls' ", $doc, ".")]
+        #[inline]
+        pub fn $name(&self) -> &[$ty] { &self.$name }
+        #[doc = concat!("All balls' ", $doc, ", mutable (the length cannot change).")]
+        #[inline]
+        pub fn $name_mut(&mut self) -> &mut [$ty] { &mut self.$name }
+    )*};
+}
+
+impl Balls {
+    /// No balls.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of balls.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// True when there are no balls.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Adds a solid sphere of radius `radius` (m) and density `density` (kg/m³) at rest at
+    /// `pos` (m), free, in group 0. Mass `ρ·4πr³/3`, inertia `2mr²/5`. Returns its index.
+    pub fn add(&mut self, pos: Vector3<f64>, radius: f64, density: f64) -> Result<usize> {
+        check_range(
+            "ball radius (m)",
+            radius,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            "(0, inf)",
+        )?;
+        check_range(
+            "ball density (kg/m^3)",
+            density,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            "(0, inf)",
+        )?;
+        if !(pos.x.is_finite() && pos.y.is_finite() && pos.z.is_finite()) {
+            return Err(invalid("ball position (m)", format!("{pos:?}"), "finite"));
+        }
+        let mass = density * 4.0 / 3.0 * PI * radius * radius * radius;
+        self.pos.push(pos);
+        self.vel.push(Vector3::zeros());
+        self.spin.push(Vector3::zeros());
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inertia.push(0.4 * mass * radius * radius);
+        self.force.push(Vector3::zeros());
+        self.moment.push(Vector3::zeros());
+        self.applied_force.push(Vector3::zeros());
+        self.applied_moment.push(Vector3::zeros());
+        self.fixity.push(Fixity::FREE);
+        self.group.push(0);
+        Ok(self.pos.len() - 1)
+    }
+
+    slices! {
+        pos, pos_mut, Vector3<f64>, "centre positions (m)";
+        vel, vel_mut, Vector3<f64>, "velocities (m/s); between cycles these are the half-step (leapfrog) velocities";
+        spin, spin_mut, Vector3<f64>, "angular velocities (rad/s)";
+        radius, radius_mut, f64, "radii (m); changing one does not change its mass";
+        mass, mass_mut, f64, "inertial masses (kg)";
+        inertia, inertia_mut, f64, "moments of inertia (kg·m²)";
+        force, force_mut, Vector3<f64>, "unbalanced forces of the last force computation (N)";
+        moment, moment_mut, Vector3<f64>, "unbalanced moments of the last force computation (N·m)";
+        applied_force, applied_force_mut, Vector3<f64>, "applied external forces (N), added every cycle";
+        applied_moment, applied_moment_mut, Vector3<f64>, "applied external moments (N·m), added every cycle";
+        fixity, fixity_mut, Fixity, "fixity flags";
+        group, group_mut, u32, "group tags (user-defined)";
+    }
+
+    /// Total solid volume `Σ 4πr³/3` (m³), overlaps not subtracted.
+    pub fn solid_volume(&self) -> f64 {
+        self.radius.iter().map(|r| 4.0 / 3.0 * PI * r * r * r).sum()
+    }
+
+    /// Largest radius (m), 0 when empty.
+    pub fn max_radius(&self) -> f64 {
+        self.radius.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Zeroes every velocity and spin component that is not fixed ("calm").
+    pub fn calm(&mut self) {
+        for ((v, w), f) in self.vel.iter_mut().zip(&mut self.spin).zip(&self.fixity) {
+            for k in 0..3 {
+                if !f.velocity(k) {
+                    v[k] = 0.0;
+                }
+                if !f.spin(k) {
+                    w[k] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Mutable views of the arrays the integrator updates, in one borrow.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn integration_view(
+        &mut self,
+    ) -> (
+        &mut [Vector3<f64>],
+        &mut [Vector3<f64>],
+        &mut [Vector3<f64>],
+        &[Vector3<f64>],
+        &[Vector3<f64>],
+        &[f64],
+        &[f64],
+        &[Fixity],
+    ) {
+        (
+            &mut self.pos,
+            &mut self.vel,
+            &mut self.spin,
+            &self.force,
+            &self.moment,
+            &self.mass,
+            &self.inertia,
+            &self.fixity,
+        )
+    }
+
+    /// Mutable force/moment with the read-only data the gather needs.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn gather_view(
+        &mut self,
+    ) -> (
+        &mut [Vector3<f64>],
+        &mut [Vector3<f64>],
+        &[Vector3<f64>],
+        &[Vector3<f64>],
+        &[f64],
+    ) {
+        (
+            &mut self.force,
+            &mut self.moment,
+            &self.applied_force,
+            &self.applied_moment,
+            &self.mass,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn add_computes_mass_and_inertia_and_rejects_bad_input() {
+        let mut b = Balls::new();
+        let i = b.add(Vector3::new(1.0, 2.0, 3.0), 0.5, 2000.0).unwrap();
+        assert_eq!(i, 0);
+        let m = 2000.0 * 4.0 / 3.0 * PI * 0.125;
+        assert!((b.mass()[0] - m).abs() < 1e-12 * m);
+        assert!((b.inertia()[0] - 0.4 * m * 0.25).abs() < 1e-12 * m);
+        assert!(b.add(Vector3::zeros(), -1.0, 1.0).is_err());
+        assert!(b.add(Vector3::zeros(), 1.0, f64::NAN).is_err());
+        assert!(
+            b.add(Vector3::new(f64::INFINITY, 0.0, 0.0), 1.0, 1.0)
+                .is_err()
+        );
+        assert_eq!(b.len(), 1);
+    }
+
+    #[test]
+    fn calm_spares_fixed_components() {
+        let mut b = Balls::new();
+        b.add(Vector3::zeros(), 1.0, 1.0).unwrap();
+        b.vel_mut()[0] = Vector3::new(1.0, 2.0, 3.0);
+        b.spin_mut()[0] = Vector3::new(4.0, 5.0, 6.0);
+        b.fixity_mut()[0] = Fixity::velocity_axis(1).union(Fixity(8 << 2));
+        b.calm();
+        assert_eq!(b.vel()[0], Vector3::new(0.0, 2.0, 0.0));
+        assert_eq!(b.spin()[0], Vector3::new(0.0, 0.0, 6.0));
+        assert!(!b.fixity()[0].translation_free());
+    }
+}

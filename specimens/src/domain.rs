@@ -1,0 +1,275 @@
+//! The model domain: an axis-aligned box with a per-axis boundary condition and a diagonal
+//! strain rate.
+//!
+//! * `Periodic` axes: positions are wrapped into `[lo, hi)`; pair vectors use the minimum
+//!   image; a periodic image of a body is offset by the box length and its velocity by `ε̇·L`.
+//! * `Stop` axes: a ball whose centre leaves the box has its free velocity and spin zeroed.
+//! * A strain rate `ε̇` (1/s, diagonal, positive = extension) changes each length as
+//!   `L ← L·(1 + ε̇·Δt)` about the fixed centre, every cycle, and defines the affine velocity
+//!   field `v = ε̇·(x − centre)` that fixed velocity components follow (decisions.md). Free bodies
+//!   are not moved affinely: the strain reaches them through the periodic images and contacts.
+
+use crate::error::{Result, check_range, invalid};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Boundary condition of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Boundary {
+    /// Opposite faces are identified; contacts form across them.
+    Periodic,
+    /// Bodies leaving the box are stopped (velocity and spin zeroed); no images.
+    Stop,
+}
+
+/// Axis-aligned box (m) with boundary conditions and a diagonal strain rate (1/s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Domain {
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+    condition: [Boundary; 3],
+    strain_rate: Vector3<f64>,
+}
+
+impl Domain {
+    /// A box from `lo` to `hi` (m, `lo < hi` on every axis) with the given conditions and no
+    /// strain rate.
+    pub fn new(lo: Vector3<f64>, hi: Vector3<f64>, condition: [Boundary; 3]) -> Result<Self> {
+        let mut d = Domain {
+            lo,
+            hi,
+            condition,
+            strain_rate: Vector3::zeros(),
+        };
+        d.set_extent(lo, hi)?;
+        Ok(d)
+    }
+
+    /// A box periodic on all three axes.
+    pub fn periodic(lo: Vector3<f64>, hi: Vector3<f64>) -> Result<Self> {
+        Self::new(lo, hi, [Boundary::Periodic; 3])
+    }
+
+    /// Changes the box extent (m), keeping conditions and strain rate. Positions are not moved.
+    pub fn set_extent(&mut self, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
+        for k in 0..3 {
+            if !(lo[k].is_finite() && hi[k].is_finite() && hi[k] > lo[k]) {
+                return Err(invalid(
+                    "domain extent (m)",
+                    format!("axis {k}: [{}, {}]", lo[k], hi[k]),
+                    "finite with lo < hi",
+                ));
+            }
+        }
+        self.lo = lo;
+        self.hi = hi;
+        Ok(())
+    }
+
+    /// Lower corner (m).
+    #[inline]
+    pub fn lo(&self) -> Vector3<f64> {
+        self.lo
+    }
+
+    /// Upper corner (m).
+    #[inline]
+    pub fn hi(&self) -> Vector3<f64> {
+        self.hi
+    }
+
+    /// Edge lengths (m).
+    #[inline]
+    pub fn lengths(&self) -> Vector3<f64> {
+        self.hi - self.lo
+    }
+
+    /// Centre (m).
+    #[inline]
+    pub fn centre(&self) -> Vector3<f64> {
+        (self.lo + self.hi) * 0.5
+    }
+
+    /// Volume (m³).
+    pub fn volume(&self) -> f64 {
+        let l = self.lengths();
+        l.x * l.y * l.z
+    }
+
+    /// Boundary conditions per axis.
+    #[inline]
+    pub fn condition(&self) -> [Boundary; 3] {
+        self.condition
+    }
+
+    /// True when axis `k` is periodic.
+    #[inline]
+    pub fn is_periodic(&self, k: usize) -> bool {
+        self.condition[k] == Boundary::Periodic
+    }
+
+    /// Sets the boundary conditions. Switching an axis from periodic to stop makes existing
+    /// contacts across that face invalid: the solver's `set_condition` drops them; call that
+    /// one when a solver owns the domain.
+    pub fn set_condition(&mut self, condition: [Boundary; 3]) {
+        self.condition = condition;
+    }
+
+    /// Diagonal strain rate `(ε̇xx, ε̇yy, ε̇zz)` (1/s), positive = extension.
+    #[inline]
+    pub fn strain_rate(&self) -> Vector3<f64> {
+        self.strain_rate
+    }
+
+    /// Sets the diagonal strain rate (1/s); every component must be finite.
+    pub fn set_strain_rate(&mut self, rate: Vector3<f64>) -> Result<()> {
+        for k in 0..3 {
+            check_range(
+                "domain strain rate (1/s)",
+                rate[k],
+                f64::MIN,
+                f64::MAX,
+                "finite",
+            )?;
+        }
+        self.strain_rate = rate;
+        Ok(())
+    }
+
+    /// True while some strain-rate component is non-zero.
+    #[inline]
+    pub fn has_strain_rate(&self) -> bool {
+        self.strain_rate != Vector3::zeros()
+    }
+
+    /// Advances the box by one step: `L ← L·(1 + ε̇·Δt)` about the centre.
+    pub fn advance(&mut self, dt: f64) {
+        if !self.has_strain_rate() {
+            return;
+        }
+        let c = self.centre();
+        let half = self.lengths() * 0.5;
+        for k in 0..3 {
+            let h = half[k] * (1.0 + self.strain_rate[k] * dt);
+            self.lo[k] = c[k] - h;
+            self.hi[k] = c[k] + h;
+        }
+    }
+
+    /// The affine velocity field `ε̇·(x − centre)` (m/s) at `x`.
+    #[inline]
+    pub fn affine_velocity(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        (x - self.centre()).component_mul(&self.strain_rate)
+    }
+
+    /// Minimum image of a pair vector `d = x2 − x1` (m): returns `d + s·L` (component-wise) and
+    /// the integer image shift `s` of end 2, with each periodic component in `[−L/2, L/2]`.
+    /// Stop axes are left unchanged (shift 0).
+    #[inline]
+    pub fn min_image(&self, d: Vector3<f64>) -> (Vector3<f64>, [i32; 3]) {
+        let l = self.lengths();
+        let mut out = d;
+        let mut shift = [0i32; 3];
+        for k in 0..3 {
+            if self.condition[k] == Boundary::Periodic {
+                let s = -(d[k] / l[k]).round();
+                out[k] = d[k] + s * l[k];
+                shift[k] = s as i32;
+            }
+        }
+        (out, shift)
+    }
+
+    /// Velocity offset (m/s) of the image of a body shifted by `shift` box lengths: `s·ε̇·L`.
+    #[inline]
+    pub fn image_velocity(&self, shift: [i32; 3]) -> Vector3<f64> {
+        let l = self.lengths();
+        Vector3::new(
+            shift[0] as f64 * self.strain_rate.x * l.x,
+            shift[1] as f64 * self.strain_rate.y * l.y,
+            shift[2] as f64 * self.strain_rate.z * l.z,
+        )
+    }
+
+    /// Wraps `x` into `[lo, hi)` on the periodic axes. Returns true when it moved.
+    #[inline]
+    pub fn wrap(&self, x: &mut Vector3<f64>) -> bool {
+        let mut moved = false;
+        for k in 0..3 {
+            if self.condition[k] == Boundary::Periodic && (x[k] < self.lo[k] || x[k] >= self.hi[k])
+            {
+                let l = self.hi[k] - self.lo[k];
+                let mut y = self.lo[k] + (x[k] - self.lo[k]).rem_euclid(l);
+                if y >= self.hi[k] || y < self.lo[k] {
+                    y = self.lo[k];
+                }
+                x[k] = y;
+                moved = true;
+            }
+        }
+        moved
+    }
+
+    /// True when `x` lies outside the box on some stop axis.
+    #[inline]
+    pub fn outside_stop_faces(&self, x: &Vector3<f64>) -> bool {
+        (0..3).any(|k| {
+            self.condition[k] == Boundary::Stop && (x[k] < self.lo[k] || x[k] > self.hi[k])
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit() -> Domain {
+        Domain::periodic(Vector3::new(-1.0, -1.0, -2.0), Vector3::new(1.0, 1.0, 2.0)).unwrap()
+    }
+
+    #[test]
+    fn rejects_degenerate_boxes_and_bad_rates() {
+        assert!(Domain::periodic(Vector3::zeros(), Vector3::new(1.0, 0.0, 1.0)).is_err());
+        let mut d = unit();
+        assert!(d.set_strain_rate(Vector3::new(f64::NAN, 0.0, 0.0)).is_err());
+    }
+
+    #[test]
+    fn min_image_and_wrap() {
+        let d = unit();
+        let (v, s) = d.min_image(Vector3::new(1.9, -0.5, -3.5));
+        assert!((v - Vector3::new(-0.1, -0.5, 0.5)).norm() < 1e-12);
+        assert_eq!(s, [-1, 0, 1]);
+        let mut x = Vector3::new(1.25, -3.5, 2.0);
+        assert!(d.wrap(&mut x));
+        assert!((x - Vector3::new(-0.75, 0.5, -2.0)).norm() < 1e-12);
+        let mut y = Vector3::new(0.0, 0.0, 0.0);
+        assert!(!d.wrap(&mut y));
+    }
+
+    #[test]
+    fn strain_rate_changes_box_about_centre_and_gives_image_velocity() {
+        let mut d = unit();
+        d.set_strain_rate(Vector3::new(0.0, 0.0, -0.5)).unwrap();
+        d.advance(0.1);
+        assert!((d.lengths().z - 4.0 * 0.95).abs() < 1e-12);
+        assert!(d.centre().norm() < 1e-15);
+        let l = d.lengths().z;
+        assert!((d.image_velocity([0, 0, 1]).z + 0.5 * l).abs() < 1e-12);
+        assert!((d.affine_velocity(&Vector3::new(0.0, 0.0, 1.0)).z + 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn stop_axes_are_not_wrapped() {
+        let d = Domain::new(
+            Vector3::zeros(),
+            Vector3::new(1.0, 1.0, 1.0),
+            [Boundary::Periodic, Boundary::Stop, Boundary::Stop],
+        )
+        .unwrap();
+        let (v, s) = d.min_image(Vector3::new(0.9, 0.9, 0.0));
+        assert!((v.x + 0.1).abs() < 1e-12 && v.y == 0.9);
+        assert_eq!(s, [-1, 0, 0]);
+        assert!(d.outside_stop_faces(&Vector3::new(0.5, 1.5, 0.5)));
+    }
+}
