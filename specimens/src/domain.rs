@@ -172,7 +172,23 @@ impl Domain {
         let mut shift = [0i32; 3];
         for k in 0..3 {
             if self.condition[k] == Boundary::Periodic {
-                let s = -(d[k] / l[k]).round();
+                // Wrapped positions give |d| < L: a compare is enough (no libm `round`).
+                let half = 0.5 * l[k];
+                let s = if d[k] > half {
+                    if d[k] <= 1.5 * l[k] {
+                        -1.0
+                    } else {
+                        -(d[k] / l[k]).round()
+                    }
+                } else if d[k] < -half {
+                    if d[k] >= -1.5 * l[k] {
+                        1.0
+                    } else {
+                        -(d[k] / l[k]).round()
+                    }
+                } else {
+                    0.0
+                };
                 out[k] = d[k] + s * l[k];
                 shift[k] = s as i32;
             }

@@ -17,3 +17,15 @@ pub use body::{Balls, Fixity};
 pub use broadphase::{BroadPhase, Pair};
 pub use domain::{Boundary, Domain};
 pub use error::{Result, SpecimenError};
+pub mod contact;
+pub mod cycle;
+pub mod solver;
+
+pub use contact::{ContactOutput, ContactSet, ContactTemplate};
+pub use solver::{RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
+pub mod genesis;
+pub mod measure;
+pub mod packing;
+
+pub use genesis::{BrickParams, GenesisReport, brick_genesis, distribute};
+pub use measure::{Servo, ServoStatus};

@@ -1,0 +1,155 @@
+//! Measurements on a solver: cell stress, porosity, coordination number, and the stress servo
+//! of protocols.md §1.1.
+
+use crate::error::{Result, check_range};
+use crate::solver::Solver;
+use contact_api::ContactModel;
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::PI;
+
+impl<M: ContactModel> Solver<M> {
+    /// Average stress of the whole cell (Pa), **tension positive**:
+    /// `σ = (1/V)·Σ_c F_c ⊗ l_c`, with `F_c` the force on ball 1 (global), `l_c` the branch
+    /// vector from ball 1 to (the minimum image of) ball 2, V the domain volume. A compressed
+    /// packing gives negative diagonal terms. Summed sequentially in contact order.
+    pub fn cell_stress(&self) -> Matrix3<f64> {
+        let mut s = Matrix3::zeros();
+        for o in self.contacts.outputs() {
+            if o.active {
+                s += o.force * o.branch.transpose();
+            }
+        }
+        s / self.domain.volume()
+    }
+
+    /// Porosity of the domain `1 − Σ V_ball / V` (overlaps not subtracted, as the genesis
+    /// target is defined).
+    pub fn porosity(&self) -> f64 {
+        1.0 - self.balls.solid_volume() / self.domain.volume()
+    }
+
+    /// Coordination number: `2 × (active contacts) / (number of balls)`.
+    pub fn coordination_number(&self) -> f64 {
+        if self.balls.is_empty() {
+            return 0.0;
+        }
+        2.0 * self.contacts.active_count() as f64 / self.balls.len() as f64
+    }
+}
+
+/// Solid volume fraction helper: volume of a sphere of radius `r` (m³).
+pub fn sphere_volume(r: f64) -> f64 {
+    4.0 / 3.0 * PI * r * r * r
+}
+
+/// The isotropic/axial stress servo of protocols.md §1.1: the domain is the loading device.
+///
+/// Every call measures the cell stress and sets each axial strain rate of a *controlled* axis to
+/// `ε̇_k = gain·(target_k − σ_kk)` (1/s; gain in 1/(Pa·s)). Targets are tension positive, so a
+/// compressive target (negative) shrinks the box while the measured stress is above it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Servo {
+    /// Target diagonal stress (Pa), tension positive.
+    pub target: Vector3<f64>,
+    /// Which axes are controlled (uncontrolled axes keep their strain rate).
+    pub controlled: [bool; 3],
+    /// Gain (1/(Pa·s)), > 0.
+    pub gain: f64,
+    /// Relative tolerance on each controlled component, > 0.
+    pub tolerance: f64,
+    /// Average-ratio limit for "reached".
+    pub ratio_limit: f64,
+}
+
+/// What one servo update saw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoStatus {
+    /// Measured diagonal cell stress (Pa).
+    pub stress: Vector3<f64>,
+    /// Average mechanical ratio.
+    pub ratio: f64,
+    /// True when every controlled component is within tolerance and the ratio is at or
+    /// below the limit.
+    pub reached: bool,
+}
+
+impl Servo {
+    /// An isotropic servo to `target` (Pa) on all three axes.
+    pub fn isotropic(target: f64, gain: f64, tolerance: f64, ratio_limit: f64) -> Result<Self> {
+        let s = Servo {
+            target: Vector3::repeat(target),
+            controlled: [true; 3],
+            gain,
+            tolerance,
+            ratio_limit,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        for k in 0..3 {
+            check_range(
+                "servo target (Pa)",
+                self.target[k],
+                f64::MIN,
+                f64::MAX,
+                "finite",
+            )?;
+        }
+        check_range(
+            "servo gain",
+            self.gain,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            "(0, inf)",
+        )?;
+        check_range(
+            "servo tolerance",
+            self.tolerance,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            "(0, inf)",
+        )?;
+        check_range(
+            "servo ratio limit",
+            self.ratio_limit,
+            0.0,
+            f64::MAX,
+            "[0, inf)",
+        )?;
+        Ok(())
+    }
+
+    /// True when every controlled component of `stress` is within the tolerance of its target
+    /// (relative; absolute `tolerance` Pa when the target is 0).
+    pub fn within_tolerance(&self, stress: &Vector3<f64>) -> bool {
+        (0..3).all(|k| {
+            !self.controlled[k] || {
+                let t = self.target[k];
+                let scale = if t != 0.0 { t.abs() } else { 1.0 };
+                (stress[k] - t).abs() <= self.tolerance * scale
+            }
+        })
+    }
+
+    /// Measures, sets the strain rates of the controlled axes, and reports.
+    pub fn update<M: ContactModel>(&self, solver: &mut Solver<M>) -> Result<ServoStatus> {
+        let s = solver.cell_stress();
+        let stress = Vector3::new(s[(0, 0)], s[(1, 1)], s[(2, 2)]);
+        let ratio = solver.average_ratio();
+        let mut rate = solver.domain().strain_rate();
+        for k in 0..3 {
+            if self.controlled[k] {
+                rate[k] = self.gain * (self.target[k] - stress[k]);
+            }
+        }
+        solver.domain_mut().set_strain_rate(rate)?;
+        Ok(ServoStatus {
+            stress,
+            ratio,
+            reached: self.within_tolerance(&stress) && ratio <= self.ratio_limit,
+        })
+    }
+}

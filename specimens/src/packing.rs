@@ -1,0 +1,91 @@
+//! Reading ball packings in the shared benchmark CSV format (`../shared/data/README.md`):
+//! `#` comment lines (the first gives the cube edge as `[0, L]^3`), a header line, then
+//! `x,y,z,radius,vx,vy,vz` per ball (SI units).
+
+use crate::body::Balls;
+use crate::domain::Domain;
+use crate::error::{Result, SpecimenError, invalid};
+use nalgebra::Vector3;
+
+/// A packing read from CSV: balls (with velocities) and the periodic cube they live in.
+#[derive(Debug, Clone)]
+pub struct Packing {
+    /// The balls.
+    pub balls: Balls,
+    /// The periodic cube `[0, L]³`.
+    pub domain: Domain,
+}
+
+/// Parses the CSV text; `density` (kg/m³) sets the masses. `name` is used in error messages.
+pub fn parse_packing(text: &str, density: f64, name: &str) -> Result<Packing> {
+    let mut edge = None;
+    let mut balls = Balls::new();
+    let mut header_seen = false;
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(c) = line.strip_prefix('#') {
+            if edge.is_none()
+                && let Some(a) = c.find(", ")
+                && let Some(b) = c[a..].find(']')
+            {
+                edge = c[a + 2..a + b].trim().parse::<f64>().ok();
+            }
+            continue;
+        }
+        if !header_seen {
+            header_seen = true;
+            if line.starts_with('x') {
+                continue;
+            }
+        }
+        let vals: Vec<f64> = line
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| invalid(&format!("{name}:{} number", ln + 1), e, "a float"))?;
+        if vals.len() != 7 {
+            return Err(invalid(
+                &format!("{name}:{} column count", ln + 1),
+                vals.len(),
+                "7 (x,y,z,radius,vx,vy,vz)",
+            ));
+        }
+        let i = balls.add(Vector3::new(vals[0], vals[1], vals[2]), vals[3], density)?;
+        balls.vel_mut()[i] = Vector3::new(vals[4], vals[5], vals[6]);
+    }
+    let l = edge.ok_or_else(|| SpecimenError::InvalidInput {
+        what: format!("{name}: cube edge"),
+        value: "missing".into(),
+        allowed: "a first comment line containing `[0, L]`".into(),
+    })?;
+    let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(l))?;
+    Ok(Packing { balls, domain })
+}
+
+/// Reads a packing file.
+pub fn read_packing(path: &std::path::Path, density: f64) -> Result<Packing> {
+    let text = std::fs::read_to_string(path).map_err(|e| SpecimenError::Io {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    parse_packing(&text, density, &path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_format_and_rejects_bad_rows() {
+        let t = "# periodic cube [0, 2.0e-02]^3 m\n# law\nx,y,z,radius,vx,vy,vz\n1e-3,2e-3,3e-3,1e-3,0.1,0,0\n";
+        let p = parse_packing(t, 2000.0, "t").unwrap();
+        assert_eq!(p.balls.len(), 1);
+        assert!((p.domain.lengths().x - 0.02).abs() < 1e-15);
+        assert_eq!(p.balls.vel()[0].x, 0.1);
+        assert!(parse_packing("# [0, 1]\nx\n1,2,3\n", 1.0, "t").is_err());
+        assert!(parse_packing("x\n1,2,3,1,0,0,0\n", 1.0, "t").is_err());
+    }
+}

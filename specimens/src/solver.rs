@@ -1,0 +1,467 @@
+//! The solver: bodies, domain and one contact set, cycled PFC-style.
+//!
+//! One cycle:
+//! 1. timestep (automatic every `interval` cycles, or fixed);
+//! 2. law of motion of every ball ([`crate::cycle`]) with the forces of the last cycle;
+//! 3. domain update (strain rate), periodic wrap, stop faces;
+//! 4. Verlet-list check: the contact list is rebuilt (and merged, keeping history) only when
+//!    `2·max|Δx| + Σ_periodic |ΔL|` since the last build reaches the skin;
+//! 5. force–displacement law of every contact (parallel, per contact);
+//! 6. gather of the contact loads on the balls (parallel, per ball, fixed order).
+//!
+//! Everything parallel writes per-contact or per-ball slots and every float reduction is either
+//! sequential or a `max`/`min`, so results are bit-identical for any thread count.
+
+use crate::body::Balls;
+use crate::broadphase::{BroadPhase, Pair};
+use crate::contact::{ContactSet, ContactTemplate};
+use crate::cycle;
+use crate::domain::Domain;
+use crate::error::{Result, SpecimenError, check_range};
+use contact_api::ContactModel;
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+
+/// How the timestep is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Timestep {
+    /// From the contacts' effective stiffnesses ([`crate::cycle`] module docs), times `safety`
+    /// (in (0, 1]), recomputed every `interval` cycles (≥ 1; 1 is PFC's behaviour).
+    Auto {
+        /// Safety factor, (0, 1].
+        safety: f64,
+        /// Recompute every this many cycles, ≥ 1.
+        interval: u32,
+    },
+    /// A fixed timestep (s), > 0.
+    Fixed(f64),
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolverParams {
+    /// Local damping α ∈ [0, 1) for every ball (PFC `ball attribute damp`).
+    pub damping: f64,
+    /// Timestep choice.
+    pub timestep: Timestep,
+    /// Gravitational acceleration (m/s²).
+    pub gravity: Vector3<f64>,
+    /// Verlet skin (m), > 0; `None`: 0.2 × the mean radius.
+    pub skin: Option<f64>,
+    /// Proximity (m) ≥ 0: contacts are created for gaps up to this value (PFC `cmat
+    /// proximity`), e.g. to bond across small gaps.
+    pub proximity: f64,
+    /// Seed of the solver's random stream (per-contact property draws and the like).
+    pub seed: u64,
+}
+
+impl Default for SolverParams {
+    /// No damping, automatic timestep (safety 1, every cycle), no gravity, automatic skin,
+    /// no proximity, seed 0.
+    fn default() -> Self {
+        SolverParams {
+            damping: 0.0,
+            timestep: Timestep::Auto {
+                safety: 1.0,
+                interval: 1,
+            },
+            gravity: Vector3::zeros(),
+            skin: None,
+            proximity: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Options of [`Solver::run`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunOptions {
+    /// Maximum number of cycles.
+    pub max_cycles: u64,
+    /// Zero every free velocity and spin every this many cycles (PFC `calm`).
+    pub calm_every: Option<u64>,
+    /// Stop once the average mechanical ratio is at or below this value.
+    pub ratio_limit: Option<f64>,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// `max_cycles` were done.
+    Cycles,
+    /// The average ratio reached the limit.
+    Ratio,
+    /// The callback returned `Break`.
+    Callback,
+}
+
+/// Summary of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunReport {
+    /// Cycles done by this run.
+    pub cycles: u64,
+    /// Average mechanical ratio at the end.
+    pub ratio: f64,
+    /// Why it stopped.
+    pub reason: StopReason,
+}
+
+/// A ball assembly with contacts of model `M` (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Solver<M: ContactModel> {
+    pub(crate) balls: Balls,
+    pub(crate) domain: Domain,
+    pub(crate) contacts: ContactSet<M>,
+    pub(crate) template: ContactTemplate<M>,
+    pub(crate) params: SolverParams,
+    pub(crate) skin: f64,
+    pub(crate) dt: f64,
+    pub(crate) time: f64,
+    pub(crate) cycles: u64,
+    pub(crate) rng: Pcg64,
+    pub(crate) disp: Vec<Vector3<f64>>,
+    pub(crate) lengths_at_build: Vector3<f64>,
+    pub(crate) load_sum: Vec<f64>,
+    pub(crate) rebuilds: u64,
+    pub(crate) broad: BroadPhase,
+    pub(crate) candidates: Vec<Pair>,
+}
+
+impl<M: ContactModel> Solver<M> {
+    /// Builds a solver: wraps positions into the periodic box, finds the contacts (new ones get
+    /// their model from `template`), computes the initial forces from the geometry, and the
+    /// first timestep.
+    pub fn new(
+        balls: Balls,
+        domain: Domain,
+        template: ContactTemplate<M>,
+        params: SolverParams,
+    ) -> Result<Self> {
+        check_range("damping", params.damping, 0.0, 0.999_999, "[0, 1)")?;
+        match params.timestep {
+            Timestep::Auto { safety, interval } => {
+                check_range("timestep safety factor", safety, 1e-6, 1.0, "(0, 1]")?;
+                if interval == 0 {
+                    return Err(crate::error::invalid("timestep interval", 0, ">= 1"));
+                }
+            }
+            Timestep::Fixed(dt) => {
+                check_range(
+                    "fixed timestep (s)",
+                    dt,
+                    f64::MIN_POSITIVE,
+                    f64::MAX,
+                    "(0, inf)",
+                )?;
+            }
+        }
+        for k in 0..3 {
+            check_range(
+                "gravity (m/s^2)",
+                params.gravity[k],
+                f64::MIN,
+                f64::MAX,
+                "finite",
+            )?;
+        }
+        check_range("proximity (m)", params.proximity, 0.0, f64::MAX, "[0, inf)")?;
+        template.model.validate()?;
+        let skin = match params.skin {
+            Some(s) => check_range("skin (m)", s, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?,
+            None => {
+                let n = balls.len().max(1) as f64;
+                let mean = balls.radius().iter().sum::<f64>() / n;
+                if mean > 0.0 { 0.2 * mean } else { 1e-3 }
+            }
+        };
+        let n = balls.len();
+        let mut s = Solver {
+            balls,
+            domain,
+            contacts: ContactSet::default(),
+            template,
+            params,
+            skin,
+            dt: 0.0,
+            time: 0.0,
+            cycles: 0,
+            rng: Pcg64::seed_from_u64(params.seed),
+            disp: vec![Vector3::zeros(); n],
+            lengths_at_build: Vector3::zeros(),
+            load_sum: vec![0.0; n],
+            rebuilds: 0,
+            broad: BroadPhase::new(),
+            candidates: Vec::new(),
+        };
+        cycle::apply_boundaries(&mut s.balls, &s.domain);
+        s.rebuild()?;
+        s.refresh_forces(true);
+        s.update_timestep(true)?;
+        Ok(s)
+    }
+
+    /// The balls.
+    pub fn balls(&self) -> &Balls {
+        &self.balls
+    }
+
+    /// The balls, mutable (velocities, fixity, applied loads, …). Changing positions by more
+    /// than the skin between cycles should be followed by [`Solver::rebuild`].
+    pub fn balls_mut(&mut self) -> &mut Balls {
+        &mut self.balls
+    }
+
+    /// The domain.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// The domain, mutable (strain rate). Extent or condition changes should be followed by
+    /// [`Solver::rebuild`].
+    pub fn domain_mut(&mut self) -> &mut Domain {
+        &mut self.domain
+    }
+
+    /// The contacts.
+    pub fn contacts(&self) -> &ContactSet<M> {
+        &self.contacts
+    }
+
+    /// The contacts, mutable (properties, methods).
+    pub fn contacts_mut(&mut self) -> &mut ContactSet<M> {
+        &mut self.contacts
+    }
+
+    /// The template new contacts are made from.
+    pub fn template(&self) -> &ContactTemplate<M> {
+        &self.template
+    }
+
+    /// Replaces the template used for contacts created from now on.
+    pub fn set_template(&mut self, template: ContactTemplate<M>) -> Result<()> {
+        template.model.validate()?;
+        self.template = template;
+        Ok(())
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &SolverParams {
+        &self.params
+    }
+
+    /// Sets the local damping α ∈ [0, 1).
+    pub fn set_damping(&mut self, alpha: f64) -> Result<()> {
+        self.params.damping = check_range("damping", alpha, 0.0, 0.999_999, "[0, 1)")?;
+        Ok(())
+    }
+
+    /// The current timestep (s).
+    pub fn timestep(&self) -> f64 {
+        self.dt
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Cycles done since creation.
+    pub fn cycle_count(&self) -> u64 {
+        self.cycles
+    }
+
+    /// Number of contact-list rebuilds since creation.
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// The Verlet skin (m).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// The solver's random stream (seeded by [`SolverParams::seed`], saved in checkpoints).
+    pub fn rng_mut(&mut self) -> &mut Pcg64 {
+        &mut self.rng
+    }
+
+    /// Rebuilds the contact list now (broad phase + merge, history kept).
+    pub fn rebuild(&mut self) -> Result<()> {
+        let extra = self.skin + self.params.proximity;
+        self.broad.find_pairs(
+            self.balls.pos(),
+            self.balls.radius(),
+            &self.domain,
+            extra,
+            &mut self.candidates,
+        )?;
+        self.contacts
+            .merge(&self.candidates, &self.balls, &self.domain, &self.template)?;
+        for d in &mut self.disp {
+            *d = Vector3::zeros();
+        }
+        self.lengths_at_build = self.domain.lengths();
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    /// Recomputes contact forces from the current geometry with zero increments (absolute
+    /// parts only) and gathers them; used after building or changing the state by hand.
+    pub fn refresh_forces(&mut self, prime: bool) {
+        let dt = if self.dt > 0.0 { self.dt } else { 1.0 };
+        self.contacts
+            .compute_forces(&self.balls, &self.domain, dt, prime);
+        self.contacts
+            .gather(&mut self.balls, self.params.gravity, &mut self.load_sum);
+    }
+
+    fn update_timestep(&mut self, force: bool) -> Result<()> {
+        match self.params.timestep {
+            Timestep::Fixed(dt) => self.dt = dt,
+            Timestep::Auto { safety, interval } => {
+                if force || self.cycles.is_multiple_of(interval as u64) {
+                    let est =
+                        cycle::stable_timestep(&self.balls, &self.contacts, false).or_else(|| {
+                            (self.dt <= 0.0)
+                                .then(|| cycle::stable_timestep(&self.balls, &self.contacts, true))
+                                .flatten()
+                        });
+                    match est {
+                        Some(t) => self.dt = safety * t,
+                        None if self.dt > 0.0 => {}
+                        None => return Err(SpecimenError::NoTimestep),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One cycle (see the module docs).
+    pub fn step(&mut self) -> Result<()> {
+        self.update_timestep(false)?;
+        let dt = self.dt;
+        cycle::integrate(
+            &mut self.balls,
+            &self.domain,
+            dt,
+            self.params.damping,
+            &mut self.disp,
+        );
+        self.domain.advance(dt);
+        cycle::apply_boundaries(&mut self.balls, &self.domain);
+        let max_d2 = cycle::max_displacement_sq(&self.disp);
+        if !max_d2.is_finite() {
+            let ball = self
+                .disp
+                .iter()
+                .position(|d| !d.norm_squared().is_finite())
+                .unwrap_or(0);
+            return Err(SpecimenError::NonFinite {
+                cycle: self.cycles,
+                ball,
+            });
+        }
+        let dl = self.domain.lengths() - self.lengths_at_build;
+        let mut drift = 2.0 * max_d2.sqrt();
+        for k in 0..3 {
+            if self.domain.is_periodic(k) {
+                drift += dl[k].abs();
+            }
+        }
+        if drift >= self.skin {
+            self.rebuild()?;
+        }
+        self.contacts
+            .compute_forces(&self.balls, &self.domain, dt, false);
+        self.contacts
+            .gather(&mut self.balls, self.params.gravity, &mut self.load_sum);
+        self.time += dt;
+        self.cycles += 1;
+        Ok(())
+    }
+
+    /// Runs `n` cycles.
+    pub fn cycle(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Runs cycles until `max_cycles`, the ratio limit, or the callback (called after every
+    /// cycle, e.g. for a servo or histories) returns `Break`.
+    pub fn run<F>(&mut self, opts: &RunOptions, mut callback: F) -> Result<RunReport>
+    where
+        F: FnMut(&mut Self) -> ControlFlow<()>,
+    {
+        if let Some(l) = opts.ratio_limit {
+            check_range("ratio limit", l, 0.0, f64::MAX, "[0, inf)")?;
+        }
+        if opts.calm_every == Some(0) {
+            return Err(crate::error::invalid("calm interval", 0, ">= 1"));
+        }
+        let mut done = 0;
+        while done < opts.max_cycles {
+            self.step()?;
+            done += 1;
+            if let Some(m) = opts.calm_every
+                && done.is_multiple_of(m)
+            {
+                self.balls.calm();
+            }
+            if let Some(l) = opts.ratio_limit
+                && self.average_ratio() <= l
+            {
+                return Ok(self.report(done, StopReason::Ratio));
+            }
+            if callback(self).is_break() {
+                return Ok(self.report(done, StopReason::Callback));
+            }
+        }
+        Ok(self.report(done, StopReason::Cycles))
+    }
+
+    /// Cycles until the average ratio is at or below `limit` (or `max_cycles`).
+    pub fn solve(&mut self, limit: f64, max_cycles: u64) -> Result<RunReport> {
+        self.run(
+            &RunOptions {
+                max_cycles,
+                calm_every: None,
+                ratio_limit: Some(limit),
+            },
+            |_| ControlFlow::Continue(()),
+        )
+    }
+
+    fn report(&self, cycles: u64, reason: StopReason) -> RunReport {
+        RunReport {
+            cycles,
+            ratio: self.average_ratio(),
+            reason,
+        }
+    }
+
+    /// Average mechanical ratio: `Σ|F_unbalanced| / Σ(Σ_c|F_c| + |F_applied| + m|g|)` over the
+    /// balls with no fixed translational component (decisions.md). 0 when nothing is loaded.
+    pub fn average_ratio(&self) -> f64 {
+        let mut num = 0.0;
+        let mut den = 0.0;
+        for ((f, s), fix) in self
+            .balls
+            .force()
+            .iter()
+            .zip(&self.load_sum)
+            .zip(self.balls.fixity())
+        {
+            if fix.translation_free() {
+                num += f.norm();
+                den += s;
+            }
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    }
+}
