@@ -10,6 +10,7 @@
 
 pub mod body;
 pub mod broadphase;
+pub mod checkpoint;
 pub mod domain;
 pub mod error;
 

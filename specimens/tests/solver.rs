@@ -1,0 +1,313 @@
+//! Contact kinematics, persistence, conservation, checkpoints and thread-count determinism.
+
+use contact_api::ContactModel;
+use models::{Linear, NormalUpdate};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use specimens::genesis::genesis_template;
+use specimens::{
+    Balls, Boundary, BrickParams, ContactTemplate, Domain, Fixity, Solver, SolverParams, Timestep,
+    distribute,
+};
+
+const R: f64 = 1e-3;
+
+fn linear(kn: f64, ks: f64, fric: f64) -> ContactTemplate<Linear> {
+    ContactTemplate::new(Linear {
+        kn,
+        ks,
+        fric,
+        ..Default::default()
+    })
+}
+
+fn fixed(dt: f64) -> SolverParams {
+    SolverParams {
+        timestep: Timestep::Fixed(dt),
+        ..Default::default()
+    }
+}
+
+fn big_box() -> Domain {
+    Domain::periodic(Vector3::repeat(-0.05), Vector3::repeat(0.05)).unwrap()
+}
+
+fn pair(x2: Vector3<f64>) -> Balls {
+    let mut b = Balls::new();
+    b.add(Vector3::zeros(), R, 2000.0).unwrap();
+    b.add(x2, R, 2000.0).unwrap();
+    b
+}
+
+#[test]
+fn overlapping_pair_repels_with_kn_times_overlap_and_compressive_stress() {
+    let delta = 1e-5;
+    let s = Solver::new(
+        pair(Vector3::new(2.0 * R - delta, 0.0, 0.0)),
+        big_box(),
+        linear(1e5, 4e4, 0.5),
+        fixed(1e-7),
+    )
+    .unwrap();
+    let f = s.balls().force();
+    assert!((f[0].x + 1e5 * delta).abs() < 1e-9, "{:?}", f[0]);
+    assert!((f[1].x - 1e5 * delta).abs() < 1e-9);
+    let sigma = s.cell_stress();
+    let expected = -1e5 * delta * (2.0 * R - delta) / s.domain().volume();
+    assert!((sigma[(0, 0)] - expected).abs() < 1e-9 * expected.abs());
+    assert!(sigma[(1, 1)].abs() < 1e-12 && s.coordination_number() == 1.0);
+}
+
+#[test]
+fn tangential_motion_gives_shear_force_and_lever_arm_torques() {
+    let delta = 1e-5;
+    let ks = 4e4;
+    let dt = 1e-7;
+    let mut balls = pair(Vector3::new(2.0 * R - delta, 0.0, 0.0));
+    balls.fixity_mut()[0] = Fixity::ALL;
+    balls.fixity_mut()[1] = Fixity::ALL;
+    balls.vel_mut()[1] = Vector3::new(0.0, 0.01, 0.0);
+    let mut s = Solver::new(balls, big_box(), linear(1e5, ks, 10.0), fixed(dt)).unwrap();
+    s.step().unwrap();
+    let o = s.contacts().outputs()[0];
+    // End 2 moved +y relative to end 1: end 1 is dragged along +y (t1 = +y here). The global
+    // force also has a tiny y part from the turned normal, so check the local shear force.
+    let fs = ks * 0.01 * dt;
+    let local = s.contacts().states()[0].force;
+    assert!((s.contacts().frames()[0].t1 - Vector3::y()).norm() < 1e-6);
+    assert!((local.y - fs).abs() < 1e-9 * fs, "{local:?}");
+    let a = R - 0.5 * delta;
+    assert!(
+        (o.torque1.z - a * fs).abs() < 1e-6 * a * fs,
+        "{:?}",
+        o.torque1
+    );
+    assert!(
+        (o.torque2.z - a * fs).abs() < 1e-6 * a * fs,
+        "{:?}",
+        o.torque2
+    );
+    // Spin of ball 1 about z moves its contact point +y: end 2 sees the opposite relative slip.
+    let mut balls = pair(Vector3::new(2.0 * R - delta, 0.0, 0.0));
+    balls.fixity_mut()[0] = Fixity::ALL;
+    balls.fixity_mut()[1] = Fixity::ALL;
+    balls.spin_mut()[0] = Vector3::new(0.0, 0.0, 10.0);
+    let mut s = Solver::new(balls, big_box(), linear(1e5, ks, 10.0), fixed(dt)).unwrap();
+    s.step().unwrap();
+    let fs = -ks * 10.0 * a * dt;
+    let local = s.contacts().states()[0].force;
+    assert!((local.y - fs).abs() < 1e-6 * fs.abs(), "{local:?}");
+}
+
+#[test]
+fn periodic_image_velocity_from_the_strain_rate_reaches_the_contact() {
+    let l = 0.01;
+    let d = Domain::periodic(Vector3::zeros(), Vector3::repeat(l)).unwrap();
+    let mut b = Balls::new();
+    b.add(Vector3::new(l - 0.9 * R, 0.005, 0.005), R, 2000.0)
+        .unwrap();
+    b.add(Vector3::new(0.9 * R, 0.005, 0.005), R, 2000.0)
+        .unwrap();
+    let kn = 1e5;
+    let tmpl = ContactTemplate::new(Linear {
+        kn,
+        ks: 0.0,
+        mode: NormalUpdate::Incremental,
+        ..Default::default()
+    });
+    let dt = 1e-7;
+    let mut s = Solver::new(b, d, tmpl, fixed(dt)).unwrap();
+    assert_eq!(s.contacts().len(), 1);
+    let rate = -2.0;
+    s.domain_mut()
+        .set_strain_rate(Vector3::new(rate, 0.0, 0.0))
+        .unwrap();
+    s.step().unwrap();
+    let o = s.contacts().outputs()[0];
+    // Ball 2's image sits at +L: it approaches at ε̇·L, so the incremental normal force is
+    // kn·ε̇·L·dt on ball 1 along +x... as a compression: force on ball 1 points away (−x).
+    let expected = kn * rate * s.domain().lengths().x * dt;
+    assert!(
+        (o.force.x - expected).abs() < 1e-9 * expected.abs(),
+        "{:?} vs {expected}",
+        o.force
+    );
+    assert!(o.branch.x > 0.0 && o.branch.x < 2.0 * R);
+}
+
+fn random_scene(seed: u64, n_target_res: f64) -> Solver<Linear> {
+    let p = BrickParams {
+        resolution: n_target_res,
+        ..Default::default()
+    };
+    let domain = p.domain().unwrap();
+    let (rmin, rmax) = p.radii();
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut balls = distribute(&domain, 0.45, rmin, rmax, 2000.0, &mut rng).unwrap();
+    for (i, v) in balls.vel_mut().iter_mut().enumerate() {
+        *v = Vector3::new(
+            (i % 7) as f64 - 3.0,
+            (i % 5) as f64 - 2.0,
+            (i % 3) as f64 - 1.0,
+        ) * 1e-2;
+    }
+    let params = SolverParams {
+        damping: 0.0,
+        timestep: Timestep::Auto {
+            safety: 0.8,
+            interval: 1,
+        },
+        seed,
+        ..Default::default()
+    };
+    let mut tmpl = genesis_template(&p);
+    tmpl.model.fric = 0.5;
+    Solver::new(balls, domain, tmpl, params).unwrap()
+}
+
+#[test]
+fn contact_forces_balance_and_history_survives_rebuilds() {
+    let mut s = random_scene(3, 4.0);
+    s.domain_mut()
+        .set_strain_rate(Vector3::new(-1.0, -1.0, -1.0))
+        .unwrap();
+    s.cycle(300).unwrap();
+    assert!(s.rebuild_count() > 1);
+    // Action–reaction: the contact forces sum to zero (no gravity, no applied loads).
+    let total: Vector3<f64> = s.balls().force().iter().sum();
+    let scale: f64 = s.contacts().outputs().iter().map(|o| o.force_norm).sum();
+    assert!(total.norm() < 1e-12 * scale, "{total:?} vs {scale}");
+    // A forced rebuild keeps every contact's history.
+    let before = s.contacts().clone();
+    s.rebuild().unwrap();
+    let after = s.contacts();
+    let mut matched = 0;
+    for (c, p) in before.pairs().iter().enumerate() {
+        if let Ok(k) = after.pairs().binary_search(p) {
+            assert_eq!(before.states()[c], after.states()[k]);
+            assert_eq!(before.frames()[c], after.frames()[k]);
+            matched += 1;
+        } else {
+            assert!(!before.outputs()[c].active, "an active contact was dropped");
+        }
+    }
+    assert!(matched > 0 && before.active_count() == after.active_count());
+    let sheared = after.states().iter().filter(|st| st.force.y != 0.0).count();
+    assert!(sheared > 0);
+}
+
+#[test]
+fn separated_contacts_are_removed_at_the_next_rebuild() {
+    let mut balls = pair(Vector3::new(2.0 * R - 1e-6, 0.0, 0.0));
+    balls.vel_mut()[1] = Vector3::new(1.0, 0.0, 0.0);
+    let mut s = Solver::new(balls, big_box(), linear(1e3, 0.0, 0.0), fixed(1e-5)).unwrap();
+    assert_eq!(s.contacts().len(), 1);
+    s.cycle(200).unwrap();
+    assert_eq!(s.contacts().len(), 0);
+}
+
+fn bits(s: &Solver<Linear>) -> Vec<u64> {
+    let b = s.balls();
+    let mut v: Vec<u64> = Vec::new();
+    for k in 0..b.len() {
+        for x in [
+            b.pos()[k],
+            b.vel()[k],
+            b.spin()[k],
+            b.force()[k],
+            b.moment()[k],
+        ] {
+            v.extend(x.iter().map(|c| c.to_bits()));
+        }
+    }
+    for st in s.contacts().states() {
+        v.extend(st.force.iter().map(|c| c.to_bits()));
+    }
+    v.push(s.timestep().to_bits());
+    v.extend(s.domain().lengths().iter().map(|c| c.to_bits()));
+    v
+}
+
+#[test]
+fn restored_run_continues_bit_identically() {
+    let mut a = random_scene(5, 4.0);
+    a.domain_mut()
+        .set_strain_rate(Vector3::new(-0.5, 0.2, -1.0))
+        .unwrap();
+    a.cycle(150).unwrap();
+    let dir = std::env::temp_dir().join(format!("bondlab-ck-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state.ck");
+    a.save(&path).unwrap();
+    assert!(!dir.join("state.ck.tmp").exists());
+    let mut b = Solver::<Linear>::load(&path).unwrap();
+    assert_eq!(bits(&a), bits(&b));
+    a.cycle(300).unwrap();
+    b.cycle(300).unwrap();
+    assert!(a.rebuild_count() > 2);
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.cycle_count(), b.cycle_count());
+    // Wrong files are rejected with a clear error, never a panic.
+    std::fs::write(dir.join("junk.ck"), b"not a checkpoint").unwrap();
+    assert!(Solver::<Linear>::load(&dir.join("junk.ck")).is_err());
+    let mut bytes = std::fs::read(&path).unwrap();
+    bytes.truncate(bytes.len() / 2);
+    assert!(Solver::<Linear>::from_checkpoint_bytes(&bytes, &path).is_err());
+    assert!(Solver::<Linear>::load(&dir.join("missing.ck")).is_err());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            // Res 6: enough contacts for the contact loop to split into several tasks.
+            let mut s = random_scene(11, 6.0);
+            s.domain_mut()
+                .set_strain_rate(Vector3::new(-1.0, -1.0, -1.0))
+                .unwrap();
+            s.cycle(200).unwrap();
+            assert!(s.contacts().len() > 1100, "{}", s.contacts().len());
+            (bits(&s), s.cell_stress(), s.average_ratio())
+        })
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.0, two.0);
+    assert_eq!(one.1, two.1);
+    assert_eq!(one.2.to_bits(), two.2.to_bits());
+}
+
+#[test]
+fn bad_settings_are_errors() {
+    let b = || pair(Vector3::new(3.0 * R, 0.0, 0.0));
+    let mut p = fixed(1e-7);
+    p.damping = 1.5;
+    assert!(Solver::new(b(), big_box(), linear(1.0, 1.0, 0.0), p).is_err());
+    assert!(Solver::new(b(), big_box(), linear(-1.0, 1.0, 0.0), fixed(1e-7)).is_err());
+    assert!(Solver::new(b(), big_box(), linear(1.0, 1.0, 0.0), fixed(0.0)).is_err());
+    let tiny = Domain::new(
+        Vector3::zeros(),
+        Vector3::repeat(3e-3),
+        [Boundary::Periodic; 3],
+    )
+    .unwrap();
+    assert!(Solver::new(b(), tiny, linear(1.0, 1.0, 0.0), fixed(1e-7)).is_err());
+    // Automatic timestep with no contact at all has nothing to work from.
+    let far = pair(Vector3::new(0.02, 0.0, 0.0));
+    assert!(
+        Solver::new(
+            far,
+            big_box(),
+            linear(1.0, 1.0, 0.0),
+            SolverParams::default()
+        )
+        .is_err()
+    );
+    let _ = Linear::NAME;
+}
