@@ -168,16 +168,7 @@ impl<M: ContactModel> Solver<M> {
 
     /// Saves the state to `path` atomically (temporary file + rename).
     pub fn save(&self, path: &Path) -> Result<()> {
-        let bytes = self.to_checkpoint_bytes()?;
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        let tmp = std::path::PathBuf::from(tmp);
-        {
-            let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-            f.write_all(&bytes).map_err(|e| io_err(&tmp, e))?;
-            f.sync_all().map_err(|e| io_err(&tmp, e))?;
-        }
-        std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+        atomic_write(path, &self.to_checkpoint_bytes()?)
     }
 
     /// Restores a state saved by [`Solver::save`].
@@ -185,4 +176,18 @@ impl<M: ContactModel> Solver<M> {
         let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
         Self::from_checkpoint_bytes(&bytes, path)
     }
+}
+
+/// Writes `bytes` to `PATH.tmp`, syncs it, and renames it over `path`, so readers see either
+/// the old file or the complete new one.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
+        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }

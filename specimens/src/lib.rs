@@ -21,6 +21,7 @@ pub use error::{Result, SpecimenError};
 pub mod contact;
 pub mod cycle;
 pub mod solver;
+pub mod vtk;
 
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
 pub use solver::{RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};

@@ -311,3 +311,45 @@ fn bad_settings_are_errors() {
     );
     let _ = Linear::NAME;
 }
+
+#[test]
+fn vtu_files_round_trip_through_the_reader() {
+    let mut s = random_scene(2, 4.0);
+    s.cycle(20).unwrap();
+    let dir = std::env::temp_dir().join(format!("bondlab-vtk-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    specimens::vtk::write_balls_vtu(&s, &dir.join("balls.vtu")).unwrap();
+    specimens::vtk::write_contacts_vtu(&s, &dir.join("contacts.vtu")).unwrap();
+    let mut pvd = specimens::vtk::Pvd::default();
+    pvd.push(s.time(), "balls.vtu", 0);
+    pvd.push(s.time(), "contacts.vtu", 1);
+    pvd.write(&dir.join("run.pvd")).unwrap();
+    let b =
+        specimens::vtk::read_vtu(&std::fs::read_to_string(dir.join("balls.vtu")).unwrap()).unwrap();
+    assert_eq!(b.n_points, s.balls().len());
+    let radius = b.array("radius").unwrap();
+    assert!(
+        radius
+            .iter()
+            .zip(s.balls().radius())
+            .all(|(a, r)| a.to_bits() == r.to_bits())
+    );
+    let pts = b.array("points").unwrap();
+    assert_eq!(
+        pts[3..6],
+        [
+            s.balls().pos()[1].x,
+            s.balls().pos()[1].y,
+            s.balls().pos()[1].z
+        ]
+    );
+    let c = specimens::vtk::read_vtu(&std::fs::read_to_string(dir.join("contacts.vtu")).unwrap())
+        .unwrap();
+    assert_eq!(c.n_cells, s.contacts().active_count());
+    assert_eq!(c.n_points, 2 * c.n_cells);
+    let fnorm = c.array("normal_force").unwrap();
+    assert!(fnorm.iter().all(|f| *f <= 0.0) && fnorm.iter().any(|f| *f < 0.0));
+    assert!(c.array("bond_status").unwrap().iter().all(|x| *x == 0.0));
+    assert!(specimens::vtk::read_vtu("<VTKFile>").is_err());
+    std::fs::remove_dir_all(&dir).ok();
+}

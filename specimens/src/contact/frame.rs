@@ -7,7 +7,8 @@
 //!   (`c ≤ −1 + 1e-12`) falls back to `ContactFrame::transport`.
 //! * Twist `φ` about `n_new`: `t1 ← t1·cos φ + (n×t1)·sin φ` with `cos`, `sin` by their Taylor
 //!   series to `φ⁴`/`φ⁵` when `|φ| < 1e-2` (relative error below 1e-14), exact otherwise.
-//! * Then `t1` is projected on the plane of `n_new` and normalised, `t2 = n × t1`.
+//! * Then `t1` is projected on the plane of `n_new` and re-normalised (one Newton step, as
+//!   its length is 1 to round-off), `t2 = n × t1`.
 
 use contact_api::ContactFrame;
 use nalgebra::Vector3;
@@ -40,12 +41,14 @@ pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
         t1 = t1 * co + n_new.cross(&t1) * s;
     }
     let t1 = t1 - n_new * n_new.dot(&t1);
-    let norm = t1.norm();
-    if norm.is_nan() || norm <= 1e-12 {
+    // |t1| stays 1 to round-off (both rotations are exact), so one Newton step of 1/√x about
+    // 1 re-normalises it without a square root or a division.
+    let q = t1.norm_squared();
+    if q.is_nan() || q <= 0.5 || q >= 2.0 {
         frame.transport(*n_new, twist);
         return;
     }
-    let t1 = t1 / norm;
+    let t1 = t1 * (1.5 - 0.5 * q);
     frame.normal = *n_new;
     frame.t1 = t1;
     frame.t2 = n_new.cross(&t1);
