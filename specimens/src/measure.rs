@@ -22,6 +22,58 @@ impl<M: ContactModel> Solver<M> {
         s / self.domain.volume()
     }
 
+    /// Measurement-sphere stress (Pa, tension positive; decisions.md): over the balls whose
+    /// centre lies inside the sphere (centre `c`, radius `radius`, minimum image),
+    /// `σ = ((1 − n)/ΣV_b)·Σ_b Σ_c (x_c − x_b) ⊗ F_c`, with `F_c` the force on ball b and `n`
+    /// the sphere's porosity from the exact ball–sphere intersection volumes (overlaps between
+    /// balls not subtracted). Returns `(σ, n)`; zero stress when no ball is inside.
+    pub fn sphere_stress(&self, centre: Vector3<f64>, radius: f64) -> Result<(Matrix3<f64>, f64)> {
+        check_range(
+            "measurement sphere radius (m)",
+            radius,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            "(0, inf)",
+        )?;
+        let b = &self.balls;
+        let c = &self.contacts;
+        let v_sphere = sphere_volume(radius);
+        let mut v_in = 0.0;
+        let mut v_cut = 0.0;
+        let mut sum = Matrix3::zeros();
+        for k in 0..b.len() {
+            let (d, _) = self.domain.min_image(b.pos()[k] - centre);
+            let dist = d.norm();
+            let r = b.radius()[k];
+            v_cut += lens_volume(radius, r, dist);
+            if dist >= radius {
+                continue;
+            }
+            v_in += sphere_volume(r);
+            for &e in c.ball_contacts(k) {
+                let ci = (e >> 1) as usize;
+                let o = &c.outputs()[ci];
+                if !o.active {
+                    continue;
+                }
+                let p = c.pairs()[ci];
+                let n = c.frames()[ci].normal;
+                let arm1 = n * (b.radius()[p[0] as usize] + 0.5 * o.gap);
+                let (arm, f) = if e & 1 == 0 {
+                    (arm1, o.force)
+                } else {
+                    (arm1 - o.branch, -o.force)
+                };
+                sum += f * arm.transpose();
+            }
+        }
+        let porosity = 1.0 - v_cut / v_sphere;
+        if v_in <= 0.0 {
+            return Ok((Matrix3::zeros(), porosity));
+        }
+        Ok((sum * ((1.0 - porosity) / v_in), porosity))
+    }
+
     /// Porosity of the domain `1 − Σ V_ball / V` (overlaps not subtracted, as the genesis
     /// target is defined).
     pub fn porosity(&self) -> f64 {
@@ -34,6 +86,20 @@ impl<M: ContactModel> Solver<M> {
             return 0.0;
         }
         2.0 * self.contacts.active_count() as f64 / self.balls.len() as f64
+    }
+}
+
+/// Volume (m³) of the intersection of a sphere of radius `big` with a ball of radius `r`
+/// whose centre is `d` away.
+pub fn lens_volume(big: f64, r: f64, d: f64) -> f64 {
+    if d >= big + r {
+        0.0
+    } else if d <= (big - r).abs() {
+        sphere_volume(big.min(r))
+    } else {
+        PI * (big + r - d).powi(2)
+            * (d * d + 2.0 * d * r - 3.0 * r * r + 2.0 * d * big + 6.0 * r * big - 3.0 * big * big)
+            / (12.0 * d)
     }
 }
 

@@ -445,6 +445,102 @@ impl<M: ContactModel> Solver<M> {
         }
     }
 
+    /// Applies `method` (e.g. `Method::Bond`) to every contact whose current gap lies in `gaps`;
+    /// returns how many contacts it was applied to. Forces are not recomputed: call
+    /// [`Solver::refresh_forces`] if the next cycle must start from the new state's forces.
+    pub fn apply_method(
+        &mut self,
+        method: &contact_api::Method,
+        gaps: contact_api::GapInterval,
+    ) -> Result<usize> {
+        self.contacts
+            .apply_method(method, self.balls.radius(), gaps)
+    }
+
+    /// Zeroes every ball's velocity, spin, unbalanced force and moment (fixed components too),
+    /// and the Verlet displacement bookkeeping is kept.
+    pub fn reset_motion(&mut self) {
+        let n = self.balls.len();
+        for k in 0..n {
+            self.balls.vel_mut()[k] = Vector3::zeros();
+            self.balls.spin_mut()[k] = Vector3::zeros();
+            self.balls.force_mut()[k] = Vector3::zeros();
+            self.balls.moment_mut()[k] = Vector3::zeros();
+        }
+        for s in &mut self.load_sum {
+            *s = 0.0;
+        }
+    }
+
+    /// Replaces the contact model at every existing contact, and for contacts created later, by
+    /// `template` (protocols.md §1.2): pairs and frames are kept, each contact gets a model made
+    /// from its current geometry and a fresh state (forces, moments and history zero); ball
+    /// velocities, spins and forces are zeroed. Typically followed by `apply_method(Bond …)`,
+    /// then [`Solver::refresh_forces`]`(true)` and [`Solver::recompute_timestep`].
+    pub fn replace_model<N: ContactModel>(self, template: ContactTemplate<N>) -> Result<Solver<N>> {
+        template.model.validate()?;
+        let contacts = self.contacts.with_model(&template, self.balls.radius())?;
+        let mut s = Solver {
+            balls: self.balls,
+            domain: self.domain,
+            contacts,
+            template,
+            params: self.params,
+            skin: self.skin,
+            dt: self.dt,
+            time: self.time,
+            cycles: self.cycles,
+            rng: self.rng,
+            disp: self.disp,
+            lengths_at_build: self.lengths_at_build,
+            load_sum: self.load_sum,
+            rebuilds: self.rebuilds,
+            broad: self.broad,
+            candidates: self.candidates,
+        };
+        s.reset_motion();
+        Ok(s)
+    }
+
+    /// Recomputes the timestep now (automatic mode; fixed mode just re-reads it).
+    pub fn recompute_timestep(&mut self) -> Result<()> {
+        self.update_timestep(true)
+    }
+
+    /// Changes the boundary conditions. Contacts that cross a face of an axis switched from
+    /// periodic to stop are removed (bonded or not), then the contact list is rebuilt. Returns
+    /// the number of contacts removed.
+    pub fn set_condition(&mut self, condition: [crate::domain::Boundary; 3]) -> Result<usize> {
+        let old = self.domain.condition();
+        let l = self.domain.lengths();
+        let switched: Vec<usize> = (0..3)
+            .filter(|&k| {
+                old[k] == crate::domain::Boundary::Periodic
+                    && condition[k] == crate::domain::Boundary::Stop
+            })
+            .collect();
+        let pos = self.balls.pos();
+        let pairs = self.contacts.pairs().to_vec();
+        let outputs = self.contacts.outputs().to_vec();
+        let removed = self.contacts.retain(pos.len(), |c| {
+            let raw = pos[pairs[c][1] as usize] - pos[pairs[c][0] as usize];
+            !switched
+                .iter()
+                .any(|&k| (raw[k] - outputs[c].branch[k]).abs() > 0.5 * l[k])
+        });
+        self.domain.set_condition(condition);
+        self.rebuild()?;
+        Ok(removed)
+    }
+
+    /// Changes the domain extent (m) and rebuilds the contact list. Positions are not moved;
+    /// on periodic axes they are wrapped into the new box.
+    pub fn set_extent(&mut self, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
+        self.domain.set_extent(lo, hi)?;
+        cycle::apply_boundaries(&mut self.balls, &self.domain);
+        self.rebuild()
+    }
+
     /// Average mechanical ratio: `Σ|F_unbalanced| / Σ(Σ_c|F_c| + |F_applied| + m|g|)` over the
     /// balls with no fixed translational component (decisions.md). 0 when nothing is loaded.
     pub fn average_ratio(&self) -> f64 {

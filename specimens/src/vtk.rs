@@ -48,9 +48,9 @@ impl Grid {
     }
 
     fn array_f64<'a>(&mut self, name: &str, comps: usize, vals: impl Iterator<Item = &'a f64>) {
-        let _ = write!(
+        let _ = writeln!(
             self.out,
-            "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"ascii\">\n"
+            "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"ascii\">"
         );
         for (k, v) in vals.enumerate() {
             if k > 0 {
@@ -68,9 +68,9 @@ impl Grid {
     }
 
     fn array_int(&mut self, ty: &str, name: &str, vals: impl Iterator<Item = i64>) {
-        let _ = write!(
+        let _ = writeln!(
             self.out,
-            "<DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">\n"
+            "<DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">"
         );
         for (k, v) in vals.enumerate() {
             if k > 0 {

@@ -353,3 +353,133 @@ fn vtu_files_round_trip_through_the_reader() {
     assert!(specimens::vtk::read_vtu("<VTKFile>").is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn replacing_the_model_keeps_pairs_and_frames_and_resets_forces() {
+    let mut s = random_scene(4, 4.0);
+    s.cycle(50).unwrap();
+    let pairs = s.contacts().pairs().to_vec();
+    let frames = s.contacts().frames().to_vec();
+    let stiff = ContactTemplate::new(Linear {
+        fric: 0.5,
+        ..Default::default()
+    })
+    .with_method(contact_api::Method::Deformability {
+        emod: 5e8,
+        kratio: 2.0,
+    });
+    let mut t = s.replace_model(stiff).unwrap();
+    assert_eq!(t.contacts().pairs(), &pairs[..]);
+    assert_eq!(t.contacts().frames(), &frames[..]);
+    assert!(
+        t.contacts()
+            .states()
+            .iter()
+            .all(|st| st.force == Vector3::zeros())
+    );
+    assert!(t.balls().vel().iter().all(|v| *v == Vector3::zeros()));
+    let k0 = t.contacts().models()[0].kn;
+    // Methods with a gap filter: only overlapping contacts are changed.
+    let n = t
+        .apply_method(
+            &contact_api::Method::Deformability {
+                emod: 1e9,
+                kratio: 2.0,
+            },
+            contact_api::GapInterval::up_to(0.0),
+        )
+        .unwrap();
+    let overlapping = t
+        .contacts()
+        .outputs()
+        .iter()
+        .filter(|o| o.gap <= 0.0)
+        .count();
+    assert_eq!(n, overlapping);
+    assert!(n > 0 && n < pairs.len());
+    t.refresh_forces(true);
+    t.recompute_timestep().unwrap();
+    t.cycle(10).unwrap();
+    assert!(t.contacts().models().iter().any(|m| m.kn > 1.9 * k0));
+}
+
+#[test]
+fn sphere_stress_of_an_enclosed_cluster_equals_the_cell_sum() {
+    let d = Domain::new(
+        Vector3::repeat(-0.02),
+        Vector3::repeat(0.02),
+        [Boundary::Stop; 3],
+    )
+    .unwrap();
+    let mut b = Balls::new();
+    let pts = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.9e-3, 0.2e-3, 0.0),
+        Vector3::new(0.3e-3, 1.95e-3, -0.1e-3),
+        Vector3::new(0.5e-3, 0.4e-3, 1.9e-3),
+    ];
+    for p in pts {
+        b.add(p, R, 2000.0).unwrap();
+    }
+    let mut s = Solver::new(b, d, linear(1e5, 4e4, 0.5), fixed(1e-7)).unwrap();
+    s.balls_mut().spin_mut()[1] = Vector3::new(3.0, -2.0, 1.0);
+    s.cycle(3).unwrap();
+    let (sig, n) = s.sphere_stress(Vector3::zeros(), 0.01).unwrap();
+    let v_in: f64 = s.balls().solid_volume();
+    let cell = s.cell_stress() * s.domain().volume();
+    let back = sig * (v_in / (1.0 - n));
+    assert!(
+        (back - cell).norm() < 1e-12 * cell.norm(),
+        "{back} vs {cell}"
+    );
+    assert!(cell[(0, 0)] < 0.0);
+    // Porosity of the sphere from the intersection volumes.
+    assert!((n - (1.0 - v_in / (4.0 / 3.0 * std::f64::consts::PI * 1e-6))).abs() < 1e-12);
+    assert!(s.sphere_stress(Vector3::zeros(), -1.0).is_err());
+}
+
+#[test]
+fn lens_volume_limits() {
+    use specimens::measure::{lens_volume, sphere_volume};
+    assert_eq!(lens_volume(1.0, 0.1, 2.0), 0.0);
+    assert!((lens_volume(1.0, 0.1, 0.5) - sphere_volume(0.1)).abs() < 1e-15);
+    // Continuity at both ends of the partial range.
+    assert!((lens_volume(1.0, 0.1, 0.9 + 1e-9) - sphere_volume(0.1)).abs() < 1e-9);
+    assert!(lens_volume(1.0, 0.1, 1.1 - 1e-9) < 1e-12);
+    // Half of the small ball when its centre sits on a large sphere (flat limit).
+    assert!((lens_volume(1e6, 0.1, 1e6) / sphere_volume(0.1) - 0.5).abs() < 1e-4);
+}
+
+#[test]
+fn switching_an_axis_to_stop_drops_the_contacts_across_it() {
+    let mut s = random_scene(8, 4.0);
+    s.cycle(20).unwrap();
+    let crossing = |s: &Solver<Linear>, k: usize| {
+        let pos = s.balls().pos();
+        let l = s.domain().lengths()[k];
+        s.contacts()
+            .pairs()
+            .iter()
+            .zip(s.contacts().outputs())
+            .filter(|(p, o)| {
+                let raw = pos[p[1] as usize] - pos[p[0] as usize];
+                (raw[k] - o.branch[k]).abs() > 0.5 * l
+            })
+            .count()
+    };
+    let before = crossing(&s, 2);
+    assert!(before > 0);
+    let removed = s
+        .set_condition([Boundary::Periodic, Boundary::Periodic, Boundary::Stop])
+        .unwrap();
+    assert!(removed >= before);
+    assert_eq!(crossing(&s, 2), 0);
+    assert!(crossing(&s, 0) > 0);
+    s.cycle(20).unwrap();
+    assert_eq!(crossing(&s, 2), 0);
+    // Enlarging the stopped box keeps the specimen and its contacts.
+    let n = s.contacts().len();
+    let (lo, hi) = (s.domain().lo() * 1.5, s.domain().hi() * 1.5);
+    s.set_extent(lo, hi).unwrap();
+    assert!(s.contacts().len() <= n && s.contacts().len() > n / 2);
+}

@@ -272,6 +272,61 @@ impl<M: ContactModel> ContactSet<M> {
         Ok(n)
     }
 
+    /// Keeps only the contacts for which `keep(index)` is true (order preserved), then rebuilds
+    /// the adjacency. Returns how many were removed.
+    pub(crate) fn retain(&mut self, n_balls: usize, mut keep: impl FnMut(usize) -> bool) -> usize {
+        let n = self.pairs.len();
+        let mut w = 0;
+        for r in 0..n {
+            if keep(r) {
+                self.pairs.swap(w, r);
+                self.frames.swap(w, r);
+                self.models.swap(w, r);
+                self.states.swap(w, r);
+                self.outputs.swap(w, r);
+                w += 1;
+            }
+        }
+        self.pairs.truncate(w);
+        self.frames.truncate(w);
+        self.models.truncate(w);
+        self.states.truncate(w);
+        self.outputs.truncate(w);
+        self.rebuild_adjacency(n_balls);
+        n - w
+    }
+
+    /// The same contacts (pairs, frames, geometry) with another model: each contact's model is
+    /// made by `template` from its current geometry and its state starts fresh; forces and
+    /// moments are zero until the next force computation.
+    pub fn with_model<N: ContactModel>(
+        &self,
+        template: &ContactTemplate<N>,
+        radius: &[f64],
+    ) -> Result<ContactSet<N>> {
+        let mut out = ContactSet::<N>::default();
+        for c in 0..self.pairs.len() {
+            let g = self.geometry(c, radius);
+            let (m, st) = template.instantiate(&g)?;
+            out.active_flag_push(m.is_active(&st, &g), &self.outputs[c]);
+            out.models.push(m);
+            out.states.push(st);
+        }
+        out.pairs = self.pairs.clone();
+        out.frames = self.frames.clone();
+        out.rebuild_adjacency(radius.len());
+        Ok(out)
+    }
+
+    fn active_flag_push(&mut self, active: bool, old: &ContactOutput) {
+        self.outputs.push(ContactOutput {
+            branch: old.branch,
+            gap: old.gap,
+            active,
+            ..Default::default()
+        });
+    }
+
     /// Contacts of ball `b`: entries `2·contact + end` (end 0: the ball is end 1 of the contact).
     #[inline]
     pub(crate) fn ball_contacts(&self, b: usize) -> &[u32] {
