@@ -53,7 +53,6 @@ struct State<M: ContactModel> {
     rng: Pcg64,
     disp: Vec<Vector3<f64>>,
     lengths_at_build: Vector3<f64>,
-    load_sum: Vec<f64>,
     rebuilds: u64,
 }
 
@@ -92,7 +91,6 @@ impl<M: ContactModel> Solver<M> {
             rng: self.rng.clone(),
             disp: self.disp.clone(),
             lengths_at_build: self.lengths_at_build,
-            load_sum: self.load_sum.clone(),
             rebuilds: self.rebuilds,
         };
         let mut out = postcard::to_stdvec(&header).map_err(|e| ck_err(Path::new("<memory>"), e))?;
@@ -133,7 +131,7 @@ impl<M: ContactModel> Solver<M> {
             return Err(ck_err(path, format!("{} trailing bytes", tail.len())));
         }
         let n = st.balls.len();
-        if st.disp.len() != n || st.load_sum.len() != n {
+        if st.disp.len() != n {
             return Err(ck_err(path, "inconsistent per-ball array lengths"));
         }
         if st
@@ -159,7 +157,6 @@ impl<M: ContactModel> Solver<M> {
             rng: st.rng,
             disp: st.disp,
             lengths_at_build: st.lengths_at_build,
-            load_sum: st.load_sum,
             rebuilds: st.rebuilds,
             broad: BroadPhase::new(),
             candidates: Vec::new(),

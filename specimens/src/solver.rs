@@ -124,7 +124,6 @@ pub struct Solver<M: ContactModel> {
     pub(crate) rng: Pcg64,
     pub(crate) disp: Vec<Vector3<f64>>,
     pub(crate) lengths_at_build: Vector3<f64>,
-    pub(crate) load_sum: Vec<f64>,
     pub(crate) rebuilds: u64,
     pub(crate) broad: BroadPhase,
     pub(crate) candidates: Vec<Pair>,
@@ -191,7 +190,6 @@ impl<M: ContactModel> Solver<M> {
             rng: Pcg64::seed_from_u64(params.seed),
             disp: vec![Vector3::zeros(); n],
             lengths_at_build: Vector3::zeros(),
-            load_sum: vec![0.0; n],
             rebuilds: 0,
             broad: BroadPhase::new(),
             candidates: Vec::new(),
@@ -314,8 +312,7 @@ impl<M: ContactModel> Solver<M> {
         let dt = if self.dt > 0.0 { self.dt } else { 1.0 };
         self.contacts
             .compute_forces(&self.balls, &self.domain, dt, prime);
-        self.contacts
-            .gather(&mut self.balls, self.params.gravity, &mut self.load_sum);
+        self.contacts.gather(&mut self.balls, self.params.gravity);
     }
 
     fn update_timestep(&mut self, force: bool) -> Result<()> {
@@ -377,8 +374,7 @@ impl<M: ContactModel> Solver<M> {
         }
         self.contacts
             .compute_forces(&self.balls, &self.domain, dt, false);
-        self.contacts
-            .gather(&mut self.balls, self.params.gravity, &mut self.load_sum);
+        self.contacts.gather(&mut self.balls, self.params.gravity);
         self.time += dt;
         self.cycles += 1;
         Ok(())
@@ -467,9 +463,6 @@ impl<M: ContactModel> Solver<M> {
             self.balls.force_mut()[k] = Vector3::zeros();
             self.balls.moment_mut()[k] = Vector3::zeros();
         }
-        for s in &mut self.load_sum {
-            *s = 0.0;
-        }
     }
 
     /// Replaces the contact model at every existing contact, and for contacts created later, by
@@ -493,7 +486,6 @@ impl<M: ContactModel> Solver<M> {
             rng: self.rng,
             disp: self.disp,
             lengths_at_build: self.lengths_at_build,
-            load_sum: self.load_sum,
             rebuilds: self.rebuilds,
             broad: self.broad,
             candidates: self.candidates,
@@ -543,19 +535,26 @@ impl<M: ContactModel> Solver<M> {
 
     /// Average mechanical ratio: `Σ|F_unbalanced| / Σ(Σ_c|F_c| + |F_applied| + m|g|)` over the
     /// balls with no fixed translational component (decisions.md). 0 when nothing is loaded.
+    /// Computed on demand, sequentially (one pass over balls and one over contacts).
     pub fn average_ratio(&self) -> f64 {
+        let b = &self.balls;
+        let fix = b.fixity();
+        let g = self.params.gravity.norm();
         let mut num = 0.0;
         let mut den = 0.0;
-        for ((f, s), fix) in self
-            .balls
-            .force()
-            .iter()
-            .zip(&self.load_sum)
-            .zip(self.balls.fixity())
-        {
-            if fix.translation_free() {
-                num += f.norm();
-                den += s;
+        for (k, f) in fix.iter().enumerate() {
+            if f.translation_free() {
+                num += b.force()[k].norm();
+                den += b.applied_force()[k].norm() + g * b.mass()[k];
+            }
+        }
+        for (p, o) in self.contacts.pairs().iter().zip(self.contacts.outputs()) {
+            if o.active {
+                let ends = fix[p[0] as usize].translation_free() as u32
+                    + fix[p[1] as usize].translation_free() as u32;
+                if ends > 0 {
+                    den += o.force.norm() * ends as f64;
+                }
             }
         }
         if den > 0.0 { num / den } else { 0.0 }

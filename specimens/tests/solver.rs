@@ -176,7 +176,7 @@ fn contact_forces_balance_and_history_survives_rebuilds() {
     assert!(s.rebuild_count() > 1);
     // Action–reaction: the contact forces sum to zero (no gravity, no applied loads).
     let total: Vector3<f64> = s.balls().force().iter().sum();
-    let scale: f64 = s.contacts().outputs().iter().map(|o| o.force_norm).sum();
+    let scale: f64 = s.contacts().outputs().iter().map(|o| o.force.norm()).sum();
     assert!(total.norm() < 1e-12 * scale, "{total:?} vs {scale}");
     // A forced rebuild keeps every contact's history.
     let before = s.contacts().clone();

@@ -101,8 +101,6 @@ pub struct ContactOutput {
     pub branch: Vector3<f64>,
     /// Gap (m), negative when overlapping.
     pub gap: f64,
-    /// `|force|` (N), for the mechanical ratio.
-    pub force_norm: f64,
     /// Whether the contact carried load at the last step.
     pub active: bool,
     /// Events raised at the last step.
@@ -474,7 +472,7 @@ impl<M: ContactModel> ContactSet<M> {
                     return;
                 }
                 let arm1 = n * (r1 + 0.5 * gap); // xc − x1
-                let arm2 = arm1 - d; // xc − x2 (image)
+                let arm2 = n * -(r2 + 0.5 * gap); // xc − x2 (image)
                 let (du, dtheta) = if prime {
                     frame::transport(frame, &n, 0.0);
                     (Vector3::zeros(), Vector3::zeros())
@@ -499,13 +497,14 @@ impl<M: ContactModel> ContactSet<M> {
                 let r = model.step(state, &input, &ctx);
                 let f = frame.to_global(&r.force);
                 let m = frame.to_global(&r.moment);
+                // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
+                let nxf = n.cross(&f);
                 *out = ContactOutput {
                     force: f,
-                    torque1: arm1.cross(&f) + m,
-                    torque2: -arm2.cross(&f) - m,
+                    torque1: nxf * (r1 + 0.5 * gap) + m,
+                    torque2: nxf * (r2 + 0.5 * gap) - m,
                     branch: d,
                     gap,
-                    force_norm: f.norm(),
                     active: r.active,
                     events: r.events,
                 };
@@ -513,23 +512,16 @@ impl<M: ContactModel> ContactSet<M> {
     }
 
     /// Sums the contact loads on every ball (fixed order), adds applied forces and gravity, and
-    /// writes the per-ball sum of load magnitudes (for the mechanical ratio) into `load_sum`.
-    pub(crate) fn gather(&self, balls: &mut Balls, gravity: Vector3<f64>, load_sum: &mut [f64]) {
+    pub(crate) fn gather(&self, balls: &mut Balls, gravity: Vector3<f64>) {
         let (force, moment, applied_f, applied_m, mass) = balls.gather_view();
         let outputs = &self.outputs;
-        let g_norm = gravity.norm();
-        (
-            force.par_iter_mut(),
-            moment.par_iter_mut(),
-            load_sum.par_iter_mut(),
-        )
+        (force.par_iter_mut(), moment.par_iter_mut())
             .into_par_iter()
             .enumerate()
             .with_min_len(MIN_BALLS_PER_TASK)
-            .for_each(|(b, (f, t, s))| {
+            .for_each(|(b, (f, t))| {
                 let mut fs = applied_f[b] + gravity * mass[b];
                 let mut ts = applied_m[b];
-                let mut sum = applied_f[b].norm() + g_norm * mass[b];
                 for &e in self.ball_contacts(b) {
                     let o = &outputs[(e >> 1) as usize];
                     if e & 1 == 0 {
@@ -539,11 +531,9 @@ impl<M: ContactModel> ContactSet<M> {
                         fs -= o.force;
                         ts += o.torque2;
                     }
-                    sum += o.force_norm;
                 }
                 *f = fs;
                 *t = ts;
-                *s = sum;
             });
     }
 }
