@@ -207,6 +207,22 @@ impl Domain {
         )
     }
 
+    /// The precomputed per-step image constants.
+    pub(crate) fn image_kernel(&self) -> ImageKernel {
+        let l = self.lengths();
+        let mut k = ImageKernel {
+            len: [l.x, l.y, l.z],
+            half: [0.5 * l.x, 0.5 * l.y, 0.5 * l.z],
+            periodic: [false; 3],
+            image_vel: [0.0; 3],
+        };
+        for a in 0..3 {
+            k.periodic[a] = self.condition[a] == Boundary::Periodic;
+            k.image_vel[a] = self.strain_rate[a] * l[a];
+        }
+        k
+    }
+
     /// Wraps `x` into `[lo, hi)` on the periodic axes. Returns true when it moved.
     #[inline]
     pub fn wrap(&self, x: &mut Vector3<f64>) -> bool {
@@ -232,6 +248,57 @@ impl Domain {
         (0..3).any(|k| {
             self.condition[k] == Boundary::Stop && (x[k] < self.lo[k] || x[k] > self.hi[k])
         })
+    }
+}
+
+/// Per-step constants of the periodic geometry, precomputed once for the contact loop.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ImageKernel {
+    len: [f64; 3],
+    half: [f64; 3],
+    periodic: [bool; 3],
+    image_vel: [f64; 3],
+}
+
+impl ImageKernel {
+    /// Same result as [`Domain::min_image`].
+    #[inline]
+    pub(crate) fn min_image(&self, d: Vector3<f64>) -> (Vector3<f64>, [i32; 3]) {
+        let mut out = d;
+        let mut shift = [0i32; 3];
+        for k in 0..3 {
+            if self.periodic[k] {
+                let (l, h) = (self.len[k], self.half[k]);
+                let s = if d[k] > h {
+                    if d[k] <= 3.0 * h {
+                        -1.0
+                    } else {
+                        -(d[k] / l).round()
+                    }
+                } else if d[k] < -h {
+                    if d[k] >= -3.0 * h {
+                        1.0
+                    } else {
+                        -(d[k] / l).round()
+                    }
+                } else {
+                    0.0
+                };
+                out[k] = d[k] + s * l;
+                shift[k] = s as i32;
+            }
+        }
+        (out, shift)
+    }
+
+    /// Same result as [`Domain::image_velocity`].
+    #[inline]
+    pub(crate) fn image_velocity(&self, shift: [i32; 3]) -> Vector3<f64> {
+        Vector3::new(
+            shift[0] as f64 * self.image_vel[0],
+            shift[1] as f64 * self.image_vel[1],
+            shift[2] as f64 * self.image_vel[2],
+        )
     }
 }
 
@@ -273,6 +340,26 @@ mod tests {
         let l = d.lengths().z;
         assert!((d.image_velocity([0, 0, 1]).z + 0.5 * l).abs() < 1e-12);
         assert!((d.affine_velocity(&Vector3::new(0.0, 0.0, 1.0)).z + 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn image_kernel_matches_the_domain() {
+        let mut d = Domain::new(
+            Vector3::new(-1.0, -1.0, -2.0),
+            Vector3::new(1.0, 1.0, 2.0),
+            [Boundary::Periodic, Boundary::Stop, Boundary::Periodic],
+        )
+        .unwrap();
+        d.set_strain_rate(Vector3::new(0.3, -0.2, 0.1)).unwrap();
+        let k = d.image_kernel();
+        for i in 0..200 {
+            let f = i as f64 * 0.173;
+            let v = Vector3::new(f.sin() * 7.0, f.cos() * 3.0, (1.3 * f).sin() * 4.1);
+            let (a, sa) = d.min_image(v);
+            let (b, sb) = k.min_image(v);
+            assert_eq!((a, sa), (b, sb));
+            assert_eq!(d.image_velocity(sa), k.image_velocity(sb));
+        }
     }
 
     #[test]

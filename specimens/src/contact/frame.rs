@@ -3,7 +3,8 @@
 //! without trigonometric calls for the per-step hot path.
 //!
 //! * Minimal rotation by Rodrigues' formula with `k = n_old × n_new`, `c = n_old·n_new`:
-//!   `R·v = c·v + k×v + k·(k·v)/(1 + c)` — exact, no angle needed. A flipped normal
+//!   `R·v = c·v + k×v + k·(k·v)/(1 + c)` — exact, no angle needed; for the shear axis
+//!   (`t1 ⊥ n_old`) it reduces to `R·t1 = t1 − (n_new·t1)/(1 + c)·(n_old + n_new)`. A flipped normal
 //!   (`c ≤ −1 + 1e-12`) falls back to `ContactFrame::transport`.
 //! * Twist `φ` about `n_new`: `t1 ← t1·cos φ + (n×t1)·sin φ` with `cos`, `sin` by their Taylor
 //!   series to `φ⁴`/`φ⁵` when `|φ| < 1e-2` (relative error below 1e-14), exact otherwise.
@@ -25,15 +26,19 @@ pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
         frame.transport(*n_new, twist);
         return;
     }
-    let k = n_old.cross(n_new);
+    // For t ⊥ n_old, Rodrigues' minimal rotation reduces to t − (n_new·t)/(1 + c)·(n_old + n_new).
     let t = frame.t1;
-    let mut t1 = t * c + k.cross(&t) + k * (k.dot(&t) / (1.0 + c));
+    let mut t1 = t - (n_old + n_new) * (n_new.dot(&t) / (1.0 + c));
     if twist != 0.0 {
         let (s, co) = if twist.abs() < 1e-2 {
             let p2 = twist * twist;
+            // Multiplications by reciprocal constants (a division costs ~15 cycles each).
+            const S3: f64 = 1.0 / 6.0;
+            const S5: f64 = 1.0 / 20.0;
+            const C4: f64 = 1.0 / 12.0;
             (
-                twist * (1.0 - p2 / 6.0 * (1.0 - p2 / 20.0)),
-                1.0 - p2 / 2.0 * (1.0 - p2 / 12.0),
+                twist * (1.0 - p2 * S3 * (1.0 - p2 * S5)),
+                1.0 - p2 * 0.5 * (1.0 - p2 * C4),
             )
         } else {
             twist.sin_cos()

@@ -33,7 +33,7 @@
 
 use crate::body::Balls;
 use crate::broadphase::Pair;
-use crate::domain::Domain;
+use crate::domain::{Domain, ImageKernel};
 use crate::error::Result;
 use contact_api::{
     ContactEnds, ContactFrame, ContactGeometry, ContactModel, Events, Method, StepInput,
@@ -171,7 +171,7 @@ impl<M: ContactModel> Default for ContactSet<M> {
 fn pair_geometry(
     pos: &[Vector3<f64>],
     radius: &[f64],
-    domain: &Domain,
+    domain: &ImageKernel,
     p: Pair,
     fallback_normal: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>, f64, [i32; 3]) {
@@ -179,7 +179,7 @@ fn pair_geometry(
     let (d, shift) = domain.min_image(pos[j] - pos[i]);
     let dist = d.norm();
     let n = if dist > 1e-300 {
-        d / dist
+        d * (1.0 / dist)
     } else {
         *fallback_normal
     };
@@ -234,8 +234,22 @@ impl<M: ContactModel> ContactSet<M> {
         &self.outputs
     }
 
-    /// The contact geometry handed to the model for contact `c` (its last gap and radii).
-    pub fn geometry(&self, c: usize, radius: &[f64]) -> ContactGeometry {
+    /// The contact geometry handed to the model for contact `c` (its last gap and the radii from
+    /// `radius`, the balls' radii); `None` when `c` or a ball id is out of range.
+    pub fn contact_geometry(&self, c: usize, radius: &[f64]) -> Option<ContactGeometry> {
+        let p = *self.pairs.get(c)?;
+        Some(ContactGeometry {
+            gap: self.outputs[c].gap,
+            ends: ContactEnds::BallBall {
+                r1: *radius.get(p[0] as usize)?,
+                r2: *radius.get(p[1] as usize)?,
+            },
+        })
+    }
+
+    /// Unchecked [`ContactSet::contact_geometry`] for the kernel.
+    #[inline]
+    pub(crate) fn geometry(&self, c: usize, radius: &[f64]) -> ContactGeometry {
         let p = self.pairs[c];
         ContactGeometry {
             gap: self.outputs[c].gap,
@@ -342,6 +356,7 @@ impl<M: ContactModel> ContactSet<M> {
     ) -> Result<()> {
         let pos = balls.pos();
         let radius = balls.radius();
+        let kernel = domain.image_kernel();
         let mut sp = std::mem::take(&mut self.spare);
         sp.pairs.clear();
         sp.frames.clear();
@@ -374,7 +389,7 @@ impl<M: ContactModel> ContactSet<M> {
                     a += 1;
                 } else {
                     let p = candidates[b];
-                    let (d, n, gap, _) = pair_geometry(pos, radius, domain, p, &Vector3::x());
+                    let (d, n, gap, _) = pair_geometry(pos, radius, &kernel, p, &Vector3::x());
                     let geom = ContactGeometry {
                         gap,
                         ends: ContactEnds::BallBall {
@@ -443,6 +458,7 @@ impl<M: ContactModel> ContactSet<M> {
         let radius = balls.radius();
         let mass = balls.mass();
         let ctx = M::Context::default();
+        let kernel = domain.image_kernel();
         (
             self.pairs.par_iter(),
             self.models.par_iter(),
@@ -454,7 +470,7 @@ impl<M: ContactModel> ContactSet<M> {
             .with_min_len(MIN_CONTACTS_PER_TASK)
             .for_each(|(&p, model, state, frame, out)| {
                 let (i, j) = (p[0] as usize, p[1] as usize);
-                let (d, n, gap, shift) = pair_geometry(pos, radius, domain, p, &frame.normal);
+                let (d, n, gap, shift) = pair_geometry(pos, radius, &kernel, p, &frame.normal);
                 let (w1, w2) = (spin[i], spin[j]);
                 let (r1, r2) = (radius[i], radius[j]);
                 let geometry = ContactGeometry {
@@ -478,7 +494,7 @@ impl<M: ContactModel> ContactSet<M> {
                     (Vector3::zeros(), Vector3::zeros())
                 } else {
                     frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
-                    let v2 = vel[j] + domain.image_velocity(shift);
+                    let v2 = vel[j] + kernel.image_velocity(shift);
                     let vrel = v2 + w2.cross(&arm2) - vel[i] - w1.cross(&arm1);
                     (
                         frame.to_local(&(vrel * dt)),
