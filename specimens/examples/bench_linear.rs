@@ -12,7 +12,11 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .unwrap_or("../shared/data/bench-2000.csv");
     let steps: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(2000);
     let threads: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1);
-    let p = read_packing(std::path::Path::new(path), 2000.0)?;
+    let mut p = read_packing(std::path::Path::new(path), 2000.0)?;
+    if std::env::var_os("BONDLAB_NO_REORDER").is_none() {
+        let order = p.balls.spatial_order(p.domain.lo());
+        p.balls.permute(&order)?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

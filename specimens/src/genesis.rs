@@ -185,11 +185,15 @@ pub fn genesis_template(p: &BrickParams) -> ContactTemplate<Linear> {
 }
 
 /// Runs protocols.md §1.1 and returns the solver at the "iso" state (strain rates zeroed).
+/// After the placement the balls are renumbered in Morton order ([`Balls::spatial_order`]).
 pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)> {
     let domain = p.domain()?;
     let (rmin, rmax) = p.radii();
     let mut rng = Pcg64::seed_from_u64(p.seed);
-    let balls = distribute(&domain, p.porosity, rmin, rmax, p.density, &mut rng)?;
+    let mut balls = distribute(&domain, p.porosity, rmin, rmax, p.density, &mut rng)?;
+    // Ball ids in space-filling-curve order: neighbours close in memory.
+    let order = balls.spatial_order(domain.lo());
+    balls.permute(&order)?;
     let params = SolverParams {
         damping: p.damping,
         timestep: Timestep::Auto {

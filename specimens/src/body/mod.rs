@@ -186,6 +186,72 @@ impl Balls {
         }
     }
 
+    /// Reorders the balls: new ball `k` is old ball `order[k]`. `order` must be a permutation
+    /// of `0..len()`. Use before building a solver (contacts refer to ball ids).
+    pub fn permute(&mut self, order: &[u32]) -> Result<()> {
+        let n = self.len();
+        let mut seen = vec![false; n];
+        if order.len() != n
+            || order.iter().any(|&o| {
+                let o = o as usize;
+                o >= n || std::mem::replace(&mut seen[o], true)
+            })
+        {
+            return Err(invalid(
+                "ball order",
+                order.len(),
+                "a permutation of the ball ids",
+            ));
+        }
+        fn apply<T: Clone>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.iter().map(|&o| v[o as usize].clone()).collect();
+        }
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.spin, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.inertia, order);
+        apply(&mut self.force, order);
+        apply(&mut self.moment, order);
+        apply(&mut self.applied_force, order);
+        apply(&mut self.applied_moment, order);
+        apply(&mut self.fixity, order);
+        apply(&mut self.group, order);
+        Ok(())
+    }
+
+    /// A cache-friendly order: balls sorted by the Morton (Z-order) index of their cell on a
+    /// grid of edge `2·r_max` anchored at `lo` (m), ties by id. Neighbours in space end up close
+    /// in memory, which speeds up the contact loop on large assemblies.
+    pub fn spatial_order(&self, lo: Vector3<f64>) -> Vec<u32> {
+        let cell = (2.0 * self.max_radius()).max(f64::MIN_POSITIVE);
+        let spread = |mut x: u64| {
+            // Interleave the low 21 bits with two zero bits each.
+            x &= 0x1f_ffff;
+            x = (x | x << 32) & 0x1f_0000_0000_ffff;
+            x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+            x = (x | x << 2) & 0x1249_2492_4924_9249;
+            x
+        };
+        let mut keys: Vec<(u64, u32)> = self
+            .pos
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                let c = |k: usize| ((x[k] - lo[k]) / cell).clamp(0.0, 2_097_151.0) as u64;
+                (
+                    spread(c(0)) | spread(c(1)) << 1 | spread(c(2)) << 2,
+                    i as u32,
+                )
+            })
+            .collect();
+        keys.sort_unstable();
+        keys.into_iter().map(|(_, i)| i).collect()
+    }
+
     /// Mutable views of the arrays the integrator updates, in one borrow.
     #[allow(clippy::type_complexity)]
     pub(crate) fn integration_view(
@@ -252,6 +318,31 @@ mod tests {
                 .is_err()
         );
         assert_eq!(b.len(), 1);
+    }
+
+    #[test]
+    fn permute_and_spatial_order() {
+        let mut b = Balls::new();
+        for i in 0..50 {
+            let f = i as f64;
+            b.add(
+                Vector3::new((f * 0.37).fract(), (f * 0.71).fract(), (f * 0.13).fract()),
+                0.01 + 1e-4 * f,
+                1.0,
+            )
+            .unwrap();
+        }
+        let order = b.spatial_order(Vector3::zeros());
+        let before = b.clone();
+        b.permute(&order).unwrap();
+        for (k, &o) in order.iter().enumerate() {
+            assert_eq!(b.pos()[k], before.pos()[o as usize]);
+            assert_eq!(b.radius()[k], before.radius()[o as usize]);
+        }
+        assert!(b.permute(&[0, 0]).is_err());
+        let mut dup = order.clone();
+        dup[1] = dup[0];
+        assert!(b.permute(&dup).is_err());
     }
 
     #[test]
