@@ -382,15 +382,30 @@ impl<M: ContactModel> Solver<M> {
 
     /// Runs `n` cycles.
     pub fn cycle(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
+        self.run(
+            &RunOptions {
+                max_cycles: n,
+                ..Default::default()
+            },
+            |_| ControlFlow::Continue(()),
+        )
+        .map(|_| ())
     }
 
     /// Runs cycles until `max_cycles`, the ratio limit, or the callback (called after every
     /// cycle, e.g. for a servo or histories) returns `Break`.
-    pub fn run<F>(&mut self, opts: &RunOptions, mut callback: F) -> Result<RunReport>
+    ///
+    /// The whole loop runs on a thread of the current rayon pool (the global one unless called
+    /// inside `ThreadPool::install`), so the per-cycle parallel loops do not pay for entering
+    /// the pool from outside each time; hence the `Send` bound on the callback.
+    pub fn run<F>(&mut self, opts: &RunOptions, callback: F) -> Result<RunReport>
+    where
+        F: FnMut(&mut Self) -> ControlFlow<()> + Send,
+    {
+        rayon::scope(|_| self.run_in_pool(opts, callback))
+    }
+
+    fn run_in_pool<F>(&mut self, opts: &RunOptions, mut callback: F) -> Result<RunReport>
     where
         F: FnMut(&mut Self) -> ControlFlow<()>,
     {
