@@ -151,14 +151,15 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                     kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
                 }
             }
+            // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
+            // correctly rounded): two square roots per ball instead of six.
+            let (kt, kr) = (kt.max(), kr.max());
             let mut t = f64::INFINITY;
-            for i in 0..3 {
-                if kt[i] > 0.0 {
-                    t = t.min((mass[b] / kt[i]).sqrt());
-                }
-                if kr[i] > 0.0 {
-                    t = t.min((inertia[b] / kr[i]).sqrt());
-                }
+            if kt > 0.0 {
+                t = (mass[b] / kt).sqrt();
+            }
+            if kr > 0.0 {
+                t = t.min((inertia[b] / kr).sqrt());
             }
             t
         })
