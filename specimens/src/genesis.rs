@@ -261,3 +261,24 @@ fn not_converged(phase: &str, cycles: u64, ratio: f64) -> SpecimenError {
         "raise max_cycles or check the parameters",
     )
 }
+
+/// The bonding step of protocols.md §1.2, generic over the bonded model `N` (soft-bond):
+/// from a solver at its "iso" state, replace the model at every existing contact by `template`
+/// (its methods, e.g. deformability, applied with each contact's geometry; contact forces,
+/// moments and history reset; ball velocities and spins zeroed), then bond every contact whose
+/// gap is at most `gap` (m) with `Method::Bond`, recompute the forces and the timestep. Returns
+/// the bonded solver and the number of contacts bonded. Models without a bond method give
+/// `ContactError::UnsupportedMethod`.
+pub fn bond_all<M: contact_api::ContactModel, N: contact_api::ContactModel>(
+    iso: Solver<M>,
+    template: ContactTemplate<N>,
+    gap: f64,
+) -> Result<(Solver<N>, usize)> {
+    check_range("bond gap (m)", gap, f64::MIN, f64::MAX, "finite")?;
+    let mut s = iso.replace_model(template)?;
+    let interval = contact_api::GapInterval::up_to(gap);
+    let n = s.apply_method(&Method::Bond { gap: interval }, interval)?;
+    s.refresh_forces(true);
+    s.recompute_timestep()?;
+    Ok((s, n))
+}

@@ -74,5 +74,5 @@ pub mod genesis;
 pub mod measure;
 pub mod packing;
 
-pub use genesis::{BrickParams, GenesisReport, brick_genesis, distribute};
+pub use genesis::{BrickParams, GenesisReport, bond_all, brick_genesis, distribute};
 pub use measure::{Servo, ServoStatus};

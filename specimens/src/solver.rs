@@ -468,6 +468,22 @@ impl<M: ContactModel> Solver<M> {
             .apply_method(method, self.balls.radius(), gaps)
     }
 
+    /// Calls `f` on every contact in order (model, state, geometry, the solver's random
+    /// stream), e.g. to draw per-contact strengths reproducibly. Stops at the first error.
+    pub fn map_contacts<F>(&mut self, mut f: F) -> Result<()>
+    where
+        F: FnMut(&mut M, &mut M::State, &contact_api::ContactGeometry, &mut Pcg64) -> Result<()>,
+    {
+        let radius = self.balls.radius();
+        let n = self.contacts.len();
+        for c in 0..n {
+            let g = self.contacts.geometry(c, radius);
+            let (m, st) = self.contacts.model_state_mut(c);
+            f(m, st, &g, &mut self.rng)?;
+        }
+        Ok(())
+    }
+
     /// Zeroes every ball's velocity, spin, unbalanced force and moment (fixed components too),
     /// and the Verlet displacement bookkeeping is kept.
     pub fn reset_motion(&mut self) {

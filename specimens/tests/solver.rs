@@ -483,3 +483,32 @@ fn switching_an_axis_to_stop_drops_the_contacts_across_it() {
     s.set_extent(lo, hi).unwrap();
     assert!(s.contacts().len() <= n && s.contacts().len() > n / 2);
 }
+
+#[test]
+fn bonding_needs_a_model_with_a_bond_method_and_map_contacts_is_reproducible() {
+    let s = random_scene(6, 4.0);
+    let e = specimens::bond_all(s, linear(1e5, 4e4, 0.5), 0.0);
+    assert!(matches!(
+        e,
+        Err(specimens::SpecimenError::Contact(
+            contact_api::ContactError::UnsupportedMethod { .. }
+        ))
+    ));
+    let draw = || {
+        let mut s = random_scene(6, 4.0);
+        s.map_contacts(|m, _, _, rng| {
+            use rand::RngExt;
+            m.fric = rng.random_range(0.0..1.0);
+            Ok(())
+        })
+        .unwrap();
+        s.contacts()
+            .models()
+            .iter()
+            .map(|m| m.fric.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let a = draw();
+    assert_eq!(a, draw());
+    assert!(a.windows(2).any(|w| w[0] != w[1]));
+}

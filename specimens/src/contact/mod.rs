@@ -260,6 +260,12 @@ impl<M: ContactModel> ContactSet<M> {
         }
     }
 
+    /// Model and state of contact `c` together (kernel use; `c` in range).
+    #[inline]
+    pub(crate) fn model_state_mut(&mut self, c: usize) -> (&mut M, &mut M::State) {
+        (&mut self.models[c], &mut self.states[c])
+    }
+
     /// Number of contacts active at the last step.
     pub fn active_count(&self) -> usize {
         self.outputs.iter().filter(|o| o.active).count()
