@@ -512,3 +512,112 @@ fn bonding_needs_a_model_with_a_bond_method_and_map_contacts_is_reproducible() {
     assert_eq!(a, draw());
     assert!(a.windows(2).any(|w| w[0] != w[1]));
 }
+
+#[test]
+fn elastic_head_on_collision_conserves_momentum_and_energy() {
+    let mut balls = pair(Vector3::new(2.0 * R + 1e-5, 0.0, 0.0));
+    balls.vel_mut()[0] = Vector3::new(0.5, 0.0, 0.0);
+    let mut s = Solver::new(balls, big_box(), linear(1e5, 0.0, 0.0), fixed(2e-7)).unwrap();
+    let m = s.balls().mass()[0];
+    let e0 = 0.5 * m * 0.25;
+    s.cycle(3000).unwrap();
+    let v = s.balls().vel();
+    assert!((m * (v[0].x + v[1].x) - m * 0.5).abs() < 1e-12 * m);
+    // Velocities exchanged, kinetic energy recovered (leapfrog, no damping).
+    assert!(v[0].x.abs() < 1e-3 && (v[1].x - 0.5).abs() < 1e-3, "{v:?}");
+    let e1 = 0.5 * m * (v[0].norm_squared() + v[1].norm_squared());
+    assert!((e1 - e0).abs() < 1e-3 * e0);
+    assert_eq!(s.contacts().active_count(), 0);
+}
+
+#[test]
+fn local_damping_scales_the_accelerating_force_by_one_minus_alpha() {
+    let mut b = Balls::new();
+    b.add(Vector3::zeros(), R, 2000.0).unwrap();
+    b.applied_force_mut()[0] = Vector3::new(1e-3, 0.0, 0.0);
+    b.vel_mut()[0] = Vector3::new(1e-3, 0.0, 0.0);
+    let mut p = fixed(1e-4);
+    p.damping = 0.7;
+    let mut s = Solver::new(b, big_box(), linear(1e5, 0.0, 0.0), p).unwrap();
+    let m = s.balls().mass()[0];
+    s.cycle(1).unwrap();
+    let dv = s.balls().vel()[0].x - 1e-3;
+    assert!((dv - 0.3 * 1e-3 / m * 1e-4).abs() < 1e-12 * dv.abs().max(1e-30));
+    // Moving against the force: the force is amplified by 1 + α.
+    s.balls_mut().vel_mut()[0] = Vector3::new(-1.0, 0.0, 0.0);
+    s.cycle(1).unwrap();
+    let dv = s.balls().vel()[0].x + 1.0;
+    assert!((dv - 1.7 * 1e-3 / m * 1e-4).abs() < 1e-9 * dv);
+    // The average ratio of a single loaded ball with no contacts is 1.
+    assert!((s.average_ratio() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn automatic_timestep_follows_the_stiffness_formula() {
+    let delta = 1e-5;
+    let (kn, ks) = (1e5, 1e4);
+    let p = SolverParams {
+        timestep: Timestep::Auto {
+            safety: 0.5,
+            interval: 1,
+        },
+        ..Default::default()
+    };
+    let s = Solver::new(
+        pair(Vector3::new(2.0 * R - delta, 0.0, 0.0)),
+        big_box(),
+        linear(kn, ks, 0.5),
+        p,
+    )
+    .unwrap();
+    let m = s.balls().mass()[0];
+    let i = s.balls().inertia()[0];
+    let a = R - 0.5 * delta;
+    let t_trans = (m / kn).sqrt(); // x axis: normal stiffness
+    let t_rot = (i / (ks * a * a)).sqrt(); // y, z axes: shear lever arm
+    let expected = 0.5 * t_trans.min(t_rot);
+    assert!(
+        (s.timestep() - expected).abs() < 1e-12 * expected,
+        "{} vs {expected}",
+        s.timestep()
+    );
+}
+
+#[test]
+fn calm_in_run_zeroes_free_velocities_but_not_fixed_ones() {
+    let mut s = random_scene(9, 4.0);
+    s.balls_mut().fixity_mut()[0] = Fixity::VELOCITY;
+    s.balls_mut().vel_mut()[0] = Vector3::new(0.0, 0.0, 1e-3);
+    let r = s
+        .run(
+            &specimens::RunOptions {
+                max_cycles: 10,
+                calm_every: Some(5),
+                ratio_limit: None,
+            },
+            |_| std::ops::ControlFlow::Continue(()),
+        )
+        .unwrap();
+    assert_eq!(r.cycles, 10);
+    assert!(s.balls().vel()[1..].iter().all(|v| *v == Vector3::zeros()));
+    assert_eq!(s.balls().vel()[0], Vector3::new(0.0, 0.0, 1e-3));
+    // A callback can stop the run.
+    let mut seen = 0;
+    let r = s
+        .run(
+            &specimens::RunOptions {
+                max_cycles: 100,
+                ..Default::default()
+            },
+            |_| {
+                seen += 1;
+                if seen == 3 {
+                    std::ops::ControlFlow::Break(())
+                } else {
+                    std::ops::ControlFlow::Continue(())
+                }
+            },
+        )
+        .unwrap();
+    assert_eq!((r.cycles, r.reason), (3, specimens::StopReason::Callback));
+}
