@@ -74,6 +74,27 @@ impl<M: ContactModel> Solver<M> {
         Ok((sum * ((1.0 - porosity) / v_in), porosity))
     }
 
+    /// Number of contacts whose last step raised every event of `events` (e.g.
+    /// `Events::BOND_BROKE_TENSION`). Call after each cycle to accumulate totals.
+    pub fn count_events(&self, events: contact_api::Events) -> usize {
+        self.contacts
+            .outputs()
+            .iter()
+            .filter(|o| o.events.contains(events))
+            .count()
+    }
+
+    /// Number of contacts in each bond status, indexed by [`crate::vtk::bond_status_code`]
+    /// (unbonded, bonded, softening, sliding, broken in tension, broken in shear).
+    pub fn bond_counts(&self) -> [usize; 6] {
+        let c = &self.contacts;
+        let mut n = [0usize; 6];
+        for (m, st) in c.models().iter().zip(c.states()) {
+            n[crate::vtk::bond_status_code(m.bond_status(st)) as usize] += 1;
+        }
+        n
+    }
+
     /// Porosity of the domain `1 − Σ V_ball / V` (overlaps not subtracted, as the genesis
     /// target is defined).
     pub fn porosity(&self) -> f64 {

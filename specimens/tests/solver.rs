@@ -621,3 +621,17 @@ fn calm_in_run_zeroes_free_velocities_but_not_fixed_ones() {
         .unwrap();
     assert_eq!((r.cycles, r.reason), (3, specimens::StopReason::Callback));
 }
+
+#[test]
+fn event_and_bond_counters() {
+    let mut balls = pair(Vector3::new(2.0 * R + 1e-7, 0.0, 0.0));
+    balls.vel_mut()[0] = Vector3::new(0.1, 0.0, 0.0);
+    let mut s = Solver::new(balls, big_box(), linear(1e5, 0.0, 0.0), fixed(1e-7)).unwrap();
+    let mut activated = 0;
+    for _ in 0..20 {
+        s.cycle(1).unwrap();
+        activated += s.count_events(contact_api::Events::ACTIVATED);
+    }
+    assert_eq!(activated, 1);
+    assert_eq!(s.bond_counts(), [1, 0, 0, 0, 0, 0]);
+}
