@@ -635,3 +635,46 @@ fn event_and_bond_counters() {
     assert_eq!(activated, 1);
     assert_eq!(s.bond_counts(), [1, 0, 0, 0, 0, 0]);
 }
+
+#[test]
+fn proximity_creates_contacts_across_small_gaps() {
+    let make = |proximity: f64| {
+        let p = SolverParams {
+            timestep: Timestep::Fixed(1e-7),
+            skin: Some(1e-6),
+            proximity,
+            ..Default::default()
+        };
+        Solver::new(
+            pair(Vector3::new(2.0 * R + 1e-5, 0.0, 0.0)),
+            big_box(),
+            linear(1e5, 0.0, 0.0),
+            p,
+        )
+        .unwrap()
+    };
+    assert_eq!(make(0.0).contacts().len(), 0);
+    let s = make(2e-5);
+    assert_eq!(s.contacts().len(), 1);
+    assert!((s.contacts().outputs()[0].gap - 1e-5).abs() < 1e-12);
+    assert_eq!(s.contacts().active_count(), 0);
+}
+
+#[test]
+fn fixed_velocity_components_follow_the_affine_field_under_a_strain_rate() {
+    let mut b = Balls::new();
+    b.add(Vector3::new(0.01, 0.02, 0.0), R, 2000.0).unwrap();
+    b.add(Vector3::new(-0.02, 0.0, 0.0), R, 2000.0).unwrap();
+    b.fixity_mut()[0] = Fixity::VELOCITY;
+    b.applied_force_mut()[1] = Vector3::new(0.0, 1e-6, 0.0);
+    let mut s = Solver::new(b, big_box(), linear(1e5, 0.0, 0.0), fixed(1e-4)).unwrap();
+    s.domain_mut()
+        .set_strain_rate(Vector3::new(-1.0, 0.5, 0.0))
+        .unwrap();
+    s.cycle(1).unwrap();
+    let v = s.balls().vel();
+    assert_eq!(v[0], Vector3::new(-0.01, 0.01, 0.0));
+    // Free balls move only under forces.
+    assert_eq!(v[1].x, 0.0);
+    assert!(v[1].y > 0.0);
+}
