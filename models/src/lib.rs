@@ -1,6 +1,8 @@
 //! # models — bondlab's reference contact models
 //!
 //! * [`linear`]: PFC's linear law (springs with Coulomb slip, dashpots, deformability).
+//! * [`softbond`]: PFC's soft-bond law (area-based springs with force and moment, tensile
+//!   softening, Mohr–Coulomb shear strength, friction-limited unbonded law).
 //! * [`springnetwork`]: the rigid-body spring network (RBSN) with the Poisson correction,
 //!   tension softening, slip weakening and healing.
 //!
@@ -12,8 +14,10 @@
 pub mod common;
 pub mod linear;
 pub mod registry;
+pub mod softbond;
 pub mod springnetwork;
 
 pub use linear::{Linear, LinearState, NormalUpdate};
 pub use registry::{MODEL_NAMES, ModelInfo, UnknownModel, catalog};
+pub use softbond::{BondState, FrictionAngle, SoftBond, SoftBondState};
 pub use springnetwork::{PoissonInput, SpringNetwork, SpringNetworkState};

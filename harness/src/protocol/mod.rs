@@ -11,6 +11,7 @@ pub mod shear;
 pub mod sn_deck;
 pub mod sn_shear;
 pub mod sn_tension;
+pub mod softbond;
 
 use crate::driver::ContactHistory;
 use crate::error::HarnessError;
@@ -32,6 +33,26 @@ pub const PROTOCOLS: &[(&str, &str)] = &[
         "shear",
         "slide one contact under a held compressive normal stress (models without area: a fixed \
          overlap); shows Coulomb slip at fric*|Fn|",
+    ),
+    (
+        "pull-unload",
+        "bonded contact opened into softening, closed back into compression and reopened to \
+         breakage: the softening envelope and the elastic unload/reload line",
+    ),
+    (
+        "shear-bond",
+        "bonded contacts held at normal stresses -10e6, 0, +5e6 Pa by feedback, sheared to \
+         failure, then sliding",
+    ),
+    (
+        "bend",
+        "imposed bending rotation: a bonded contact to failure, an unbonded one under \
+         compression to its rolling limit",
+    ),
+    (
+        "twist",
+        "imposed twist: a bonded contact to failure, an unbonded one under compression to its \
+         twisting limit",
     ),
     (
         "sn-tension",
@@ -60,6 +81,11 @@ pub fn default_model(protocol: &str) -> &'static str {
 pub const VERIFY_PLAN: &[(&str, &str)] = &[
     ("pull", "linear"),
     ("shear", "linear"),
+    ("pull", "softbond"),
+    ("pull-unload", "softbond"),
+    ("shear-bond", "softbond"),
+    ("bend", "softbond"),
+    ("twist", "softbond"),
     ("sn-tension", "springnetwork"),
     ("sn-shear", "springnetwork"),
 ];
@@ -120,8 +146,9 @@ pub struct Prepared<M: ContactModel> {
     pub defaults: ModelDefaults,
     /// Whether `Method::Bond` bonds this model at the default geometry.
     pub bondable: bool,
-    /// The user's overrides, in order (protocols that set per-contact properties re-apply them
-    /// afterwards so the user's values win).
+    /// The user's overrides, as given (already applied to `model`); protocols that run
+    /// variants use it to tell which properties the user fixed, and protocols that set
+    /// per-contact properties re-apply them afterwards so the user's values win.
     pub overrides: Vec<(String, PropertyValue)>,
 }
 
@@ -204,8 +231,13 @@ pub fn run_protocol<M: ContactModel>(
 ) -> Result<ProtocolReport, HarnessError> {
     type Runner<M> = fn(&Prepared<M>) -> Result<ProtocolOutput, HarnessError>;
     let runner: Runner<M> = match name {
+        "pull" if M::NAME == "softbond" => softbond::pull::<M>,
         "pull" => pull::run::<M>,
         "shear" => shear::run::<M>,
+        "pull-unload" => softbond::pull_unload::<M>,
+        "shear-bond" => softbond::shear_bond::<M>,
+        "bend" => softbond::bend::<M>,
+        "twist" => softbond::twist::<M>,
         "sn-tension" => sn_tension::run::<M>,
         "sn-shear" => sn_shear::run::<M>,
         _ => {

@@ -426,6 +426,21 @@ impl SpringNetwork {
             if flags.shear && k.shear > 0.0 {
                 plastic = (trial - mag(f.y, f.z)) / k.shear;
             }
+            if c < 1.0 {
+                // Activation step: the springs saw only the part `c·du` of the motion; the
+                // rest of the trapezoidal work of the parts that are not on a limit (those book
+                // their own dissipation) is booked here so the balance stays exact.
+                let d = &mut s.dissipated.breakage;
+                if !flags.shear {
+                    *d += slip_work(&yz(&f0), &yz(&f), &yz(du), k.shear);
+                }
+                if !flags.bend {
+                    *d += slip_work(&yz(&m0), &yz(&m), &yz(dth), k.bend);
+                }
+                if !flags.twist {
+                    *d += slip_work_scalar(m0.x, m.x, dth.x, k.twist);
+                }
+            }
             if plastic > 0.0 {
                 self.dilate(s, &mut f, k.normal, plastic);
                 s.dissipated.slip += slip_work_scalar(f0.x, f.x, du.x, k.normal);
