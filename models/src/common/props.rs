@@ -1,6 +1,6 @@
 //! Small helpers for property tables.
 
-use contact_api::{ContactError, PropertySpec, PropertyValue, known_names};
+use contact_api::{Access, ContactError, PropertySpec, PropertyValue, known_names};
 
 /// `UnknownProperty` error listing the model's names.
 pub fn unknown(model: &'static str, specs: &[PropertySpec], name: &str) -> ContactError {
@@ -54,5 +54,35 @@ pub fn check_field(
         Ok(())
     } else {
         Err(ContactError::invalid(model, name, x, allowed))
+    }
+}
+
+/// A read-write row of a property table.
+pub const fn rw(
+    name: &'static str,
+    unit: &'static str,
+    default: &'static str,
+    range: &'static str,
+    description: &'static str,
+) -> PropertySpec {
+    PropertySpec {
+        name,
+        unit,
+        default,
+        range,
+        access: Access::ReadWrite,
+        description,
+    }
+}
+
+/// A read-only (reported) row of a property table.
+pub const fn ro(name: &'static str, unit: &'static str, description: &'static str) -> PropertySpec {
+    PropertySpec {
+        name,
+        unit,
+        default: "-",
+        range: "-",
+        access: Access::ReadOnly,
+        description,
     }
 }

@@ -3,7 +3,7 @@
 use crate::common::{BondSection, Dashpot, MomentLimitLaw, props};
 use crate::linear::NormalUpdate;
 use contact_api::{
-    Access, ContactEnds, ContactError, ContactGeometry, PropertySpec, PropertyValue, integer_in,
+    ContactEnds, ContactError, ContactGeometry, PropertySpec, PropertyValue, integer_in,
 };
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -77,33 +77,7 @@ impl Default for SoftBond {
     }
 }
 
-const fn rw(
-    name: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    range: &'static str,
-    description: &'static str,
-) -> PropertySpec {
-    PropertySpec {
-        name,
-        unit,
-        default,
-        range,
-        access: Access::ReadWrite,
-        description,
-    }
-}
-
-const fn ro(name: &'static str, unit: &'static str, description: &'static str) -> PropertySpec {
-    PropertySpec {
-        name,
-        unit,
-        default: "-",
-        range: "-",
-        access: Access::ReadOnly,
-        description,
-    }
-}
+use crate::common::props::{ro, rw};
 
 pub(super) const PROPS: &[PropertySpec] = &[
     rw(

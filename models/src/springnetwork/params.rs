@@ -4,7 +4,7 @@ use super::{NAME, Softening, SpringNetwork, SpringNetworkState};
 use crate::common::{BondSection, props};
 use crate::linear::NormalUpdate;
 use contact_api::{
-    Access, ContactError, ContactGeometry, PropertySpec, PropertyValue, integer_in, scalar_in,
+    ContactError, ContactGeometry, PropertySpec, PropertyValue, integer_in, scalar_in,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -40,33 +40,7 @@ impl Angle {
     }
 }
 
-const fn rw(
-    name: &'static str,
-    unit: &'static str,
-    default: &'static str,
-    range: &'static str,
-    description: &'static str,
-) -> PropertySpec {
-    PropertySpec {
-        name,
-        unit,
-        default,
-        range,
-        access: Access::ReadWrite,
-        description,
-    }
-}
-
-const fn ro(name: &'static str, unit: &'static str, description: &'static str) -> PropertySpec {
-    PropertySpec {
-        name,
-        unit,
-        default: "-",
-        range: "-",
-        access: Access::ReadOnly,
-        description,
-    }
-}
+use crate::common::props::{ro, rw};
 
 const INT01: &str = "an integer in [0, 1]";
 
