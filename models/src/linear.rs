@@ -46,6 +46,7 @@
 //! assert!((m.kn - expected).abs() < 1e-9 * expected);
 //! ```
 
+use crate::common::activation::contact_fraction;
 use crate::common::{Dashpot, cap_vector, props, slip_work};
 use contact_api::{
     Access, BondStatus, ContactError, ContactGeometry, ContactModel, ContactResponse,
@@ -387,16 +388,10 @@ impl ContactModel for Linear {
         }
 
         // Fraction of the step spent in contact, on the step the contact closes.
-        let c = if !s.active {
+        if !s.active {
             events.insert(Events::ACTIVATED);
-            if du.x < 0.0 {
-                (overlap / -du.x).min(1.0)
-            } else {
-                1.0
-            }
-        } else {
-            1.0
-        };
+        }
+        let c = contact_fraction(s.active, overlap, du.x);
 
         let fn_new = match self.mode {
             NormalUpdate::Absolute => -self.kn * overlap,

@@ -1,5 +1,6 @@
 //! Parts shared by the reference models.
 
+pub mod activation;
 pub mod dashpot;
 pub mod friction;
 pub mod props;

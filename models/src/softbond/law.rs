@@ -3,6 +3,7 @@
 
 use super::SoftBond;
 use super::state::{BondState, SoftBondState};
+use crate::common::activation::contact_fraction;
 use crate::common::unbonded::{self, FrictionLimits, SectionStiffness, SlipFlags};
 use crate::common::{BondSection, DashpotMode, slip_work};
 use crate::linear::NormalUpdate;
@@ -131,16 +132,10 @@ impl SoftBond {
         let mut events = Events::NONE;
         let du = &input.du;
         // Fraction of the step spent in contact, on the step the contact closes.
-        let c = if !s.active {
+        if !s.active {
             events.insert(Events::ACTIVATED);
-            if du.x < 0.0 {
-                (overlap / -du.x).min(1.0)
-            } else {
-                1.0
-            }
-        } else {
-            1.0
-        };
+        }
+        let c = contact_fraction(s.active, overlap, du.x);
         let du_c = du * c;
         let dth_c = input.dtheta * c;
         let fn_new = match self.mode {

@@ -2,6 +2,7 @@
 
 use super::params::PROPS;
 use super::{NAME, Phase, PoissonInput, SpringNetwork, SpringNetworkState, plastic_increment};
+use crate::common::activation::contact_fraction;
 use crate::common::friction::slip_work_scalar;
 use crate::common::unbonded::{apply_limits, strain_energy};
 use crate::common::{
@@ -374,16 +375,10 @@ impl SpringNetwork {
                 ..Default::default()
             };
         }
-        let c = if !s.active {
+        if !s.active {
             events.insert(Events::ACTIVATED);
-            if du.x < 0.0 {
-                (overlap / -du.x).min(1.0)
-            } else {
-                1.0
-            }
-        } else {
-            1.0
-        };
+        }
+        let c = contact_fraction(s.active, overlap, du.x);
         let fn_new = match self.mode {
             NormalUpdate::Absolute => -k.normal * (overlap + s.dil_disp),
             NormalUpdate::Incremental => f0.x + c * k.normal * du.x,
