@@ -1,42 +1,131 @@
-//! ns per contact-step of the linear benchmark law on a shared packing.
-//! `cargo run --release -p specimens --example bench_linear -- PATH STEPS [THREADS]`
+//! ns per contact-step of the linear benchmark law on the shared packings, 1 and 2 threads.
+//!
+//! `cargo run --release -p specimens --example bench_linear -- [STEPS_2K [STEPS_20K [PATH_DIR]]]`
+//!
+//! For each packing (bench-2000, bench-20000) it builds one solver per thread count (1 and 2
+//! rayon threads) and cycles them **interleaved** in chunks, so that load from other processes
+//! on a shared machine hits both alike. Per chunk it records the wall time; it prints the
+//! median and the best chunk (ns per active contact-step and per pair-step), the speed-up
+//! (ratio of medians, measured in the same run) and a checksum of the final positions, which
+//! must be equal for 1 and 2 threads (results do not depend on the thread count).
+//! Set `BONDLAB_NO_REORDER` to keep the file's ball order instead of the spatial order.
 use models::Linear;
 use specimens::{ContactTemplate, Solver, SolverParams, Timestep, packing::read_packing};
 use std::time::Instant;
 
-fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-    let args: Vec<String> = std::env::args().collect();
-    let path = args
-        .get(1)
-        .map(String::as_str)
-        .unwrap_or("../shared/data/bench-2000.csv");
-    let steps: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(2000);
-    let threads: usize = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1);
-    let mut p = read_packing(std::path::Path::new(path), 2000.0)?;
+type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+fn build(path: &std::path::Path) -> Res<Solver<Linear>> {
+    let mut p = read_packing(path, 2000.0)?;
     if std::env::var_os("BONDLAB_NO_REORDER").is_none() {
         let order = p.balls.spatial_order(p.domain.lo());
         p.balls.permute(&order)?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
-    pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-        let model = Linear { kn: 1e5, ks: 4e4, fric: 0.5, ..Default::default() };
-        let params = SolverParams { timestep: Timestep::Fixed(1e-6), ..Default::default() };
-        let mut s = Solver::new(p.balls, p.domain, ContactTemplate::new(model), params)?;
-        s.cycle(100)?;
-        let r0 = s.rebuild_count();
-        let t = Instant::now();
-        s.cycle(steps)?;
-        let wall = t.elapsed().as_secs_f64();
-        let active = s.contacts().active_count();
-        let pairs = s.contacts().len();
+    let model = Linear {
+        kn: 1e5,
+        ks: 4e4,
+        fric: 0.5,
+        ..Default::default()
+    };
+    let params = SolverParams {
+        timestep: Timestep::Fixed(1e-6),
+        ..Default::default()
+    };
+    Ok(Solver::new(
+        p.balls,
+        p.domain,
+        ContactTemplate::new(model),
+        params,
+    )?)
+}
+
+/// FNV-1a over the bits of every position and velocity component.
+fn checksum(s: &Solver<Linear>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for v in s.balls().pos().iter().chain(s.balls().vel()) {
+        for k in 0..3 {
+            h = (h ^ v[k].to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn run(path: &std::path::Path, steps: u64) -> Res<()> {
+    let threads = [1usize, 2];
+    let pools: Vec<_> = threads
+        .iter()
+        .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build())
+        .collect::<std::result::Result<_, _>>()?;
+    let mut solvers = Vec::new();
+    for pool in &pools {
+        let mut s = pool.install(|| build(path))?;
+        pool.install(|| s.cycle(100))?;
+        solvers.push(s);
+    }
+    let chunks = 10u64.min(steps).max(1);
+    let per_chunk = steps / chunks;
+    let mut times = vec![Vec::new(); threads.len()];
+    let mut active = vec![0usize; threads.len()];
+    let r0: Vec<u64> = solvers.iter().map(|s| s.rebuild_count()).collect();
+    for _ in 0..chunks {
+        for (k, (pool, s)) in pools.iter().zip(solvers.iter_mut()).enumerate() {
+            let t = Instant::now();
+            pool.install(|| s.cycle(per_chunk))?;
+            times[k].push(t.elapsed().as_secs_f64() / per_chunk as f64);
+            active[k] += s.contacts().active_count();
+        }
+    }
+    let mut med = Vec::new();
+    for (k, s) in solvers.iter().enumerate() {
+        let act = active[k] as f64 / chunks as f64;
+        let pairs = s.contacts().len() as f64;
+        let best = times[k].iter().copied().fold(f64::INFINITY, f64::min);
+        let m = median(&mut times[k]);
+        med.push(m);
         println!(
-            "{} balls, {} threads, {} steps: {:.3} s, {:.1} us/step, {:.1} ns per active contact-step ({} active), {:.1} ns per pair-step ({} pairs), {} rebuilds",
-            s.balls().len(), threads, steps, wall, wall / steps as f64 * 1e6,
-            wall / (steps as f64 * active as f64) * 1e9, active,
-            wall / (steps as f64 * pairs as f64) * 1e9, pairs, s.rebuild_count() - r0
+            "{} balls, {} thread(s), {} steps: median {:.1} ns per active contact-step \
+             (best {:.1}), {:.1} ns per pair-step; {:.0} active, {} pairs, {} rebuilds, \
+             checksum {:016x}",
+            s.balls().len(),
+            threads[k],
+            per_chunk * chunks,
+            m / act * 1e9,
+            best / act * 1e9,
+            m / pairs * 1e9,
+            act,
+            pairs,
+            s.rebuild_count() - r0[k],
+            checksum(s)
         );
-        Ok(())
-    })
+    }
+    println!(
+        "  2-thread speed-up {:.2}x (median chunk times, same run)",
+        med[0] / med[1]
+    );
+    if checksum(&solvers[0]) != checksum(&solvers[1]) {
+        return Err("results differ between 1 and 2 threads".into());
+    }
+    Ok(())
+}
+
+fn main() -> Res<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let steps_2k: u64 = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(2000);
+    let steps_20k: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(200);
+    let dir = args
+        .get(3)
+        .map(String::as_str)
+        .unwrap_or("/work/shared/data");
+    let dir = std::path::Path::new(dir);
+    for (file, steps) in [("bench-2000.csv", steps_2k), ("bench-20000.csv", steps_20k)] {
+        if steps > 0 {
+            run(&dir.join(file), steps)?;
+        }
+    }
+    Ok(())
 }
