@@ -16,22 +16,19 @@
 //! `K_r,i = Σ k_twist·n_i² + (k_bend + ks·a²)·(1 − n_i²)`;
 //! `Δt_b = min_i (√(m/K_t,i), √(I/K_r,i))`, and `Δt = safety · min_b Δt_b`.
 
-use crate::body::Balls;
+use crate::body::{Balls, Fixity};
 use crate::contact::{ContactSet, MIN_BALLS_PER_TASK};
 use crate::domain::Domain;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-#[inline]
+/// `sign(v)` with `sign(0) = 0` (and `sign(NaN) = 0`), as selects.
+#[inline(always)]
 fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    let p = if v > 0.0 { 1.0 } else { 0.0 };
+    let m = if v < 0.0 { 1.0 } else { 0.0 };
+    p - m
 }
 
 /// One leapfrog update of every ball (see the module docs); adds `v·Δt` to `disp`.
@@ -61,18 +58,28 @@ pub(crate) fn integrate(
             let inv_i = 1.0 / inertia[b];
             let f = force[b];
             let t = moment[b];
-            for k in 0..3 {
-                if fix.velocity(k) {
-                    if affine {
-                        v[k] = rate[k] * (x[k] - centre[k]);
-                    }
-                } else {
+            if fix == Fixity::FREE {
+                // The common case without per-component branches (same arithmetic).
+                for k in 0..3 {
                     let fk = f[k] - damping * f[k].abs() * sign(v[k]);
                     v[k] += fk * inv_m * dt;
-                }
-                if !fix.spin(k) {
                     let tk = t[k] - damping * t[k].abs() * sign(w[k]);
                     w[k] += tk * inv_i * dt;
+                }
+            } else {
+                for k in 0..3 {
+                    if fix.velocity(k) {
+                        if affine {
+                            v[k] = rate[k] * (x[k] - centre[k]);
+                        }
+                    } else {
+                        let fk = f[k] - damping * f[k].abs() * sign(v[k]);
+                        v[k] += fk * inv_m * dt;
+                    }
+                    if !fix.spin(k) {
+                        let tk = t[k] - damping * t[k].abs() * sign(w[k]);
+                        w[k] += tk * inv_i * dt;
+                    }
                 }
             }
             let step = *v * dt;

@@ -215,9 +215,13 @@ impl Domain {
             half: [0.5 * l.x, 0.5 * l.y, 0.5 * l.z],
             periodic: [false; 3],
             image_vel: [0.0; 3],
+            reach: [f64::INFINITY; 3],
         };
         for a in 0..3 {
             k.periodic[a] = self.condition[a] == Boundary::Periodic;
+            if k.periodic[a] {
+                k.reach[a] = k.half[a];
+            }
             k.image_vel[a] = self.strain_rate[a] * l[a];
         }
         k
@@ -258,6 +262,8 @@ pub(crate) struct ImageKernel {
     half: [f64; 3],
     periodic: [bool; 3],
     image_vel: [f64; 3],
+    /// `L/2` on periodic axes, `+inf` on stop axes (no image is ever taken there).
+    reach: [f64; 3],
 }
 
 impl ImageKernel {
@@ -291,8 +297,51 @@ impl ImageKernel {
         (out, shift)
     }
 
-    /// Same result as [`Domain::image_velocity`].
-    #[inline]
+    /// [`ImageKernel::min_image`] with the shift as floats, for the hot contact loop: the
+    /// same `s` and the same `d + s·L` (bit-identical), computed with compares and selects;
+    /// components beyond `3L/2` (never seen with wrapped positions) take the general path.
+    #[inline(always)]
+    pub(crate) fn min_image_f(&self, d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let h = &self.reach;
+        if d.x.abs() > 3.0 * h[0] || d.y.abs() > 3.0 * h[1] || d.z.abs() > 3.0 * h[2] {
+            return self.min_image_f_far(d);
+        }
+        #[inline(always)]
+        fn axis(x: f64, h: f64, l: f64) -> (f64, f64) {
+            let s = if x > h {
+                -1.0
+            } else if x < -h {
+                1.0
+            } else {
+                0.0
+            };
+            (if s != 0.0 { x + s * l } else { x }, s)
+        }
+        let (x, sx) = axis(d.x, h[0], self.len[0]);
+        let (y, sy) = axis(d.y, h[1], self.len[1]);
+        let (z, sz) = axis(d.z, h[2], self.len[2]);
+        (Vector3::new(x, y, z), Vector3::new(sx, sy, sz))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn min_image_f_far(&self, d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let (out, s) = self.min_image(*d);
+        (out, Vector3::new(s[0] as f64, s[1] as f64, s[2] as f64))
+    }
+
+    /// Velocity offset of the image with float shift `s` (from [`ImageKernel::min_image_f`]).
+    #[inline(always)]
+    pub(crate) fn image_velocity_f(&self, s: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            s.x * self.image_vel[0],
+            s.y * self.image_vel[1],
+            s.z * self.image_vel[2],
+        )
+    }
+
+    /// Same result as [`Domain::image_velocity`] (tests; the kernel uses the float shift).
+    #[cfg(test)]
     pub(crate) fn image_velocity(&self, shift: [i32; 3]) -> Vector3<f64> {
         Vector3::new(
             shift[0] as f64 * self.image_vel[0],
@@ -359,6 +408,10 @@ mod tests {
             let (b, sb) = k.min_image(v);
             assert_eq!((a, sa), (b, sb));
             assert_eq!(d.image_velocity(sa), k.image_velocity(sb));
+            let (c, sc) = k.min_image_f(&v);
+            assert_eq!(a, c);
+            assert_eq!(sa.map(f64::from), [sc.x, sc.y, sc.z]);
+            assert_eq!(d.image_velocity(sa), k.image_velocity_f(&sc));
         }
     }
 

@@ -465,71 +465,92 @@ impl<M: ContactModel> ContactSet<M> {
         let mass = balls.mass();
         let ctx = M::Context::default();
         let kernel = domain.image_kernel();
+        // Chunks of contacts per rayon task, each a plain sequential loop over zipped slices
+        // (no per-item producer overhead); every contact writes only its own slots.
+        let pairs = &self.pairs;
+        let models = &self.models;
         (
-            self.pairs.par_iter(),
-            self.models.par_iter(),
-            self.states.par_iter_mut(),
-            self.frames.par_iter_mut(),
-            self.outputs.par_iter_mut(),
+            self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
         )
             .into_par_iter()
-            .with_min_len(MIN_CONTACTS_PER_TASK)
-            .for_each(|(&p, model, state, frame, out)| {
-                let (i, j) = (p[0] as usize, p[1] as usize);
-                let (d, n, gap, shift) = pair_geometry(pos, radius, &kernel, p, &frame.normal);
-                let (w1, w2) = (spin[i], spin[j]);
-                let (r1, r2) = (radius[i], radius[j]);
-                let geometry = ContactGeometry {
-                    gap,
-                    ends: ContactEnds::BallBall { r1, r2 },
-                };
-                // The contract: a contact that was inactive and still is needs no law call and
-                // carries nothing; its frame is transported when it becomes active again.
-                if !out.active && !model.is_active(state, &geometry) {
+            .enumerate()
+            .for_each(|(chunk, (states, frames, outputs))| {
+                let base = chunk * MIN_CONTACTS_PER_TASK;
+                let end = base + outputs.len();
+                let items = pairs[base..end]
+                    .iter()
+                    .zip(&models[base..end])
+                    .zip(states.iter_mut())
+                    .zip(frames.iter_mut())
+                    .zip(outputs.iter_mut());
+                for ((((&p, model), state), frame), out) in items {
+                    let (i, j) = (p[0] as usize, p[1] as usize);
+                    let (xi, xj) = (pos[i], pos[j]);
+                    let (r1, r2) = (radius[i], radius[j]);
+                    // Same geometry as `pair_geometry`, with the image shift as floats.
+                    let (d, shift) = kernel.min_image_f(&(xj - xi));
+                    let dist = d.norm();
+                    let n = if dist > 1e-300 {
+                        d * (1.0 / dist)
+                    } else {
+                        frame.normal
+                    };
+                    let gap = dist - r1 - r2;
+                    let geometry = ContactGeometry {
+                        gap,
+                        ends: ContactEnds::BallBall { r1, r2 },
+                    };
+                    // The contract: a contact that was inactive and still is needs no law call and
+                    // carries nothing; its frame is transported when it becomes active again.
+                    if !out.active && !model.is_active(state, &geometry) {
+                        *out = ContactOutput {
+                            branch: d,
+                            gap,
+                            ..Default::default()
+                        };
+                        continue;
+                    }
+                    let a1 = r1 + 0.5 * gap; // xc − x1 = a1·n
+                    let a2 = r2 + 0.5 * gap; // xc − x2 = −a2·n
+                    let (w1, w2) = (spin[i], spin[j]);
+                    let (du, dtheta) = if prime {
+                        frame::transport(frame, &n, 0.0);
+                        (Vector3::zeros(), Vector3::zeros())
+                    } else {
+                        frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
+                        let v2 = vel[j] + kernel.image_velocity_f(&shift);
+                        let vrel = v2 + w2.cross(&(n * -a2)) - vel[i] - w1.cross(&(n * a1));
+                        (
+                            frame.to_local(&(vrel * dt)),
+                            frame.to_local(&((w2 - w1) * dt)),
+                        )
+                    };
+                    let (m1, m2) = (mass[i], mass[j]);
+                    let input = StepInput {
+                        geometry,
+                        du,
+                        dtheta,
+                        inertial_mass: m1 * m2 / (m1 + m2),
+                        dt,
+                        elastic_only: false,
+                    };
+                    let r = model.step(state, &input, &ctx);
+                    let f = frame.to_global(&r.force);
+                    let m = frame.to_global(&r.moment);
+                    // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
+                    let nxf = n.cross(&f);
                     *out = ContactOutput {
+                        force: f,
+                        torque1: nxf * a1 + m,
+                        torque2: nxf * a2 - m,
                         branch: d,
                         gap,
-                        ..Default::default()
+                        active: r.active,
+                        events: r.events,
                     };
-                    return;
                 }
-                let arm1 = n * (r1 + 0.5 * gap); // xc − x1
-                let arm2 = n * -(r2 + 0.5 * gap); // xc − x2 (image)
-                let (du, dtheta) = if prime {
-                    frame::transport(frame, &n, 0.0);
-                    (Vector3::zeros(), Vector3::zeros())
-                } else {
-                    frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
-                    let v2 = vel[j] + kernel.image_velocity(shift);
-                    let vrel = v2 + w2.cross(&arm2) - vel[i] - w1.cross(&arm1);
-                    (
-                        frame.to_local(&(vrel * dt)),
-                        frame.to_local(&((w2 - w1) * dt)),
-                    )
-                };
-                let (m1, m2) = (mass[i], mass[j]);
-                let input = StepInput {
-                    geometry,
-                    du,
-                    dtheta,
-                    inertial_mass: m1 * m2 / (m1 + m2),
-                    dt,
-                    elastic_only: false,
-                };
-                let r = model.step(state, &input, &ctx);
-                let f = frame.to_global(&r.force);
-                let m = frame.to_global(&r.moment);
-                // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
-                let nxf = n.cross(&f);
-                *out = ContactOutput {
-                    force: f,
-                    torque1: nxf * (r1 + 0.5 * gap) + m,
-                    torque2: nxf * (r2 + 0.5 * gap) - m,
-                    branch: d,
-                    gap,
-                    active: r.active,
-                    events: r.events,
-                };
             });
     }
 
