@@ -8,28 +8,36 @@
 //!   (`c ≤ −1 + 1e-12`) falls back to `ContactFrame::transport`.
 //! * Twist `φ` about `n_new`: `t1 ← t1·cos φ + (n×t1)·sin φ` with `cos`, `sin` by their Taylor
 //!   series to `φ⁴`/`φ⁵` when `|φ| < 1e-2` (relative error below 1e-14), exact otherwise.
-//! * Then `t1` is projected on the plane of `n_new` and re-normalised (one Newton step, as
-//!   its length is 1 to round-off), `t2 = n × t1`.
+//! * `t1` is projected on the plane of `n_new` (removes round-off drift), the twist turns it
+//!   and gives `t2 = n × t1 = (n×u)·cos φ − u·sin φ` without a second cross product, and both
+//!   are re-normalised by one Newton step (their length is 1 to round-off).
 
 use contact_api::ContactFrame;
 use nalgebra::Vector3;
 
 /// Transports `frame` to the unit normal `n_new` (already normalised) with a twist (rad).
-#[inline]
+#[inline(always)]
 pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
-    let n_old = frame.normal;
-    if n_old == *n_new && twist == 0.0 {
+    let n0 = frame.normal;
+    let n = *n_new;
+    if n0 == n && twist == 0.0 {
         return;
     }
-    let c = n_old.dot(n_new);
-    if c <= -1.0 + 1e-12 {
-        frame.transport(*n_new, twist);
-        return;
+    let c = n0.dot(&n);
+    // `!(c > …)` also sends a NaN normal to the general routine.
+    if !(c > -1.0 + 1e-12) {
+        return transport_general(frame, n_new, twist);
     }
     // For t ⊥ n_old, Rodrigues' minimal rotation reduces to t − (n_new·t)/(1 + c)·(n_old + n_new).
     let t = frame.t1;
-    let mut t1 = t - (n_old + n_new) * (n_new.dot(&t) / (1.0 + c));
-    if twist != 0.0 {
+    let k = n.dot(&t) / (1.0 + c);
+    let u = t - (n0 + n) * k;
+    // Drop the round-off component along n, so t1 stays ⊥ n over millions of steps.
+    let u = u - n * n.dot(&u);
+    // Twist about n: t1 = u·cos φ + (n×u)·sin φ, and t2 = n×t1 = (n×u)·cos φ − u·sin φ
+    // (as n×(n×u) = −u for u ⊥ n): one cross product for both axes.
+    let v = n.cross(&u);
+    let (t1, t2) = if twist != 0.0 {
         let (s, co) = if twist.abs() < 1e-2 {
             let p2 = twist * twist;
             // Multiplications by reciprocal constants (a division costs ~15 cycles each).
@@ -43,20 +51,27 @@ pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
         } else {
             twist.sin_cos()
         };
-        t1 = t1 * co + n_new.cross(&t1) * s;
-    }
-    let t1 = t1 - n_new * n_new.dot(&t1);
-    // |t1| stays 1 to round-off (both rotations are exact), so one Newton step of 1/√x about
-    // 1 re-normalises it without a square root or a division.
+        (u * co + v * s, v * co - u * s)
+    } else {
+        (u, v)
+    };
+    // |t1| = |t2| stay 1 to round-off (both rotations are exact), so one Newton step of 1/√x
+    // about 1 re-normalises them without a square root or a division.
     let q = t1.norm_squared();
-    if q.is_nan() || q <= 0.5 || q >= 2.0 {
-        frame.transport(*n_new, twist);
-        return;
+    if !(q > 0.5 && q < 2.0) {
+        return transport_general(frame, n_new, twist);
     }
-    let t1 = t1 * (1.5 - 0.5 * q);
-    frame.normal = *n_new;
-    frame.t1 = t1;
-    frame.t2 = n_new.cross(&t1);
+    let g = 1.5 - 0.5 * q;
+    frame.normal = n;
+    frame.t1 = t1 * g;
+    frame.t2 = t2 * g;
+}
+
+/// The flipped-normal and degenerate cases: the contract routine.
+#[cold]
+#[inline(never)]
+fn transport_general(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
+    frame.transport(*n_new, twist);
 }
 
 #[cfg(test)]
@@ -100,6 +115,28 @@ mod tests {
             assert!((a.t2 - b.t2).norm() < 1e-12);
             assert!((a.normal - b.normal).norm() < 1e-15);
         }
+    }
+
+    #[test]
+    fn long_chains_stay_orthonormal_and_follow_the_contract() {
+        // 50k small steps of a rolling, twisting contact, applied to the contract transport and
+        // to the kernel's: the kernel frame stays orthonormal and right-handed to round-off and
+        // ends where the contract's does.
+        let mut rng = Pcg64::seed_from_u64(11);
+        let mut n = random_unit(&mut rng);
+        let mut a = ContactFrame::from_normal(n);
+        let mut b = a;
+        for _ in 0..50_000 {
+            n = (n + random_unit(&mut rng) * 1e-3).normalize();
+            let twist = rng.random_range(-1.0..1.0) * 1e-3;
+            a.transport(n, twist);
+            transport(&mut b, &n, twist);
+        }
+        assert!((b.t1.norm() - 1.0).abs() < 1e-14);
+        assert!(b.normal.dot(&b.t1).abs() < 1e-14);
+        assert!((b.normal.cross(&b.t1) - b.t2).norm() < 1e-14);
+        assert!((a.t1 - b.t1).norm() < 1e-11, "{}", (a.t1 - b.t1).norm());
+        assert!((a.t2 - b.t2).norm() < 1e-11);
     }
 
     #[test]
