@@ -8,9 +8,12 @@
 //! median and the best chunk (ns per active contact-step and per pair-step), the speed-up
 //! (ratio of medians, measured in the same run) and a checksum of the final positions, which
 //! must be equal for 1 and 2 threads (results do not depend on the thread count).
+//! `BONDLAB_BENCH_THREADS=1,2,4` picks the thread counts (the first is the reference).
 //! Set `BONDLAB_NO_REORDER` to keep the file's ball order instead of the spatial order.
 use models::Linear;
-use specimens::{ContactTemplate, Solver, SolverParams, Timestep, packing::read_packing};
+use specimens::{
+    ContactTemplate, PhaseTimes, Solver, SolverParams, Timestep, packing::read_packing,
+};
 use std::time::Instant;
 
 type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
@@ -56,7 +59,14 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn run(path: &std::path::Path, steps: u64) -> Res<()> {
-    let threads = [1usize, 2];
+    // `BONDLAB_BENCH_THREADS=1` (e.g. under callgrind) runs one pool only.
+    let threads: Vec<usize> = match std::env::var("BONDLAB_BENCH_THREADS") {
+        Ok(v) => v
+            .split(',')
+            .map(|t| t.trim().parse())
+            .collect::<std::result::Result<_, _>>()?,
+        Err(_) => vec![1, 2],
+    };
     let pools: Vec<_> = threads
         .iter()
         .map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build())
@@ -103,11 +113,32 @@ fn run(path: &std::path::Path, steps: u64) -> Res<()> {
             checksum(s)
         );
     }
-    println!(
-        "  2-thread speed-up {:.2}x (median chunk times, same run)",
-        med[0] / med[1]
-    );
-    if checksum(&solvers[0]) != checksum(&solvers[1]) {
+    for k in 1..threads.len() {
+        println!(
+            "  {}-thread speed-up {:.2}x (median chunk times, same run)",
+            threads[k],
+            med[0] / med[k]
+        );
+    }
+    // Per-part breakdown (wall time of each part of the cycle, same steps for both pools).
+    for (k, (pool, s)) in pools.iter().zip(solvers.iter_mut()).enumerate() {
+        let mut t = PhaseTimes::default();
+        let n = per_chunk.max(1) * 2;
+        pool.install(|| s.cycle_profiled(n, &mut t))?;
+        let per = |x: f64| x / (n as f64 * s.contacts().active_count() as f64) * 1e9;
+        println!(
+            "  parts, {} thread(s), ns per active contact-step: forces {:.1}, gather {:.1}, \
+             integrate {:.1}, boundaries+check {:.1}, rebuild {:.1}; total {:.1}",
+            threads[k],
+            per(t.forces),
+            per(t.gather),
+            per(t.integrate),
+            per(t.boundaries),
+            per(t.rebuild),
+            per(t.total())
+        );
+    }
+    if solvers.iter().any(|s| checksum(s) != checksum(&solvers[0])) {
         return Err("results differ between 1 and 2 threads".into());
     }
     Ok(())

@@ -6,6 +6,8 @@
 //!   outside the domain); on periodic axes it spans the domain and wraps.
 //! * Balls are counting-sorted by cell (stable in ball id), and the output is sorted by `(i, j)`
 //!   with `i < j`, so the pair order never depends on anything but the positions.
+//! * The search runs in parallel over fixed blocks of ball ids, each into its own reused
+//!   buffer; the blocks are concatenated in order (the same list for any thread count).
 //! * The caller (the solver) keeps the list as a Verlet list: `extra = skin + proximity`, and it
 //!   rebuilds only when some ball has moved more than half the skin (see
 //!   [`crate::solver::Solver`]).
@@ -15,6 +17,7 @@
 use crate::domain::Domain;
 use crate::error::{Result, SpecimenError, check_range};
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 /// A candidate pair `[i, j]` of ball ids with `i < j`.
 pub type Pair = [u32; 2];
@@ -26,7 +29,12 @@ pub struct BroadPhase {
     cell_start: Vec<u32>,
     cell_balls: Vec<u32>,
     cursor: Vec<u32>,
+    /// Per-block pair buffers of the parallel search (reused).
+    blocks: Vec<Vec<Pair>>,
 }
+
+/// Balls per block of the parallel pair search (fixed: the output never depends on threads).
+const BALLS_PER_BLOCK: usize = 256;
 
 /// Grid geometry for one build.
 struct Grid {
@@ -162,8 +170,12 @@ impl BroadPhase {
 
         // Counting sort of ball ids by cell (stable in id).
         self.cell_of.clear();
+        self.cell_of.resize(n_balls, 0);
         self.cell_of
-            .extend(pos.iter().map(|x| grid.index(grid.cell_coords(x)) as u32));
+            .par_iter_mut()
+            .zip(pos.par_iter())
+            .with_min_len(1024)
+            .for_each(|(c, x)| *c = grid.index(grid.cell_coords(x)) as u32);
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
         for &c in &self.cell_of {
@@ -182,35 +194,54 @@ impl BroadPhase {
             *slot += 1;
         }
 
-        for i in 0..n_balls {
-            let xi = pos[i];
-            let ri = radius[i];
-            let c = grid.cell_coords(&xi);
-            let seg_start = out.len();
-            let (nx, mx) = grid.axis_neighbours(0, c[0]);
-            let (ny, my) = grid.axis_neighbours(1, c[1]);
-            let (nz, mz) = grid.axis_neighbours(2, c[2]);
-            for &cz in &nz[..mz] {
-                for &cy in &ny[..my] {
-                    for &cx in &nx[..mx] {
-                        let cell = grid.index([cx, cy, cz]);
-                        let a = self.cell_start[cell] as usize;
-                        let b = self.cell_start[cell + 1] as usize;
-                        for &j in &self.cell_balls[a..b] {
-                            let j = j as usize;
-                            if j <= i {
-                                continue;
-                            }
-                            let (d, _) = domain.min_image(pos[j] - xi);
-                            let cut = ri + radius[j] + extra;
-                            if d.norm_squared() < cut * cut {
-                                out.push([i as u32, j as u32]);
+        // Balls in fixed blocks (independent of the thread count), each block's pairs into its
+        // own reused buffer, in parallel; the blocks are then concatenated in order, so the
+        // output is the same sorted list for any number of threads.
+        let n_blocks = n_balls.div_ceil(BALLS_PER_BLOCK);
+        if self.blocks.len() < n_blocks {
+            self.blocks.resize_with(n_blocks, Vec::new);
+        }
+        let (cell_start, cell_balls) = (&self.cell_start, &self.cell_balls);
+        self.blocks[..n_blocks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(blk, buf)| {
+                buf.clear();
+                let lo_i = blk * BALLS_PER_BLOCK;
+                let hi_i = (lo_i + BALLS_PER_BLOCK).min(n_balls);
+                for i in lo_i..hi_i {
+                    let xi = pos[i];
+                    let ri = radius[i];
+                    let c = grid.cell_coords(&xi);
+                    let seg_start = buf.len();
+                    let (nx, mx) = grid.axis_neighbours(0, c[0]);
+                    let (ny, my) = grid.axis_neighbours(1, c[1]);
+                    let (nz, mz) = grid.axis_neighbours(2, c[2]);
+                    for &cz in &nz[..mz] {
+                        for &cy in &ny[..my] {
+                            for &cx in &nx[..mx] {
+                                let cell = grid.index([cx, cy, cz]);
+                                let a = cell_start[cell] as usize;
+                                let b = cell_start[cell + 1] as usize;
+                                for &j in &cell_balls[a..b] {
+                                    let j = j as usize;
+                                    if j <= i {
+                                        continue;
+                                    }
+                                    let (d, _) = domain.min_image(pos[j] - xi);
+                                    let cut = ri + radius[j] + extra;
+                                    if d.norm_squared() < cut * cut {
+                                        buf.push([i as u32, j as u32]);
+                                    }
+                                }
                             }
                         }
                     }
+                    buf[seg_start..].sort_unstable();
                 }
-            }
-            out[seg_start..].sort_unstable();
+            });
+        for buf in &self.blocks[..n_blocks] {
+            out.extend_from_slice(buf);
         }
         Ok(())
     }

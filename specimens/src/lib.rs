@@ -70,7 +70,7 @@ pub mod solver;
 pub mod vtk;
 
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
-pub use solver::{RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
+pub use solver::{PhaseTimes, RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
 pub mod genesis;
 pub mod geometry;
 pub mod measure;

@@ -109,6 +109,28 @@ pub struct RunReport {
     pub reason: StopReason,
 }
 
+/// Wall time (s) spent in each part of the cycle, accumulated by [`Solver::cycle_profiled`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Timestep update and law of motion.
+    pub integrate: f64,
+    /// Domain update, wrap, stop faces and the Verlet check.
+    pub boundaries: f64,
+    /// Broad phase and contact merge (only on the cycles that rebuild).
+    pub rebuild: f64,
+    /// Force–displacement law of every contact (geometry, frame transport, model).
+    pub forces: f64,
+    /// Gather of the contact loads on the balls.
+    pub gather: f64,
+}
+
+impl PhaseTimes {
+    /// Sum of all parts (s).
+    pub fn total(&self) -> f64 {
+        self.integrate + self.boundaries + self.rebuild + self.forces + self.gather
+    }
+}
+
 /// A ball assembly with contacts of model `M` (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Solver<M: ContactModel> {
@@ -339,6 +361,20 @@ impl<M: ContactModel> Solver<M> {
 
     /// One cycle (see the module docs).
     pub fn step(&mut self) -> Result<()> {
+        self.step_timed::<false>(&mut PhaseTimes::default())
+    }
+
+    /// One cycle; with `TIMED`, adds the wall time of each part to `times` (the untimed
+    /// instantiation has no clock reads).
+    fn step_timed<const TIMED: bool>(&mut self, times: &mut PhaseTimes) -> Result<()> {
+        let mut clock = TIMED.then(std::time::Instant::now);
+        let mut lap = |slot: &mut f64| {
+            if let Some(t) = clock.as_mut() {
+                let now = std::time::Instant::now();
+                *slot += (now - *t).as_secs_f64();
+                *t = now;
+            }
+        };
         self.update_timestep(false)?;
         let dt = self.dt;
         cycle::integrate(
@@ -348,6 +384,7 @@ impl<M: ContactModel> Solver<M> {
             self.params.damping,
             &mut self.disp,
         );
+        lap(&mut times.integrate);
         self.domain.advance(dt);
         cycle::apply_boundaries(&mut self.balls, &self.domain);
         let max_d2 = cycle::max_displacement_sq(&self.disp);
@@ -369,15 +406,30 @@ impl<M: ContactModel> Solver<M> {
                 drift += dl[k].abs();
             }
         }
+        lap(&mut times.boundaries);
         if drift >= self.skin {
             self.rebuild()?;
+            lap(&mut times.rebuild);
         }
         self.contacts
             .compute_forces(&self.balls, &self.domain, dt, false);
+        lap(&mut times.forces);
         self.contacts.gather(&mut self.balls, self.params.gravity);
+        lap(&mut times.gather);
         self.time += dt;
         self.cycles += 1;
         Ok(())
+    }
+
+    /// Runs `n` cycles like [`Solver::cycle`] and adds the wall time of each part of the cycle
+    /// to `times` (diagnostics; the results are the same as with [`Solver::cycle`]).
+    pub fn cycle_profiled(&mut self, n: u64, times: &mut PhaseTimes) -> Result<()> {
+        rayon::scope(|_| {
+            for _ in 0..n {
+                self.step_timed::<true>(times)?;
+            }
+            Ok(())
+        })
     }
 
     /// Runs `n` cycles.
