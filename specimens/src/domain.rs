@@ -306,16 +306,14 @@ impl ImageKernel {
         if d.x.abs() > 3.0 * h[0] || d.y.abs() > 3.0 * h[1] || d.z.abs() > 3.0 * h[2] {
             return self.min_image_f_far(d);
         }
+        // s = [x < −h] − [x > h] as masks (no blend needed); on stop axes h = ∞ gives s = 0
+        // and the component is returned unchanged.
         #[inline(always)]
         fn axis(x: f64, h: f64, l: f64) -> (f64, f64) {
-            let s = if x > h {
-                -1.0
-            } else if x < -h {
-                1.0
-            } else {
-                0.0
-            };
-            (if s != 0.0 { x + s * l } else { x }, s)
+            let up = if x < -h { 1.0 } else { 0.0 };
+            let down = if x > h { 1.0 } else { 0.0 };
+            let s = up - down;
+            (if h < f64::INFINITY { x + s * l } else { x }, s)
         }
         let (x, sx) = axis(d.x, h[0], self.len[0]);
         let (y, sy) = axis(d.y, h[1], self.len[1]);
