@@ -567,13 +567,13 @@ impl<M: ContactModel> ContactSet<M> {
                 let mut ts = applied_m[b];
                 for &e in self.ball_contacts(b) {
                     let o = &outputs[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        fs += o.force;
-                        ts += o.torque1;
-                    } else {
-                        fs -= o.force;
-                        ts += o.torque2;
-                    }
+                    // Branch-free (the end alternates unpredictably): `fs + (−f) = fs − f`
+                    // exactly, and the torque is picked by a select of the address.
+                    let end1 = e & 1 == 0;
+                    let sign = if end1 { 1.0 } else { -1.0 };
+                    let t = if end1 { &o.torque1 } else { &o.torque2 };
+                    fs += o.force * sign;
+                    ts += *t;
                 }
                 *f = fs;
                 *t = ts;
