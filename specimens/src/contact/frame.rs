@@ -24,8 +24,7 @@ pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
         return;
     }
     let c = n0.dot(&n);
-    // `!(c > …)` also sends a NaN normal to the general routine.
-    if !(c > -1.0 + 1e-12) {
+    if c.is_nan() || c <= -1.0 + 1e-12 {
         return transport_general(frame, n_new, twist);
     }
     // For t ⊥ n_old, Rodrigues' minimal rotation reduces to t − (n_new·t)/(1 + c)·(n_old + n_new).
@@ -58,7 +57,7 @@ pub fn transport(frame: &mut ContactFrame, n_new: &Vector3<f64>, twist: f64) {
     // |t1| = |t2| stay 1 to round-off (both rotations are exact), so one Newton step of 1/√x
     // about 1 re-normalises them without a square root or a division.
     let q = t1.norm_squared();
-    if !(q > 0.5 && q < 2.0) {
+    if q.is_nan() || q <= 0.5 || q >= 2.0 {
         return transport_general(frame, n_new, twist);
     }
     let g = 1.5 - 0.5 * q;
