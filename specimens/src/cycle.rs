@@ -31,18 +31,45 @@ fn sign(v: f64) -> f64 {
     p - m
 }
 
-/// One leapfrog update of every ball (see the module docs); adds `v·Δt` to `disp`.
-pub(crate) fn integrate(
+/// Affine-field constants of the domain *before* its update in a cycle (fixed velocity
+/// components follow `ε̇·(x − centre)` of that domain).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AffineField {
+    affine: bool,
+    rate: Vector3<f64>,
+    centre: Vector3<f64>,
+}
+
+impl AffineField {
+    pub(crate) fn of(domain: &Domain) -> Self {
+        AffineField {
+            affine: domain.has_strain_rate(),
+            rate: domain.strain_rate(),
+            centre: domain.centre(),
+        }
+    }
+}
+
+/// One leapfrog update of every ball (see the module docs; the affine field of the domain
+/// before its update), adding `v·Δt` to `disp`; then, with the updated domain `after`, the
+/// periodic wrap and stop faces of [`apply_boundaries`]; returns the largest squared
+/// displacement since the last rebuild (`+inf` when some entry is not finite). One parallel
+/// pass: every ball is independent, so the results are those of three separate passes.
+pub(crate) fn integrate_wrap(
     balls: &mut Balls,
-    domain: &Domain,
+    field: AffineField,
+    after: &Domain,
     dt: f64,
     damping: f64,
     disp: &mut [Vector3<f64>],
-) {
+) -> f64 {
+    let any_stop = (0..3).any(|k| !after.is_periodic(k));
     let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
-    let affine = domain.has_strain_rate();
-    let rate = domain.strain_rate();
-    let centre = domain.centre();
+    let AffineField {
+        affine,
+        rate,
+        centre,
+    } = field;
     (
         pos.par_iter_mut(),
         vel.par_iter_mut(),
@@ -52,14 +79,13 @@ pub(crate) fn integrate(
         .into_par_iter()
         .enumerate()
         .with_min_len(MIN_BALLS_PER_TASK)
-        .for_each(|(b, (x, v, w, dx))| {
+        .map(|(b, (x, v, w, dx))| {
             let fix = fixity[b];
             let inv_m = 1.0 / mass[b];
             let inv_i = 1.0 / inertia[b];
             let f = force[b];
             let t = moment[b];
             if fix == Fixity::FREE {
-                // The common case without per-component branches (same arithmetic).
                 for k in 0..3 {
                     let fk = f[k] - damping * f[k].abs() * sign(v[k]);
                     v[k] += fk * inv_m * dt;
@@ -85,7 +111,23 @@ pub(crate) fn integrate(
             let step = *v * dt;
             *x += step;
             *dx += step;
-        });
+            // Boundaries with the updated domain.
+            after.wrap(x);
+            if any_stop && after.outside_stop_faces(x) {
+                for k in 0..3 {
+                    if !fix.velocity(k) {
+                        v[k] = 0.0;
+                    }
+                    if !fix.spin(k) {
+                        w[k] = 0.0;
+                    }
+                }
+            }
+            // Displacement for the Verlet check (max is exact in any order).
+            let s = dx.norm_squared();
+            if s.is_finite() { s } else { f64::INFINITY }
+        })
+        .reduce(|| 0.0, f64::max)
 }
 
 /// Wraps positions on periodic axes and stops balls outside stop faces.
@@ -110,17 +152,6 @@ pub(crate) fn apply_boundaries(balls: &mut Balls, domain: &Domain) {
                 }
             }
         });
-}
-
-/// Largest squared displacement since the last rebuild; `+inf` when some entry is not finite.
-pub(crate) fn max_displacement_sq(disp: &[Vector3<f64>]) -> f64 {
-    disp.par_iter()
-        .with_min_len(MIN_BALLS_PER_TASK)
-        .map(|d| {
-            let s = d.norm_squared();
-            if s.is_finite() { s } else { f64::INFINITY }
-        })
-        .reduce(|| 0.0, f64::max)
 }
 
 /// Stable timestep estimate before the safety factor (s); `None` when no ball has stiffness.

@@ -112,9 +112,9 @@ pub struct RunReport {
 /// Wall time (s) spent in each part of the cycle, accumulated by [`Solver::cycle_profiled`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PhaseTimes {
-    /// Timestep update and law of motion.
+    /// Timestep update, law of motion, domain update, wrap and stop faces (one fused pass).
     pub integrate: f64,
-    /// Domain update, wrap, stop faces and the Verlet check.
+    /// The Verlet check.
     pub boundaries: f64,
     /// Broad phase and contact merge (only on the cycles that rebuild).
     pub rebuild: f64,
@@ -377,17 +377,18 @@ impl<M: ContactModel> Solver<M> {
         };
         self.update_timestep(false)?;
         let dt = self.dt;
-        cycle::integrate(
+        // Law of motion, domain update, wrap/stop faces and the displacement check in one pass.
+        let field = cycle::AffineField::of(&self.domain);
+        self.domain.advance(dt);
+        let max_d2 = cycle::integrate_wrap(
             &mut self.balls,
+            field,
             &self.domain,
             dt,
             self.params.damping,
             &mut self.disp,
         );
         lap(&mut times.integrate);
-        self.domain.advance(dt);
-        cycle::apply_boundaries(&mut self.balls, &self.domain);
-        let max_d2 = cycle::max_displacement_sq(&self.disp);
         if !max_d2.is_finite() {
             let ball = self
                 .disp
