@@ -93,6 +93,7 @@ pub mod model;
 pub mod property;
 pub mod step;
 pub mod stiffness;
+pub mod textspan;
 
 pub use energy::Energies;
 pub use error::ContactError;

@@ -184,9 +184,32 @@ pub fn genesis_template(p: &BrickParams) -> ContactTemplate<Linear> {
     })
 }
 
+/// The phases of [`brick_genesis_observed`], in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GenesisPhase {
+    /// The fixed relaxation cycles with calm (`relax_cycles`).
+    Relax,
+    /// Cycling to the relaxation ratio.
+    RelaxSolve,
+    /// The isotropic servo.
+    Servo,
+}
+
 /// Runs protocols.md §1.1 and returns the solver at the "iso" state (strain rates zeroed).
 /// After the placement the balls are renumbered in Morton order ([`Balls::spatial_order`]).
 pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)> {
+    brick_genesis_observed(p, |_, _| {})
+}
+
+/// [`brick_genesis`] calling `observe` after every cycle (progress, histories, snapshots);
+/// the observer only reads, so the result is the same bit for bit.
+pub fn brick_genesis_observed<F>(
+    p: &BrickParams,
+    mut observe: F,
+) -> Result<(Solver<Linear>, GenesisReport)>
+where
+    F: FnMut(GenesisPhase, &Solver<Linear>) + Send,
+{
     let domain = p.domain()?;
     let (rmin, rmax) = p.radii();
     let mut rng = Pcg64::seed_from_u64(p.seed);
@@ -212,9 +235,22 @@ pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)>
             calm_every: Some(p.relax_calm.max(1)),
             ratio_limit: None,
         },
-        |_| ControlFlow::Continue(()),
+        |s| {
+            observe(GenesisPhase::Relax, s);
+            ControlFlow::Continue(())
+        },
     )?;
-    let r = s.solve(p.relax_ratio, p.max_cycles)?;
+    let r = s.run(
+        &RunOptions {
+            max_cycles: p.max_cycles,
+            calm_every: None,
+            ratio_limit: Some(p.relax_ratio),
+        },
+        |s| {
+            observe(GenesisPhase::RelaxSolve, s);
+            ControlFlow::Continue(())
+        },
+    )?;
     if r.reason != StopReason::Ratio {
         return Err(not_converged("relaxation", r.cycles, r.ratio));
     }
@@ -228,7 +264,10 @@ pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)>
         },
         |s| match servo.update(s) {
             Ok(st) if st.reached => ControlFlow::Break(()),
-            Ok(_) => ControlFlow::Continue(()),
+            Ok(_) => {
+                observe(GenesisPhase::Servo, s);
+                ControlFlow::Continue(())
+            }
             Err(e) => {
                 err = Some(e);
                 ControlFlow::Break(())

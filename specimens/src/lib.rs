@@ -23,6 +23,10 @@
 //! | [`checkpoint`] | versioned, atomic save/restore (bit-identical continuation) |
 //! | [`vtk`] | VTU/PVD writers for ParaView and a minimal reader |
 //! | [`packing`] | the shared benchmark CSV packings |
+//! | [`bench`] | timing of the stepping loop (ns per contact-step, peak memory) |
+//! | [`bonding`] | the §1.2 bonding variants (soft-bond, per-contact strength draws) |
+//! | [`history`] | cell histories to CSV |
+//! | [`scene`] | scenes in TOML (genesis parameters and steps) and their runner |
 //! | [`geometry`] | rigid-block geometry: convex polyhedra, tet mesh, Laguerre cells, cylinder trim, face contacts, polyhedral VTU |
 //!
 //! ## Determinism
@@ -76,5 +80,12 @@ pub mod geometry;
 pub mod measure;
 pub mod packing;
 
-pub use genesis::{BrickParams, GenesisReport, bond_all, brick_genesis, distribute};
+pub use genesis::{
+    BrickParams, GenesisPhase, GenesisReport, bond_all, brick_genesis, brick_genesis_observed,
+    distribute,
+};
+pub mod bench;
+pub mod bonding;
+pub mod history;
+pub mod scene;
 pub use measure::{Servo, ServoStatus};

@@ -236,20 +236,9 @@ pub fn read(path: &Path) -> Result<ProtocolFile, HarnessError> {
 
 /// Parses protocol text; `path` only names the source in errors.
 pub fn parse(path: &Path, text: &str) -> Result<ProtocolFile, HarnessError> {
-    toml::from_str(text).map_err(|e| {
-        let at = e.span().map(|span| {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            let token = text.get(span.clone()).unwrap_or("").trim();
-            if token.is_empty() || token.contains('\n') {
-                format!("line {line}: ")
-            } else {
-                format!("line {line}, `{token}`: ")
-            }
-        });
-        HarnessError::ProtocolFile {
-            path: path.to_path_buf(),
-            message: format!("{}{}", at.unwrap_or_default(), e.message().trim_end()),
-        }
+    toml::from_str(text).map_err(|e| HarnessError::ProtocolFile {
+        path: path.to_path_buf(),
+        message: contact_api::textspan::describe(text, e.span(), e.message()),
     })
 }
 

@@ -1,0 +1,103 @@
+//! Locating a parse error in a text file: turns a byte span (as TOML parsers report it) into
+//! "line N, `key`: message", so scene and protocol files name the line and the key at fault.
+//!
+//! Shared by every crate that reads TOML (`harness` protocol files, `specimens` scenes); it
+//! takes the span and the message rather than a parser error so it needs no TOML dependency.
+
+use std::ops::Range;
+
+/// 1-based line of byte offset `at` in `text`.
+pub fn line_of(text: &str, at: usize) -> usize {
+    let at = floor_boundary(text, at.min(text.len()));
+    text[..at].matches('\n').count() + 1
+}
+
+fn floor_boundary(text: &str, mut at: usize) -> usize {
+    while at > 0 && !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    at
+}
+
+/// The first line inside `span` (or the whole text when `None`) that assigns `key`
+/// (`key = …`, `key=…` or `"key" = …`, leading whitespace allowed), as `(line, byte offset)`.
+pub fn find_key(text: &str, span: Option<Range<usize>>, key: &str) -> Option<(usize, usize)> {
+    let span = span.unwrap_or(0..text.len());
+    let start = floor_boundary(text, span.start.min(text.len()));
+    let end = floor_boundary(text, span.end.min(text.len())).max(start);
+    let mut offset = start;
+    for raw in text[start..end].split_inclusive('\n') {
+        let l = raw.trim_start();
+        // Also inside inline tables: `{ tag = "S0", soft = 1 }`.
+        for (i, _) in l.match_indices(key) {
+            let before = l[..i].trim_end();
+            let boundary = before.is_empty()
+                || before.ends_with('{')
+                || before.ends_with(',')
+                || before.ends_with('"') && before[..before.len() - 1].trim_end().is_empty();
+            let rest = l[i + key.len()..].trim_start_matches('"').trim_start();
+            if boundary && rest.starts_with('=') {
+                let at = offset + (raw.len() - l.len()) + i;
+                return Some((line_of(text, at), at));
+            }
+        }
+        offset += raw.len();
+    }
+    None
+}
+
+/// "line N, `token`: message" for an error at `span` in `text` (the token is the spanned text
+/// when it is one short line). When the span covers several lines and the message names a key
+/// (`` unknown field `k` `` or `` missing field `k` ``), the line is that of the key inside the
+/// span where it appears. Without a span: the message alone.
+pub fn describe(text: &str, span: Option<Range<usize>>, message: &str) -> String {
+    let message = message.trim_end();
+    let Some(span) = span else {
+        return message.to_string();
+    };
+    let start = floor_boundary(text, span.start.min(text.len()));
+    let end = floor_boundary(text, span.end.min(text.len())).max(start);
+    let token = text[start..end].trim();
+    if !token.is_empty() && !token.contains('\n') {
+        return format!("line {}, `{token}`: {message}", line_of(text, start));
+    }
+    if let Some(key) = named_key(message)
+        && let Some((line, _)) = find_key(text, Some(start..end), key)
+    {
+        return format!("line {line}, `{key}`: {message}");
+    }
+    format!("line {}: {message}", line_of(text, start))
+}
+
+/// The key an error message names as `` field `k` ``.
+fn named_key(message: &str) -> Option<&str> {
+    let i = message.find("field `")? + "field `".len();
+    let len = message[i..].find('`')?;
+    Some(&message[i..i + len])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_tokens_and_keys() {
+        let t = "a = 1\n[s]\nb = \"x\"\nc = { d = 2, e = 3 }\n";
+        assert_eq!(line_of(t, 0), 1);
+        assert_eq!(line_of(t, 7), 2);
+        let b = t.find("\"x\"").unwrap();
+        assert_eq!(
+            describe(t, Some(b..b + 3), "invalid type"),
+            "line 3, `\"x\"`: invalid type"
+        );
+        assert_eq!(find_key(t, None, "e").map(|x| x.0), Some(4));
+        assert_eq!(find_key(t, None, "d").map(|x| x.0), Some(4));
+        assert_eq!(find_key(t, None, "zz"), None);
+        let s = t.find("[s]").unwrap();
+        assert_eq!(
+            describe(t, Some(s..t.len()), "unknown field `c`, expected `b`"),
+            "line 4, `c`: unknown field `c`, expected `b`"
+        );
+        assert_eq!(describe(t, None, "oops\n"), "oops");
+    }
+}

@@ -1,0 +1,520 @@
+//! Scenes in TOML: a specimen's genesis parameters and the steps run on it.
+//!
+//! ```toml
+//! name = "brick-A10"            # optional, default the file stem
+//!
+//! [genesis]                     # every key optional; defaults protocols.md §1.1
+//! resolution = 10.0             # balls across the lateral width
+//! d_avg = 2.5e-3                # m
+//! ratio = 1.66                  # d_max/d_min
+//! porosity = 0.36
+//! seed = 10001
+//! density = 2000.0              # kg/m³
+//! damping = 0.7
+//! emod = 1e8                    # Pa, genesis linear E*
+//! kratio = 2.5                  # genesis κ*
+//! fric = 0.0
+//! relax_cycles = 1000           # with calm every relax_calm cycles
+//! relax_calm = 100
+//! relax_ratio = 5e-3
+//! iso_stress = -1e5             # Pa, tension positive
+//! servo_gain = 1e-4             # 1/(Pa·s)
+//! servo_tolerance = 1e-2
+//! iso_ratio = 1e-3
+//! safety = 0.8                  # timestep safety factor
+//! max_cycles = 2000000          # per solve phase
+//!
+//! [output]
+//! history_every = 100           # cycles between history rows (history.csv)
+//! vtk = true                    # VTK snapshots at the start and end of every step
+//! vtk_every = 0                 # and every this many cycles inside steps (0: none)
+//!
+//! [[steps]]
+//! kind = "genesis"              # §1.1, saved as `state` (default "iso")
+//! state = "iso"
+//!
+//! [[steps]]
+//! kind = "bond"                 # §1.2 from `from` (default: the current state)
+//! from = "iso"
+//! variants = [                  # each saved as "bonded-<tag>"; see BondVariant for the keys
+//!   { tag = "S0", soft = 0.0, cut = 1.0 },
+//!   { tag = "S10", soft = 10.0, cut = 0.0, ten_std = 2e6 },
+//! ]
+//!
+//! [[steps]]
+//! kind = "restore"              # `state = "bonded-S0"` (from the output folder) or `file = "x.ckpt"`
+//! state = "bonded-S0"
+//!
+//! [[steps]]
+//! kind = "cycle"                # also "solve" (ratio, max_cycles), "save" (state), "vtk" (name)
+//! cycles = 1000
+//! ```
+//!
+//! Unknown keys, wrong types and out-of-range values are errors naming the file, the line and
+//! the key ([`SceneError`]).
+
+mod run;
+
+pub use run::{Observer, Quiet, RunOptions, SceneRun, StateReport, run_scene};
+
+use crate::bonding::BondVariant;
+use crate::genesis::BrickParams;
+use contact_api::textspan;
+use serde::Deserialize;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// A scene file that cannot be used: the file, and the line and key where known.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct SceneError {
+    /// The scene file.
+    pub path: PathBuf,
+    /// "line N, `key`: what is wrong".
+    pub message: String,
+}
+
+/// Output settings of a scene.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSettings {
+    /// Cycles between history rows, ≥ 1.
+    pub history_every: u64,
+    /// VTK snapshots at the start and end of every step.
+    pub vtk: bool,
+    /// Cycles between VTK snapshots inside steps (0: only at the start and end).
+    pub vtk_every: u64,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            history_every: 100,
+            vtk: true,
+            vtk_every: 0,
+        }
+    }
+}
+
+/// One step of a scene.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    /// The §1.1 genesis, saved as `state`.
+    Genesis {
+        /// State name.
+        state: String,
+    },
+    /// The §1.2 bonding, one saved state per variant (`bonded-<tag>`); the last one becomes
+    /// the current state.
+    Bond {
+        /// The state bonded (default: the current one).
+        from: Option<String>,
+        /// The variants.
+        variants: Vec<BondVariant>,
+    },
+    /// Save the current state under a name.
+    Save {
+        /// State name.
+        state: String,
+    },
+    /// Continue from a saved state (in the output folder) or a checkpoint file.
+    Restore {
+        /// State name (`DIR/<state>.ckpt`).
+        state: Option<String>,
+        /// Or a checkpoint file (relative to the scene file).
+        file: Option<PathBuf>,
+    },
+    /// Cycle the current state.
+    Cycle {
+        /// Number of cycles, ≥ 1.
+        cycles: u64,
+    },
+    /// Cycle to an average ratio.
+    Solve {
+        /// Ratio limit, > 0.
+        ratio: f64,
+        /// Cycle cap (error beyond it).
+        max_cycles: u64,
+    },
+    /// A VTK snapshot of the current state.
+    Vtk {
+        /// Snapshot name.
+        name: String,
+    },
+}
+
+impl Step {
+    /// Short label for reports and file names.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Step::Genesis { .. } => "genesis",
+            Step::Bond { .. } => "bond",
+            Step::Save { .. } => "save",
+            Step::Restore { .. } => "restore",
+            Step::Cycle { .. } => "cycle",
+            Step::Solve { .. } => "solve",
+            Step::Vtk { .. } => "vtk",
+        }
+    }
+}
+
+/// A parsed, validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Name (the `name` key or the file stem).
+    pub name: String,
+    /// The file it came from (relative paths in steps are resolved against its folder).
+    pub path: PathBuf,
+    /// Genesis parameters.
+    pub genesis: BrickParams,
+    /// Outputs.
+    pub output: OutputSettings,
+    /// Steps, in order.
+    pub steps: Vec<Step>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    genesis: Option<Spanned<RawGenesis>>,
+    output: Option<Spanned<OutputSettings>>,
+    steps: Vec<Spanned<RawStep>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawGenesis {
+    resolution: f64,
+    d_avg: f64,
+    ratio: f64,
+    porosity: f64,
+    seed: u64,
+    density: f64,
+    damping: f64,
+    emod: f64,
+    kratio: f64,
+    fric: f64,
+    relax_cycles: u64,
+    relax_calm: u64,
+    relax_ratio: f64,
+    iso_stress: f64,
+    servo_gain: f64,
+    servo_tolerance: f64,
+    iso_ratio: f64,
+    safety: f64,
+    max_cycles: u64,
+}
+
+impl Default for RawGenesis {
+    fn default() -> Self {
+        let p = BrickParams::default();
+        RawGenesis {
+            resolution: p.resolution,
+            d_avg: p.d_avg,
+            ratio: p.size_ratio,
+            porosity: p.porosity,
+            seed: p.seed,
+            density: p.density,
+            damping: p.damping,
+            emod: p.emod,
+            kratio: p.kratio,
+            fric: p.fric,
+            relax_cycles: p.relax_cycles,
+            relax_calm: p.relax_calm,
+            relax_ratio: p.relax_ratio,
+            iso_stress: p.iso_stress,
+            servo_gain: p.servo_gain,
+            servo_tolerance: p.servo_tolerance,
+            iso_ratio: p.iso_ratio,
+            safety: p.safety,
+            max_cycles: p.max_cycles,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Kind {
+    Genesis,
+    Bond,
+    Save,
+    Restore,
+    Cycle,
+    Solve,
+    Vtk,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStep {
+    kind: Kind,
+    state: Option<String>,
+    from: Option<String>,
+    file: Option<PathBuf>,
+    name: Option<String>,
+    cycles: Option<u64>,
+    ratio: Option<f64>,
+    max_cycles: Option<u64>,
+    variants: Option<Vec<Spanned<BondVariant>>>,
+}
+
+/// Reads and validates a scene file.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse(path, &text)
+}
+
+/// A name usable as a file stem: letters, digits, `-`, `_`, `.` (not leading).
+pub fn valid_name(s: &str) -> bool {
+    !s.is_empty()
+        && !s.starts_with('.')
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+}
+
+struct Ctx<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    /// An error about `key` inside `span`: the key's own line when it is written there, else
+    /// the line where the span starts.
+    fn at(&self, span: Option<Range<usize>>, key: &str, message: impl std::fmt::Display) -> SceneError {
+        let line = textspan::find_key(self.text, span.clone(), key)
+            .map(|(l, _)| l)
+            .or_else(|| span.map(|s| textspan::line_of(self.text, s.start)));
+        let message = match line {
+            Some(l) => format!("line {l}, `{key}`: {message}"),
+            None => format!("`{key}`: {message}"),
+        };
+        SceneError {
+            path: self.path.to_path_buf(),
+            message,
+        }
+    }
+}
+
+fn range_msg(value: impl std::fmt::Display, allowed: &str) -> String {
+    format!("{value} is out of range (allowed: {allowed})")
+}
+
+/// Parses scene text; `path` names the file in errors and anchors relative paths.
+pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
+    let cx = Ctx { path, text };
+    let raw: RawScene = toml::from_str(text).map_err(|e| SceneError {
+        path: path.to_path_buf(),
+        message: textspan::describe(text, e.span(), e.message()),
+    })?;
+    let (genesis, gspan) = match raw.genesis {
+        Some(g) => {
+            let span = g.span();
+            (g.into_inner(), Some(span))
+        }
+        None => (RawGenesis::default(), None),
+    };
+    let genesis = check_genesis(&cx, genesis, gspan)?;
+    let (output, ospan) = match raw.output {
+        Some(o) => {
+            let span = o.span();
+            (o.into_inner(), Some(span))
+        }
+        None => (OutputSettings::default(), None),
+    };
+    if output.history_every == 0 {
+        return Err(cx.at(ospan, "history_every", range_msg(0, ">= 1")));
+    }
+    if raw.steps.is_empty() {
+        return Err(cx.at(None, "steps", "a scene needs at least one step"));
+    }
+    let mut steps = Vec::new();
+    for s in raw.steps {
+        let span = s.span();
+        steps.push(check_step(&cx, s.into_inner(), span)?);
+    }
+    let name = raw.name.unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    });
+    Ok(Scene {
+        name,
+        path: path.to_path_buf(),
+        genesis,
+        output,
+        steps,
+    })
+}
+
+fn check_genesis(cx: &Ctx, g: RawGenesis, span: Option<Range<usize>>) -> Result<BrickParams, SceneError> {
+    let big = f64::MAX;
+    let tiny = f64::MIN_POSITIVE;
+    let checks: [(&str, f64, f64, f64, &str); 16] = [
+        ("resolution", g.resolution, 2.0, 1000.0, "[2, 1000]"),
+        ("d_avg", g.d_avg, tiny, big, "(0, inf) m"),
+        ("ratio", g.ratio, 1.0, 100.0, "[1, 100]"),
+        ("porosity", g.porosity, 0.01, 0.99, "[0.01, 0.99]"),
+        ("density", g.density, tiny, big, "(0, inf) kg/m3"),
+        ("damping", g.damping, 0.0, 0.999_999, "[0, 1)"),
+        ("emod", g.emod, tiny, big, "(0, inf) Pa"),
+        ("kratio", g.kratio, 0.0, big, "[0, inf)"),
+        ("fric", g.fric, 0.0, big, "[0, inf)"),
+        ("relax_ratio", g.relax_ratio, tiny, big, "(0, inf)"),
+        ("iso_stress", g.iso_stress, -big, big, "finite, Pa"),
+        ("servo_gain", g.servo_gain, tiny, big, "(0, inf) 1/(Pa s)"),
+        ("servo_tolerance", g.servo_tolerance, tiny, 1.0, "(0, 1]"),
+        ("iso_ratio", g.iso_ratio, tiny, big, "(0, inf)"),
+        ("safety", g.safety, 1e-6, 1.0, "(0, 1]"),
+        ("max_cycles", g.max_cycles as f64, 1.0, big, ">= 1"),
+    ];
+    for (key, v, lo, hi, allowed) in checks {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(cx.at(span.clone(), key, range_msg(v, allowed)));
+        }
+    }
+    if g.relax_calm == 0 {
+        return Err(cx.at(span, "relax_calm", range_msg(0, ">= 1")));
+    }
+    Ok(BrickParams {
+        resolution: g.resolution,
+        d_avg: g.d_avg,
+        size_ratio: g.ratio,
+        porosity: g.porosity,
+        density: g.density,
+        damping: g.damping,
+        emod: g.emod,
+        kratio: g.kratio,
+        fric: g.fric,
+        seed: g.seed,
+        relax_cycles: g.relax_cycles,
+        relax_calm: g.relax_calm,
+        relax_ratio: g.relax_ratio,
+        iso_stress: g.iso_stress,
+        servo_gain: g.servo_gain,
+        servo_tolerance: g.servo_tolerance,
+        iso_ratio: g.iso_ratio,
+        safety: g.safety,
+        max_cycles: g.max_cycles,
+    })
+}
+
+fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneError> {
+    let sp = Some(span.clone());
+    let kind = format!("{:?}", s.kind).to_lowercase();
+    // Keys a kind does not use are errors (a typo'd kind would otherwise be silently odd).
+    let given = [
+        ("state", s.state.is_some()),
+        ("from", s.from.is_some()),
+        ("file", s.file.is_some()),
+        ("name", s.name.is_some()),
+        ("cycles", s.cycles.is_some()),
+        ("ratio", s.ratio.is_some()),
+        ("max_cycles", s.max_cycles.is_some()),
+        ("variants", s.variants.is_some()),
+    ];
+    let allowed: &[&str] = match s.kind {
+        Kind::Genesis => &["state"],
+        Kind::Bond => &["from", "variants"],
+        Kind::Save => &["state"],
+        Kind::Restore => &["state", "file"],
+        Kind::Cycle => &["cycles"],
+        Kind::Solve => &["ratio", "max_cycles"],
+        Kind::Vtk => &["name"],
+    };
+    for (key, set) in given {
+        if set && !allowed.contains(&key) {
+            return Err(cx.at(
+                sp.clone(),
+                key,
+                format!(
+                    "not a key of a `{kind}` step (its keys: {})",
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    let name_ok = |key: &str, v: &str| {
+        if valid_name(v) {
+            Ok(v.to_string())
+        } else {
+            Err(cx.at(
+                sp.clone(),
+                key,
+                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
+            ))
+        }
+    };
+    let required = |key: &str| cx.at(sp.clone(), "kind", format!("a `{kind}` step needs `{key}`"));
+    Ok(match s.kind {
+        Kind::Genesis => Step::Genesis {
+            state: name_ok("state", s.state.as_deref().unwrap_or("iso"))?,
+        },
+        Kind::Save => Step::Save {
+            state: name_ok("state", s.state.as_deref().ok_or_else(|| required("state"))?)?,
+        },
+        Kind::Vtk => Step::Vtk {
+            name: name_ok("name", s.name.as_deref().ok_or_else(|| required("name"))?)?,
+        },
+        Kind::Restore => {
+            if s.state.is_some() == s.file.is_some() {
+                return Err(cx.at(sp, "kind", "a `restore` step needs exactly one of `state`, `file`"));
+            }
+            Step::Restore {
+                state: s.state.as_deref().map(|v| name_ok("state", v)).transpose()?,
+                file: s.file,
+            }
+        }
+        Kind::Cycle => {
+            let n = s.cycles.ok_or_else(|| required("cycles"))?;
+            if n == 0 {
+                return Err(cx.at(sp, "cycles", range_msg(0, ">= 1")));
+            }
+            Step::Cycle { cycles: n }
+        }
+        Kind::Solve => {
+            let r = s.ratio.ok_or_else(|| required("ratio"))?;
+            if !(r.is_finite() && r > 0.0) {
+                return Err(cx.at(sp, "ratio", range_msg(r, "(0, inf)")));
+            }
+            let m = s.max_cycles.unwrap_or(1_000_000);
+            if m == 0 {
+                return Err(cx.at(sp, "max_cycles", range_msg(0, ">= 1")));
+            }
+            Step::Solve {
+                ratio: r,
+                max_cycles: m,
+            }
+        }
+        Kind::Bond => {
+            let from = s.from.as_deref().map(|v| name_ok("from", v)).transpose()?;
+            let raw = s.variants.ok_or_else(|| required("variants"))?;
+            if raw.is_empty() {
+                return Err(cx.at(sp, "variants", "at least one variant is needed"));
+            }
+            let mut variants: Vec<BondVariant> = Vec::new();
+            for v in raw {
+                let vspan = Some(v.span());
+                let v = v.into_inner();
+                if let Err(e) = v.validate() {
+                    let (key, msg) = match e {
+                        crate::SpecimenError::InvalidInput { what, value, allowed } => {
+                            (what, range_msg(value, &allowed))
+                        }
+                        other => ("tag".to_string(), other.to_string()),
+                    };
+                    return Err(cx.at(vspan, &key, msg));
+                }
+                if variants.iter().any(|w| w.tag == v.tag) {
+                    return Err(cx.at(vspan, "tag", format!("duplicate variant tag {:?}", v.tag)));
+                }
+                variants.push(v);
+            }
+            Step::Bond { from, variants }
+        }
+    })
+}

@@ -1,0 +1,478 @@
+//! Running a [`Scene`]: steps in order, checkpoints, history, VTK snapshots, per-state reports.
+//!
+//! Outputs in the output folder: `<state>.ckpt` for every saved state (atomic writes),
+//! `history.csv` ([`crate::history`]), `vtk/NNNN-<label>-{balls,contacts}.vtu` and the
+//! ParaView collection `scene.pvd` (balls are part 0, contacts part 1).
+
+use super::{OutputSettings, Scene, Step};
+use crate::bonding::bond_variant;
+use crate::checkpoint::{Header, MAGIC};
+use crate::error::{Result, SpecimenError, invalid};
+use crate::genesis::{GenesisPhase, brick_genesis_observed};
+use crate::history::{History, Sample};
+use crate::solver::{self, Solver, StopReason};
+use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
+use contact_api::ContactModel;
+use models::{Linear, SoftBond};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What a run tells its caller while it goes (progress bars, logs). Every method has an empty
+/// default. Calls come from the thread running the solver.
+pub trait Observer: Send {
+    /// A phase starts (`total`: its cycle count when known in advance).
+    fn phase(&mut self, _label: &str, _total: Option<u64>) {}
+    /// Progress inside the phase: cycles done in it, average ratio, diagonal cell stress (Pa).
+    fn progress(&mut self, _cycles: u64, _ratio: f64, _stress: [f64; 3]) {}
+    /// The phase ended.
+    fn phase_done(&mut self) {}
+    /// A state was saved (or found, when resuming).
+    fn state(&mut self, _report: &StateReport) {}
+}
+
+/// An observer that says nothing.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Quiet;
+impl Observer for Quiet {}
+
+/// How to run a scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// Output folder (created).
+    pub out: PathBuf,
+    /// Reuse checkpoints already in `out` for genesis and bond steps instead of recomputing
+    /// them, and append to `history.csv`.
+    pub resume: bool,
+    /// Cycles between [`Observer::progress`] calls, ≥ 1.
+    pub progress_every: u64,
+}
+
+impl RunOptions {
+    /// Defaults for folder `out`: no resume, progress every 50 cycles.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        RunOptions {
+            out: out.into(),
+            resume: false,
+            progress_every: 50,
+        }
+    }
+}
+
+/// What a saved state looks like.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateReport {
+    /// State name.
+    pub name: String,
+    /// Checkpoint written.
+    pub path: PathBuf,
+    /// Contact model name.
+    pub model: &'static str,
+    /// Number of balls.
+    pub balls: usize,
+    /// Porosity.
+    pub porosity: f64,
+    /// Coordination number.
+    pub coordination: f64,
+    /// Diagonal cell stress (Pa, tension positive).
+    pub stress: [f64; 3],
+    /// Average ratio.
+    pub ratio: f64,
+    /// Intact bonds (soft-bond states), and how many the bonding step made.
+    pub bonds: Option<usize>,
+    /// Cycles of the step that made the state (0 for bonding, restored, resumed).
+    pub cycles: u64,
+    /// Solver cycle count at the state.
+    pub total_cycles: u64,
+    /// Wall time of the step (s).
+    pub wall: f64,
+    /// Reused from an earlier run (`resume`).
+    pub resumed: bool,
+    /// For genesis states: whether every stress component is within the servo tolerance of
+    /// the target.
+    pub stress_ok: Option<bool>,
+}
+
+/// The result of [`run_scene`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneRun {
+    /// Every saved state, in order.
+    pub states: Vec<StateReport>,
+    /// History rows written.
+    pub history_rows: u64,
+    /// VTK files written.
+    pub vtk_files: usize,
+    /// Wall time (s).
+    pub wall: f64,
+}
+
+enum Current {
+    None,
+    Linear(Box<Solver<Linear>>),
+    Bonded(Box<Solver<SoftBond>>),
+}
+
+macro_rules! with_current {
+    ($cur:expr, $s:ident => $body:expr, none => $none:expr) => {
+        match $cur {
+            Current::Linear($s) => $body,
+            Current::Bonded($s) => $body,
+            Current::None => $none,
+        }
+    };
+}
+
+/// Loads a checkpoint of either model (the header says which).
+fn load_any(path: &Path) -> Result<Current> {
+    let bytes = std::fs::read(path).map_err(|e| SpecimenError::Io {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    let (h, _): (Header, &[u8]) =
+        postcard::take_from_bytes(&bytes).map_err(|e| SpecimenError::Checkpoint {
+            path: path.display().to_string(),
+            reason: format!("header: {e}"),
+        })?;
+    if h.magic != MAGIC {
+        return Err(SpecimenError::Checkpoint {
+            path: path.display().to_string(),
+            reason: "not a bondlab checkpoint (bad magic)".into(),
+        });
+    }
+    Ok(if h.model == SoftBond::NAME {
+        Current::Bonded(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+    } else if h.model == Linear::NAME {
+        Current::Linear(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+    } else {
+        return Err(SpecimenError::Checkpoint {
+            path: path.display().to_string(),
+            reason: format!("model `{}` (scenes use linear and softbond)", h.model),
+        });
+    })
+}
+
+struct Io<'a> {
+    out: PathBuf,
+    settings: OutputSettings,
+    history: History,
+    obs: &'a mut dyn Observer,
+    pvd: Pvd,
+    vtk_files: usize,
+    progress_every: u64,
+    phase: String,
+    phase_start: u64,
+    err: Option<SpecimenError>,
+}
+
+impl Io<'_> {
+    fn begin(&mut self, label: &str, total: Option<u64>, start: u64) {
+        self.phase = label.to_string();
+        self.phase_start = start;
+        self.obs.phase(label, total);
+    }
+
+    fn end(&mut self) {
+        self.obs.phase_done();
+        if let Err(e) = self.history.flush() {
+            self.err.get_or_insert(e);
+        }
+    }
+
+    /// After every cycle: history, progress, interval snapshots.
+    fn tick<M: ContactModel>(&mut self, s: &Solver<M>) {
+        let c = s.cycle_count();
+        if c.is_multiple_of(self.settings.history_every) {
+            let sample = Sample::of(s);
+            if let Err(e) = self.history.push(&sample, &self.phase) {
+                self.err.get_or_insert(e);
+            }
+        }
+        if c.is_multiple_of(self.progress_every) {
+            let st = s.cell_stress();
+            self.obs.progress(
+                c - self.phase_start,
+                s.average_ratio(),
+                [st[(0, 0)], st[(1, 1)], st[(2, 2)]],
+            );
+        }
+        if self.settings.vtk && self.settings.vtk_every > 0 && c.is_multiple_of(self.settings.vtk_every)
+        {
+            let label = format!("{}-c{c}", self.phase);
+            if let Err(e) = self.snapshot(s, &label) {
+                self.err.get_or_insert(e);
+            }
+        }
+    }
+
+    fn snapshot<M: ContactModel>(&mut self, s: &Solver<M>, label: &str) -> Result<()> {
+        if !self.settings.vtk {
+            return Ok(());
+        }
+        let dir = self.out.join("vtk");
+        std::fs::create_dir_all(&dir).map_err(|e| SpecimenError::Io {
+            path: dir.display().to_string(),
+            source: e,
+        })?;
+        let k = self.vtk_files / 2;
+        let label: String = label
+            .chars()
+            .map(|c| if super::valid_name(&c.to_string()) { c } else { '_' })
+            .collect();
+        let balls = format!("vtk/{k:04}-{label}-balls.vtu");
+        let contacts = format!("vtk/{k:04}-{label}-contacts.vtu");
+        write_balls_vtu(s, &self.out.join(&balls))?;
+        write_contacts_vtu(s, &self.out.join(&contacts))?;
+        self.pvd.push(s.time(), &balls, 0);
+        self.pvd.push(s.time(), &contacts, 1);
+        self.vtk_files += 2;
+        self.pvd.write(&self.out.join("scene.pvd"))
+    }
+
+    fn take_err(&mut self) -> Result<()> {
+        match self.err.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+fn report<M: ContactModel>(
+    s: &Solver<M>,
+    name: &str,
+    path: PathBuf,
+    cycles: u64,
+    wall: f64,
+) -> StateReport {
+    let sample = Sample::of(s);
+    StateReport {
+        name: name.to_string(),
+        path,
+        model: M::NAME,
+        balls: s.balls().len(),
+        porosity: sample.porosity,
+        coordination: sample.coordination,
+        stress: sample.stress,
+        ratio: sample.ratio,
+        bonds: (M::NAME == SoftBond::NAME).then_some(sample.bonds),
+        cycles,
+        total_cycles: s.cycle_count(),
+        wall,
+        resumed: false,
+        stress_ok: None,
+    }
+}
+
+fn drive<M: ContactModel>(
+    s: &mut Solver<M>,
+    io: &mut Io,
+    label: &str,
+    opts: solver::RunOptions,
+) -> Result<solver::RunReport> {
+    io.begin(
+        label,
+        opts.ratio_limit.is_none().then_some(opts.max_cycles),
+        s.cycle_count(),
+    );
+    let r = s.run(&opts, |s| {
+        io.tick(s);
+        if io.err.is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    io.end();
+    io.take_err()?;
+    r
+}
+
+/// Runs every step of `scene`, writing into `opts.out`; see the module docs.
+pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Result<SceneRun> {
+    let t0 = Instant::now();
+    if opts.progress_every == 0 {
+        return Err(invalid("progress interval", 0, ">= 1"));
+    }
+    let out = opts.out.clone();
+    std::fs::create_dir_all(&out).map_err(|e| SpecimenError::Io {
+        path: out.display().to_string(),
+        source: e,
+    })?;
+    let hist_path = out.join("history.csv");
+    if !opts.resume && hist_path.exists() {
+        std::fs::remove_file(&hist_path).map_err(|e| SpecimenError::Io {
+            path: hist_path.display().to_string(),
+            source: e,
+        })?;
+    }
+    let mut io = Io {
+        out: out.clone(),
+        settings: scene.output.clone(),
+        history: History::open(&hist_path)?,
+        obs,
+        pvd: Pvd::default(),
+        vtk_files: 0,
+        progress_every: opts.progress_every,
+        phase: String::new(),
+        phase_start: 0,
+        err: None,
+    };
+    let base = scene.path.parent().unwrap_or(Path::new("."));
+    let ckpt = |name: &str| out.join(format!("{name}.ckpt"));
+    let mut cur = Current::None;
+    let mut states: Vec<StateReport> = Vec::new();
+    let no_state = |kind: &str| invalid(&format!("`{kind}` step"), "no current state", "a genesis or restore step before it");
+
+    for (i, step) in scene.steps.iter().enumerate() {
+        let t = Instant::now();
+        match step {
+            Step::Genesis { state } => {
+                let path = ckpt(state);
+                if opts.resume && path.exists() {
+                    cur = load_any(&path)?;
+                    let mut r = with_current!(&cur, s => report(s.as_ref(), state, path, 0, 0.0), none => unreachable!());
+                    r.resumed = true;
+                    io.obs.state(&r);
+                    states.push(r);
+                    continue;
+                }
+                let p = scene.genesis;
+                let mut last: Option<GenesisPhase> = None;
+                let mut started = false;
+                let res = brick_genesis_observed(&p, |phase, s| {
+                    if !started {
+                        started = true;
+                        if let Err(e) = io.snapshot(s, &format!("{state}-start")) {
+                            io.err.get_or_insert(e);
+                        }
+                    }
+                    if last != Some(phase) {
+                        if last.is_some() {
+                            io.end();
+                        }
+                        last = Some(phase);
+                        let (label, total) = match phase {
+                            GenesisPhase::Relax => ("relax", Some(p.relax_cycles)),
+                            GenesisPhase::RelaxSolve => ("relax-solve", None),
+                            GenesisPhase::Servo => ("servo", None),
+                        };
+                        io.begin(label, total, s.cycle_count() - 1);
+                    }
+                    io.tick(s);
+                });
+                if last.is_some() {
+                    io.end();
+                }
+                io.take_err()?;
+                let (s, g) = res?;
+                io.snapshot(&s, state)?;
+                s.save(&path)?;
+                let mut r = report(&s, state, path, g.relax_cycles + g.servo_cycles, t.elapsed().as_secs_f64());
+                r.stress_ok = Some(r.stress.iter().all(|&x| {
+                    (x - p.iso_stress).abs() <= p.servo_tolerance * p.iso_stress.abs().max(1.0)
+                }));
+                io.obs.state(&r);
+                states.push(r);
+                cur = Current::Linear(Box::new(s));
+            }
+            Step::Bond { from, variants } => {
+                let src = match from {
+                    Some(name) => {
+                        let p = ckpt(name);
+                        if !p.exists() {
+                            return Err(invalid(
+                                &format!("step {} (bond) `from`", i + 1),
+                                name,
+                                "a state saved earlier in this scene",
+                            ));
+                        }
+                        load_any(&p)?
+                    }
+                    None => match &cur {
+                        Current::Linear(s) => Current::Linear(s.clone()),
+                        Current::Bonded(s) => Current::Bonded(s.clone()),
+                        Current::None => return Err(no_state("bond")),
+                    },
+                };
+                for v in variants {
+                    let name = v.state_name();
+                    let path = ckpt(&name);
+                    let tv = Instant::now();
+                    if opts.resume && path.exists() {
+                        cur = load_any(&path)?;
+                        let mut r = with_current!(&cur, s => report(s.as_ref(), &name, path, 0, 0.0), none => unreachable!());
+                        r.resumed = true;
+                        io.obs.state(&r);
+                        states.push(r);
+                        continue;
+                    }
+                    let (s, _n) = match &src {
+                        Current::Linear(s) => bond_variant((**s).clone(), v)?,
+                        Current::Bonded(s) => bond_variant((**s).clone(), v)?,
+                        Current::None => unreachable!(),
+                    };
+                    io.snapshot(&s, &name)?;
+                    s.save(&path)?;
+                    let r = report(&s, &name, path, 0, tv.elapsed().as_secs_f64());
+                    io.history.push(&Sample::of(&s), &name)?;
+                    io.obs.state(&r);
+                    states.push(r);
+                    cur = Current::Bonded(Box::new(s));
+                }
+            }
+            Step::Save { state } => {
+                let path = ckpt(state);
+                let r = with_current!(&cur, s => {
+                    s.save(&path)?;
+                    report(s.as_ref(), state, path, 0, t.elapsed().as_secs_f64())
+                }, none => return Err(no_state("save")));
+                io.obs.state(&r);
+                states.push(r);
+            }
+            Step::Restore { state, file } => {
+                let path = match (state, file) {
+                    (Some(n), _) => ckpt(n),
+                    (None, Some(f)) => base.join(f),
+                    (None, None) => unreachable!("checked when parsing"),
+                };
+                cur = load_any(&path)?;
+            }
+            Step::Vtk { name } => {
+                with_current!(&cur, s => io.snapshot(s.as_ref(), name)?, none => return Err(no_state("vtk")));
+            }
+            Step::Cycle { cycles } => {
+                let label = format!("cycle-{}", i + 1);
+                with_current!(&mut cur, s => {
+                    io.snapshot(s.as_ref(), &format!("{label}-start"))?;
+                    drive(s.as_mut(), &mut io, &label, solver::RunOptions { max_cycles: *cycles, ..Default::default() })?;
+                    io.snapshot(s.as_ref(), &format!("{label}-end"))?;
+                }, none => return Err(no_state("cycle")));
+            }
+            Step::Solve { ratio, max_cycles } => {
+                let label = format!("solve-{}", i + 1);
+                with_current!(&mut cur, s => {
+                    io.snapshot(s.as_ref(), &format!("{label}-start"))?;
+                    let r = drive(s.as_mut(), &mut io, &label, solver::RunOptions {
+                        max_cycles: *max_cycles,
+                        calm_every: None,
+                        ratio_limit: Some(*ratio),
+                    })?;
+                    io.snapshot(s.as_ref(), &format!("{label}-end"))?;
+                    if r.reason != StopReason::Ratio {
+                        return Err(invalid(
+                            &format!("step {} (solve): no convergence after {} cycles", i + 1, r.cycles),
+                            format!("ratio {:.3e}", r.ratio),
+                            "raise max_cycles",
+                        ));
+                    }
+                }, none => return Err(no_state("solve")));
+            }
+        }
+    }
+    io.history.flush()?;
+    Ok(SceneRun {
+        states,
+        history_rows: io.history.rows(),
+        vtk_files: io.vtk_files,
+        wall: t0.elapsed().as_secs_f64(),
+    })
+}
