@@ -5,6 +5,10 @@
 //!   through a single-contact protocol and writes CSV, SVG and a summary.
 //! * `bondlab verify [--out DIR]` runs every protocol with closed-form checks and prints the
 //!   table; exits non-zero when a check fails.
+//! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
+//!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
+//! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--threads 1,2]
+//!   [--steps N]` times the stepping loop (ns per contact-step, speed-up, peak memory).
 //!
 //! Bad input prints one line naming the problem and exits with status 2.
 
@@ -60,6 +64,37 @@ enum Command {
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
     },
+    /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
+    Run {
+        /// The scene file.
+        scene: PathBuf,
+        /// Output directory for checkpoints, history.csv and VTK files [default: out/<scene name>].
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Worker threads [default: all cores]; results do not depend on it.
+        #[arg(long, short = 'j')]
+        threads: Option<usize>,
+        /// Reuse the genesis and bonded checkpoints already in the output directory.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Time the stepping loop: ns per contact-step on 1, 2, ... threads, speed-up, peak memory.
+    Bench {
+        /// A packing in the shared CSV format (repeatable) [default: ../shared/data/bench-2000.csv
+        /// and bench-20000.csv].
+        #[arg(long, value_name = "FILE.csv")]
+        packing: Vec<PathBuf>,
+        /// A saved state to time as it is, e.g. a bonded brick from `bondlab run` (repeatable).
+        #[arg(long, value_name = "FILE.ckpt")]
+        checkpoint: Vec<PathBuf>,
+        /// Thread counts, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Timed steps per run [default: 10000 for 2k balls, 2000 for 20k, 2000 for other
+        /// packings, 1000 for checkpoints].
+        #[arg(long)]
+        steps: Option<u64>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -83,6 +118,18 @@ fn main() -> ExitCode {
             }
         }
         Command::Verify { out } => commands::verify::run(&out),
+        Command::Run {
+            scene,
+            out,
+            threads,
+            resume,
+        } => commands::run::run(&scene, out.as_deref(), threads, resume),
+        Command::Bench {
+            packing,
+            checkpoint,
+            threads,
+            steps,
+        } => commands::bench::run(&packing, &checkpoint, &threads, steps),
     };
     match result {
         Ok(code) => code,

@@ -114,3 +114,12 @@ pub fn peak_memory_bytes() -> Option<u64> {
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
 }
+
+/// Times `steps` cycles of a saved state (any model a scene writes) on `threads` threads.
+pub fn bench_checkpoint(path: &std::path::Path, steps: u64, threads: usize) -> Result<BenchResult> {
+    let state = crate::scene::load_state(path)?;
+    in_pool(threads, move || match state {
+        crate::scene::AnyState::Linear(mut s) => time_solver(s.as_mut(), steps),
+        crate::scene::AnyState::SoftBond(mut s) => time_solver(s.as_mut(), steps),
+    })
+}

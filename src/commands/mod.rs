@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod models;
 pub mod protocol;
+pub mod run;
 pub mod verify;

@@ -55,7 +55,7 @@
 
 mod run;
 
-pub use run::{Observer, Quiet, RunOptions, SceneRun, StateReport, run_scene};
+pub use run::{AnyState, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state, run_scene};
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;

@@ -106,24 +106,29 @@ pub struct SceneRun {
     pub wall: f64,
 }
 
-enum Current {
-    None,
+/// A saved state of either model a scene uses.
+#[derive(Debug, Clone)]
+pub enum AnyState {
+    /// Linear contacts (the genesis states).
     Linear(Box<Solver<Linear>>),
-    Bonded(Box<Solver<SoftBond>>),
+    /// Soft-bond contacts (the bonded states).
+    SoftBond(Box<Solver<SoftBond>>),
 }
+
+type Current = Option<AnyState>;
 
 macro_rules! with_current {
     ($cur:expr, $s:ident => $body:expr, none => $none:expr) => {
         match $cur {
-            Current::Linear($s) => $body,
-            Current::Bonded($s) => $body,
-            Current::None => $none,
+            Some(AnyState::Linear($s)) => $body,
+            Some(AnyState::SoftBond($s)) => $body,
+            None => $none,
         }
     };
 }
 
-/// Loads a checkpoint of either model (the header says which).
-fn load_any(path: &Path) -> Result<Current> {
+/// Loads a checkpoint of either model (its header says which).
+pub fn load_state(path: &Path) -> Result<AnyState> {
     let bytes = std::fs::read(path).map_err(|e| SpecimenError::Io {
         path: path.display().to_string(),
         source: e,
@@ -140,9 +145,9 @@ fn load_any(path: &Path) -> Result<Current> {
         });
     }
     Ok(if h.model == SoftBond::NAME {
-        Current::Bonded(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+        AnyState::SoftBond(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
     } else if h.model == Linear::NAME {
-        Current::Linear(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+        AnyState::Linear(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
     } else {
         return Err(SpecimenError::Checkpoint {
             path: path.display().to_string(),
@@ -318,7 +323,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     };
     let base = scene.path.parent().unwrap_or(Path::new("."));
     let ckpt = |name: &str| out.join(format!("{name}.ckpt"));
-    let mut cur = Current::None;
+    let mut cur: Current = None;
     let mut states: Vec<StateReport> = Vec::new();
     let no_state = |kind: &str| invalid(&format!("`{kind}` step"), "no current state", "a genesis or restore step before it");
 
@@ -328,7 +333,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             Step::Genesis { state } => {
                 let path = ckpt(state);
                 if opts.resume && path.exists() {
-                    cur = load_any(&path)?;
+                    cur = Some(load_state(&path)?);
                     let mut r = with_current!(&cur, s => report(s.as_ref(), state, path, 0, 0.0), none => unreachable!());
                     r.resumed = true;
                     io.obs.state(&r);
@@ -372,7 +377,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 }));
                 io.obs.state(&r);
                 states.push(r);
-                cur = Current::Linear(Box::new(s));
+                cur = Some(AnyState::Linear(Box::new(s)));
             }
             Step::Bond { from, variants } => {
                 let src = match from {
@@ -385,20 +390,16 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                                 "a state saved earlier in this scene",
                             ));
                         }
-                        load_any(&p)?
+                        load_state(&p)?
                     }
-                    None => match &cur {
-                        Current::Linear(s) => Current::Linear(s.clone()),
-                        Current::Bonded(s) => Current::Bonded(s.clone()),
-                        Current::None => return Err(no_state("bond")),
-                    },
+                    None => cur.clone().ok_or_else(|| no_state("bond"))?,
                 };
                 for v in variants {
                     let name = v.state_name();
                     let path = ckpt(&name);
                     let tv = Instant::now();
                     if opts.resume && path.exists() {
-                        cur = load_any(&path)?;
+                        cur = Some(load_state(&path)?);
                         let mut r = with_current!(&cur, s => report(s.as_ref(), &name, path, 0, 0.0), none => unreachable!());
                         r.resumed = true;
                         io.obs.state(&r);
@@ -406,9 +407,8 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                         continue;
                     }
                     let (s, _n) = match &src {
-                        Current::Linear(s) => bond_variant((**s).clone(), v)?,
-                        Current::Bonded(s) => bond_variant((**s).clone(), v)?,
-                        Current::None => unreachable!(),
+                        AnyState::Linear(s) => bond_variant((**s).clone(), v)?,
+                        AnyState::SoftBond(s) => bond_variant((**s).clone(), v)?,
                     };
                     io.snapshot(&s, &name)?;
                     s.save(&path)?;
@@ -416,7 +416,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     io.history.push(&Sample::of(&s), &name)?;
                     io.obs.state(&r);
                     states.push(r);
-                    cur = Current::Bonded(Box::new(s));
+                    cur = Some(AnyState::SoftBond(Box::new(s)));
                 }
             }
             Step::Save { state } => {
@@ -434,7 +434,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     (None, Some(f)) => base.join(f),
                     (None, None) => unreachable!("checked when parsing"),
                 };
-                cur = load_any(&path)?;
+                cur = Some(load_state(&path)?);
             }
             Step::Vtk { name } => {
                 with_current!(&cur, s => io.snapshot(s.as_ref(), name)?, none => return Err(no_state("vtk")));

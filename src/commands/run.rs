@@ -1,0 +1,150 @@
+//! `bondlab run SCENE.toml`: runs a scene ([`specimens::scene`]) with a progress bar on
+//! stderr (hidden when stderr is not a terminal or `CI` is set) and one line per saved state
+//! on stdout.
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use specimens::scene::{self, Observer, RunOptions, StateReport};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Whether to draw progress bars: stderr is a terminal and `CI` is not set.
+pub fn show_progress() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("CI").is_none()
+}
+
+struct Bars {
+    show: bool,
+    bar: Option<ProgressBar>,
+}
+
+impl Bars {
+    fn say(&self, line: &str) {
+        match &self.bar {
+            Some(b) => b.suspend(|| println!("{line}")),
+            None => println!("{line}"),
+        }
+    }
+}
+
+impl Observer for Bars {
+    fn phase(&mut self, label: &str, total: Option<u64>) {
+        if !self.show {
+            return;
+        }
+        let bar = match total {
+            Some(n) => ProgressBar::new(n).with_style(
+                ProgressStyle::with_template(
+                    "{prefix:>14} [{bar:28}] {pos}/{len} cycles {per_sec:>12} ETA {eta:>4}  {msg}",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            ),
+            // Solves stop on a ratio: no cycle count to aim at, so no ETA.
+            None => ProgressBar::new_spinner().with_style(
+                ProgressStyle::with_template(
+                    "{prefix:>14} {spinner} {pos} cycles {per_sec:>12} {elapsed:>4}  {msg}",
+                )
+                .expect("template"),
+            ),
+        };
+        bar.set_prefix(label.to_string());
+        self.bar = Some(bar);
+    }
+
+    fn progress(&mut self, cycles: u64, ratio: f64, s: [f64; 3]) {
+        if let Some(b) = &self.bar {
+            b.set_position(cycles);
+            b.set_message(format!(
+                "ratio {ratio:.2e}  stress [{:.4e} {:.4e} {:.4e}] Pa",
+                s[0], s[1], s[2]
+            ));
+        }
+    }
+
+    fn phase_done(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+
+    fn state(&mut self, r: &StateReport) {
+        self.say(&state_line(r));
+    }
+}
+
+/// The per-state report line.
+pub fn state_line(r: &StateReport) -> String {
+    let mut line = format!(
+        "{:<12} {} balls, porosity {:.4}, coordination {:.3}, stress [{:.5e}, {:.5e}, {:.5e}] Pa",
+        r.name,
+        r.balls,
+        r.porosity,
+        r.coordination,
+        r.stress[0],
+        r.stress[1],
+        r.stress[2]
+    );
+    match r.stress_ok {
+        Some(true) => line.push_str(" (within tolerance of the target)"),
+        Some(false) => line.push_str(" (NOT within tolerance of the target)"),
+        None => {}
+    }
+    if let Some(b) = r.bonds {
+        line.push_str(&format!(", bonds {b}"));
+    }
+    if r.resumed {
+        line.push_str(&format!(", resumed from {}", r.path.display()));
+    } else {
+        line.push_str(&format!(
+            ", cycles {}, wall {:.2} s -> {}",
+            r.cycles,
+            r.wall,
+            r.path.display()
+        ));
+    }
+    line
+}
+
+/// Runs the scene at `path` into `out` (default `out/<scene name>`).
+pub fn run(path: &Path, out: Option<&Path>, threads: Option<usize>, resume: bool) -> Result<ExitCode> {
+    let scene = scene::load(path)?;
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| Path::new("out").join(&scene.name));
+    let threads = match threads {
+        Some(0) => anyhow::bail!("--threads: 0 (allowed: >= 1)"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    println!(
+        "scene {} ({}), {} step(s), {threads} thread(s), output {}",
+        scene.name,
+        path.display(),
+        scene.steps.len(),
+        out.display()
+    );
+    let mut opts = RunOptions::new(&out);
+    opts.resume = resume;
+    let mut bars = Bars {
+        show: show_progress(),
+        bar: None,
+    };
+    let result = specimens::bench::in_pool(threads, || scene::run_scene(&scene, &opts, &mut bars));
+    bars.phase_done();
+    let run = result?;
+    println!(
+        "history {} ({} rows), VTK {} ({} files), total wall {:.2} s",
+        out.join("history.csv").display(),
+        run.history_rows,
+        out.join("scene.pvd").display(),
+        run.vtk_files,
+        run.wall
+    );
+    Ok(if run.states.iter().any(|s| s.stress_ok == Some(false)) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
