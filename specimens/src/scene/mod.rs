@@ -286,7 +286,12 @@ impl Ctx<'_> {
     /// An error about `key` inside `span`: the key's own line when it is written there, else
     /// the line where the span starts.
     fn at(&self, span: Option<Range<usize>>, key: &str, message: impl std::fmt::Display) -> SceneError {
+        // A `[table]` span may cover only its header: then look from there on.
         let line = textspan::find_key(self.text, span.clone(), key)
+            .or_else(|| {
+                let start = span.as_ref().map_or(0, |s| s.start);
+                textspan::find_key(self.text, Some(start..self.text.len()), key)
+            })
             .map(|(l, _)| l)
             .or_else(|| span.map(|s| textspan::line_of(self.text, s.start)));
         let message = match line {
