@@ -89,7 +89,12 @@ pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> Result<T> + Send) ->
 
 /// The benchmark on a packing: balls renumbered in Morton order (unless `reorder` is false),
 /// the [`benchmark_law`], fixed timestep [`BENCH_DT`], timed on `threads` threads.
-pub fn bench_packing(p: &Packing, steps: u64, threads: usize, reorder: bool) -> Result<BenchResult> {
+pub fn bench_packing(
+    p: &Packing,
+    steps: u64,
+    threads: usize,
+    reorder: bool,
+) -> Result<BenchResult> {
     let mut balls = p.balls.clone();
     if reorder {
         let order = balls.spatial_order(p.domain.lo());

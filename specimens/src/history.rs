@@ -12,7 +12,8 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// The CSV header.
-pub const HEADER: &str = "cycle,time_s,sxx_pa,syy_pa,szz_pa,ratio,porosity,coordination,bonds_intact,phase";
+pub const HEADER: &str =
+    "cycle,time_s,sxx_pa,syy_pa,szz_pa,ratio,porosity,coordination,bonds_intact,phase";
 
 /// One history row.
 #[derive(Debug, Clone, PartialEq)]

@@ -27,7 +27,10 @@ fn shipped_scenes_parse() {
     assert_eq!((variants[1].soft, variants[1].cut), (10.0, 0.0));
     assert_eq!((variants[2].soft, variants[2].coh), (20.0, 1000e6));
     for v in variants {
-        assert_eq!((v.ten, v.emod, v.kratio, v.fric, v.gap), (20e6, 50e9, 2.5, 0.5, 0.0));
+        assert_eq!(
+            (v.ten, v.emod, v.kratio, v.fric, v.gap),
+            (20e6, 50e9, 2.5, 0.5, 0.0)
+        );
     }
     let quick = scene::load(&dir.join("brick-quick.toml")).expect("quick");
     assert_eq!(quick.genesis.resolution, 5.0);
@@ -38,12 +41,20 @@ fn shipped_scenes_parse() {
 fn unknown_keys_name_file_line_and_key() {
     let e = err("[genesis]\nresolution = 5.0\nporosty = 0.3\n\n[[steps]]\nkind = \"genesis\"\n");
     assert!(e.starts_with("bad.toml: line 3, `porosty`"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\" }},\n  {{ tag = \"S1\", sof = 1.0 }},\n]\n"));
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\" }},\n  {{ tag = \"S1\", sof = 1.0 }},\n]\n"
+    ));
     assert!(e.contains("bad.toml: line 11, `sof`"), "{e}");
     let e = err(&format!("{BASE}bogus = 1\n"));
-    assert!(e.contains("line 6, `bogus`") && e.contains("unknown field"), "{e}");
+    assert!(
+        e.contains("line 6, `bogus`") && e.contains("unknown field"),
+        "{e}"
+    );
     let e = err(&format!("{BASE}cycles = 10\n"));
-    assert!(e.contains("line 6, `cycles`") && e.contains("not a key of a `genesis` step"), "{e}");
+    assert!(
+        e.contains("line 6, `cycles`") && e.contains("not a key of a `genesis` step"),
+        "{e}"
+    );
     let e = err(&format!("{BASE}\n[[steps]]\nkind = \"dance\"\n"));
     assert!(e.contains("line 8") && e.contains("dance"), "{e}");
     let e = err("top = 1\n[[steps]]\nkind = \"genesis\"\n");
@@ -53,29 +64,53 @@ fn unknown_keys_name_file_line_and_key() {
 #[test]
 fn wrong_types_name_file_line_and_value() {
     let e = err("[genesis]\nresolution = \"five\"\n[[steps]]\nkind = \"genesis\"\n");
-    assert!(e.starts_with("bad.toml: line 2") && e.contains("five"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"cycle\"\ncycles = 1.5\n"));
+    assert!(
+        e.starts_with("bad.toml: line 2") && e.contains("five"),
+        "{e}"
+    );
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"cycle\"\ncycles = 1.5\n"
+    ));
     assert!(e.contains("line 9") && e.contains("1.5"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [ {{ tag = \"S0\", soft = true }} ]\n"));
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [ {{ tag = \"S0\", soft = true }} ]\n"
+    ));
     assert!(e.contains("line 9") && e.contains("true"), "{e}");
 }
 
 #[test]
 fn out_of_range_values_name_file_line_and_key() {
     let e = err("[genesis]\nresolution = 5.0\nporosity = 1.5\n[[steps]]\nkind = \"genesis\"\n");
-    assert!(e.starts_with("bad.toml: line 3, `porosity`: 1.5 is out of range"), "{e}");
+    assert!(
+        e.starts_with("bad.toml: line 3, `porosity`: 1.5 is out of range"),
+        "{e}"
+    );
     let e = err("[genesis]\ndamping = 1.0\n[[steps]]\nkind = \"genesis\"\n");
     assert!(e.contains("line 2, `damping`"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\", cut = 2.0 }},\n]\n"));
-    assert!(e.contains("line 10, `cut`: 2 is out of range (allowed: [0, 1])"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\", ten_std = -1.0 }},\n]\n"));
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\", cut = 2.0 }},\n]\n"
+    ));
+    assert!(
+        e.contains("line 10, `cut`: 2 is out of range (allowed: [0, 1])"),
+        "{e}"
+    );
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [\n  {{ tag = \"S0\", ten_std = -1.0 }},\n]\n"
+    ));
     assert!(e.contains("line 10, `ten_std`"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [ {{ tag = \"A\" }}, {{ tag = \"A\" }} ]\n"));
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"bond\"\nvariants = [ {{ tag = \"A\" }}, {{ tag = \"A\" }} ]\n"
+    ));
     assert!(e.contains("line 9, `tag`: duplicate"), "{e}");
-    let e = err(&format!("{BASE}\n[[steps]]\nkind = \"cycle\"\ncycles = 0\n"));
+    let e = err(&format!(
+        "{BASE}\n[[steps]]\nkind = \"cycle\"\ncycles = 0\n"
+    ));
     assert!(e.contains("line 9, `cycles`"), "{e}");
     let e = err(&format!("{BASE}state = \"a/b\"\n"));
-    assert!(e.contains("line 6, `state`") && e.contains("not a valid name"), "{e}");
+    assert!(
+        e.contains("line 6, `state`") && e.contains("not a valid name"),
+        "{e}"
+    );
     let e = err(&format!("{BASE}\n[[steps]]\nkind = \"save\"\n"));
     assert!(e.contains("line 8") && e.contains("needs `state`"), "{e}");
     let e = err("[output]\nhistory_every = 0\n[[steps]]\nkind = \"genesis\"\n");

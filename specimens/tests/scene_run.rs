@@ -79,14 +79,23 @@ fn small_scene_end_to_end() {
     assert_eq!(names, ["iso", "iso-300", "bonded-S0", "bonded-SD"]);
     let iso_r = &run.states[0];
     for k in 0..3 {
-        assert!((iso_r.stress[k] + 1e5).abs() <= 1e3, "iso stress {:?}", iso_r.stress);
+        assert!(
+            (iso_r.stress[k] + 1e5).abs() <= 1e3,
+            "iso stress {:?}",
+            iso_r.stress
+        );
     }
     assert_eq!(iso_r.stress_ok, Some(true));
     assert!(iso_r.cycles > 1000 && iso_r.bonds.is_none());
 
     // Bond counts: every iso contact with gap <= 0, and no force anywhere at the start.
     let iso = linear(&out.join("iso.ckpt"));
-    let touching = iso.contacts().outputs().iter().filter(|o| o.gap <= 0.0).count();
+    let touching = iso
+        .contacts()
+        .outputs()
+        .iter()
+        .filter(|o| o.gap <= 0.0)
+        .count();
     assert!(touching > 0);
     for name in ["bonded-S0", "bonded-SD"] {
         let b = bonded(&out.join(format!("{name}.ckpt")));
@@ -116,9 +125,17 @@ fn small_scene_end_to_end() {
     };
     let (again, n) = bond_variant(iso.clone(), &v).expect("bond again");
     assert_eq!(n, touching);
-    assert_eq!(again.to_checkpoint_bytes().unwrap(), sd.to_checkpoint_bytes().unwrap());
+    assert_eq!(
+        again.to_checkpoint_bytes().unwrap(),
+        sd.to_checkpoint_bytes().unwrap()
+    );
     let s0 = bonded(&out.join("bonded-S0.ckpt"));
-    assert!(s0.contacts().models().iter().all(|m| m.ten == 20e6 && m.coh == 100e6));
+    assert!(
+        s0.contacts()
+            .models()
+            .iter()
+            .all(|m| m.ten == 20e6 && m.coh == 100e6)
+    );
 
     // History and VTK.
     let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
@@ -141,7 +158,10 @@ fn small_scene_end_to_end() {
     let a = std::fs::read(out.join("iso-300.ckpt")).unwrap();
     let b = std::fs::read(out.join("iso-300-restored.ckpt")).unwrap();
     assert!(a == b, "restored run differs");
-    assert_eq!(linear(&out.join("iso-300.ckpt")).cycle_count(), iso.cycle_count() + 300);
+    assert_eq!(
+        linear(&out.join("iso-300.ckpt")).cycle_count(),
+        iso.cycle_count() + 300
+    );
 
     // Resume: genesis and bonded states are found, not recomputed.
     let again = scene::run_scene(&sa, &o, &mut Quiet).expect("resume A");

@@ -78,13 +78,7 @@ impl Observer for Bars {
 pub fn state_line(r: &StateReport) -> String {
     let mut line = format!(
         "{:<12} {} balls, porosity {:.4}, coordination {:.3}, stress [{:.5e}, {:.5e}, {:.5e}] Pa",
-        r.name,
-        r.balls,
-        r.porosity,
-        r.coordination,
-        r.stress[0],
-        r.stress[1],
-        r.stress[2]
+        r.name, r.balls, r.porosity, r.coordination, r.stress[0], r.stress[1], r.stress[2]
     );
     match r.stress_ok {
         Some(true) => line.push_str(" (within tolerance of the target)"),
@@ -108,7 +102,12 @@ pub fn state_line(r: &StateReport) -> String {
 }
 
 /// Runs the scene at `path` into `out` (default `out/<scene name>`).
-pub fn run(path: &Path, out: Option<&Path>, threads: Option<usize>, resume: bool) -> Result<ExitCode> {
+pub fn run(
+    path: &Path,
+    out: Option<&Path>,
+    threads: Option<usize>,
+    resume: bool,
+) -> Result<ExitCode> {
     let scene = scene::load(path)?;
     let out = out
         .map(Path::to_path_buf)

@@ -55,7 +55,9 @@
 
 mod run;
 
-pub use run::{AnyState, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state, run_scene};
+pub use run::{
+    AnyState, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state, run_scene,
+};
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;
@@ -285,7 +287,12 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     /// An error about `key` inside `span`: the key's own line when it is written there, else
     /// the line where the span starts.
-    fn at(&self, span: Option<Range<usize>>, key: &str, message: impl std::fmt::Display) -> SceneError {
+    fn at(
+        &self,
+        span: Option<Range<usize>>,
+        key: &str,
+        message: impl std::fmt::Display,
+    ) -> SceneError {
         // A `[table]` span may cover only its header: then look from there on.
         let line = textspan::find_key(self.text, span.clone(), key)
             .or_else(|| {
@@ -356,7 +363,11 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
     })
 }
 
-fn check_genesis(cx: &Ctx, g: RawGenesis, span: Option<Range<usize>>) -> Result<BrickParams, SceneError> {
+fn check_genesis(
+    cx: &Ctx,
+    g: RawGenesis,
+    span: Option<Range<usize>>,
+) -> Result<BrickParams, SceneError> {
     let big = f64::MAX;
     let tiny = f64::MIN_POSITIVE;
     let checks: [(&str, f64, f64, f64, &str); 16] = [
@@ -460,17 +471,28 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             state: name_ok("state", s.state.as_deref().unwrap_or("iso"))?,
         },
         Kind::Save => Step::Save {
-            state: name_ok("state", s.state.as_deref().ok_or_else(|| required("state"))?)?,
+            state: name_ok(
+                "state",
+                s.state.as_deref().ok_or_else(|| required("state"))?,
+            )?,
         },
         Kind::Vtk => Step::Vtk {
             name: name_ok("name", s.name.as_deref().ok_or_else(|| required("name"))?)?,
         },
         Kind::Restore => {
             if s.state.is_some() == s.file.is_some() {
-                return Err(cx.at(sp, "kind", "a `restore` step needs exactly one of `state`, `file`"));
+                return Err(cx.at(
+                    sp,
+                    "kind",
+                    "a `restore` step needs exactly one of `state`, `file`",
+                ));
             }
             Step::Restore {
-                state: s.state.as_deref().map(|v| name_ok("state", v)).transpose()?,
+                state: s
+                    .state
+                    .as_deref()
+                    .map(|v| name_ok("state", v))
+                    .transpose()?,
                 file: s.file,
             }
         }
@@ -507,9 +529,11 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
                 let v = v.into_inner();
                 if let Err(e) = v.validate() {
                     let (key, msg) = match e {
-                        crate::SpecimenError::InvalidInput { what, value, allowed } => {
-                            (what, range_msg(value, &allowed))
-                        }
+                        crate::SpecimenError::InvalidInput {
+                            what,
+                            value,
+                            allowed,
+                        } => (what, range_msg(value, &allowed)),
                         other => ("tag".to_string(), other.to_string()),
                     };
                     return Err(cx.at(vspan, &key, msg));

@@ -200,7 +200,9 @@ impl Io<'_> {
                 [st[(0, 0)], st[(1, 1)], st[(2, 2)]],
             );
         }
-        if self.settings.vtk && self.settings.vtk_every > 0 && c.is_multiple_of(self.settings.vtk_every)
+        if self.settings.vtk
+            && self.settings.vtk_every > 0
+            && c.is_multiple_of(self.settings.vtk_every)
         {
             let label = format!("{}-c{c}", self.phase);
             if let Err(e) = self.snapshot(s, &label) {
@@ -221,7 +223,13 @@ impl Io<'_> {
         let k = self.vtk_files / 2;
         let label: String = label
             .chars()
-            .map(|c| if super::valid_name(&c.to_string()) { c } else { '_' })
+            .map(|c| {
+                if super::valid_name(&c.to_string()) {
+                    c
+                } else {
+                    '_'
+                }
+            })
             .collect();
         let balls = format!("vtk/{k:04}-{label}-balls.vtu");
         let contacts = format!("vtk/{k:04}-{label}-contacts.vtu");
@@ -325,7 +333,13 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let ckpt = |name: &str| out.join(format!("{name}.ckpt"));
     let mut cur: Current = None;
     let mut states: Vec<StateReport> = Vec::new();
-    let no_state = |kind: &str| invalid(&format!("`{kind}` step"), "no current state", "a genesis or restore step before it");
+    let no_state = |kind: &str| {
+        invalid(
+            &format!("`{kind}` step"),
+            "no current state",
+            "a genesis or restore step before it",
+        )
+    };
 
     for (i, step) in scene.steps.iter().enumerate() {
         let t = Instant::now();
@@ -371,7 +385,13 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 let (s, g) = res?;
                 io.snapshot(&s, state)?;
                 s.save(&path)?;
-                let mut r = report(&s, state, path, g.relax_cycles + g.servo_cycles, t.elapsed().as_secs_f64());
+                let mut r = report(
+                    &s,
+                    state,
+                    path,
+                    g.relax_cycles + g.servo_cycles,
+                    t.elapsed().as_secs_f64(),
+                );
                 r.stress_ok = Some(r.stress.iter().all(|&x| {
                     (x - p.iso_stress).abs() <= p.servo_tolerance * p.iso_stress.abs().max(1.0)
                 }));

@@ -1,0 +1,231 @@
+//! `bondlab run` and `bondlab bench` end to end: reports, checkpoints, clean CI logs, resume,
+//! and one-line errors with exit status 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bondlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bondlab"))
+        .args(args)
+        .env("CI", "1")
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bondlab-cli-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn one_line_error(out: &Output) -> String {
+    assert_eq!(out.status.code(), Some(2), "exit status");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    err
+}
+
+const SCENE: &str = r#"
+[genesis]
+resolution = 4.0
+
+[[steps]]
+kind = "genesis"
+
+[[steps]]
+kind = "bond"
+variants = [ { tag = "S0" } ]
+
+[[steps]]
+kind = "vtk"
+name = "final"
+"#;
+
+fn tiny_packing(dir: &Path) -> PathBuf {
+    // 4 x 4 x 4 balls on a 2 mm grid, radius 1.01 mm: every neighbour overlaps by 20 um.
+    let mut t = String::from(
+        "# periodic cube [0, 8.0e-03]^3 m, 64 spheres\n# benchmark contact law\nx,y,z,radius,vx,vy,vz\n",
+    );
+    for i in 0..4 {
+        for j in 0..4 {
+            for k in 0..4 {
+                let c = |n: i32| 1e-3 + 2e-3 * n as f64;
+                t.push_str(&format!("{},{},{},1.01e-3,0.01,0,0\n", c(i), c(j), c(k)));
+            }
+        }
+    }
+    let p = dir.join("tiny.csv");
+    std::fs::write(&p, t).unwrap();
+    p
+}
+
+#[test]
+fn run_reports_states_writes_outputs_and_resumes() {
+    let dir = scratch("scene");
+    let scene = dir.join("small.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out_dir = dir.join("out");
+    let args = [
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--threads",
+        "2",
+    ];
+    let out = bondlab(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // CI set: no progress bar, nothing on stderr.
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let iso = text
+        .lines()
+        .find(|l| l.starts_with("iso "))
+        .expect("iso line");
+    for word in [
+        "balls",
+        "porosity",
+        "coordination",
+        "stress [",
+        "within tolerance",
+        "cycles",
+        "wall",
+    ] {
+        assert!(iso.contains(word), "{word} in {iso}");
+    }
+    let bonded = text
+        .lines()
+        .find(|l| l.starts_with("bonded-S0"))
+        .expect("bonded line");
+    assert!(
+        bonded.contains("bonds ") && bonded.contains("stress [0.00000e0, 0.00000e0, 0.00000e0]"),
+        "{bonded}"
+    );
+    for f in [
+        "iso.ckpt",
+        "bonded-S0.ckpt",
+        "history.csv",
+        "scene.pvd",
+        "vtk/0003-final-contacts.vtu",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f}");
+    }
+    let again = bondlab(&[&args[..], &["--resume"]].concat());
+    assert!(again.status.success());
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert_eq!(text.matches("resumed from").count(), 2, "{text}");
+
+    // The bonded state benchmarks as it is.
+    let ck = out_dir.join("bonded-S0.ckpt");
+    let b = bondlab(&[
+        "bench",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--steps",
+        "20",
+    ]);
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    assert!(String::from_utf8_lossy(&b.stdout).contains("ns/contact-step"));
+}
+
+#[test]
+fn run_errors_are_one_line_with_file_line_and_key() {
+    let dir = scratch("errors");
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[genesis]\nresolution = 4.0\nporosity = 2.0\n[[steps]]\nkind = \"genesis\"\n",
+    )
+    .unwrap();
+    let e = one_line_error(&bondlab(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(e.contains("bad.toml: line 3, `porosity`"), "{e}");
+    std::fs::write(&bad, "[[steps]]\nkind = \"genesis\"\nstat = \"iso\"\n").unwrap();
+    let e = one_line_error(&bondlab(&["run", bad.to_str().unwrap()]));
+    assert!(e.contains("line 3, `stat`"), "{e}");
+    let e = one_line_error(&bondlab(&[
+        "run",
+        dir.join("missing.toml").to_str().unwrap(),
+    ]));
+    assert!(e.contains("missing.toml"), "{e}");
+    // A restore of a state that is not there.
+    std::fs::write(&bad, "[[steps]]\nkind = \"restore\"\nstate = \"nowhere\"\n").unwrap();
+    let e = one_line_error(&bondlab(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(e.contains("nowhere.ckpt"), "{e}");
+}
+
+#[test]
+fn bench_times_a_packing_and_rejects_bad_files() {
+    let dir = scratch("bench");
+    let p = tiny_packing(&dir);
+    let out = bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--threads",
+        "1,2",
+        "--steps",
+        "50",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<_> = text
+        .lines()
+        .filter(|l| l.contains("ns/contact-step"))
+        .collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert!(
+        lines[0].contains("64 balls")
+            && lines[0].contains("1 thread(s)")
+            && lines[0].contains("speed-up 1.00x")
+    );
+    assert!(
+        lines[1].contains("2 thread(s)")
+            && lines[1].contains("steps/s")
+            && lines[1].contains("peak memory")
+    );
+
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "# periodic cube [0, 8.0e-03]^3 m\nx,y,z,radius,vx,vy,vz\n1e-3,1e-3,1e-3,1e-3,0,0,0\n1e-3,oops,1e-3,1e-3,0,0,0\n").unwrap();
+    let e = one_line_error(&bondlab(&["bench", "--packing", bad.to_str().unwrap()]));
+    assert!(e.contains("bad.csv:4"), "{e}");
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        dir.join("none.csv").to_str().unwrap(),
+    ]));
+    assert!(e.contains("none.csv"), "{e}");
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--threads",
+        "0",
+    ]));
+    assert!(e.contains("--threads"), "{e}");
+}
