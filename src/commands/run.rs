@@ -17,6 +17,7 @@ pub fn show_progress() -> bool {
 struct Bars {
     show: bool,
     bar: Option<ProgressBar>,
+    started: std::time::Instant,
 }
 
 impl Bars {
@@ -36,7 +37,7 @@ impl Observer for Bars {
         let bar = match total {
             Some(n) => ProgressBar::new(n).with_style(
                 ProgressStyle::with_template(
-                    "{prefix:>14} [{bar:28}] {pos}/{len} cycles {per_sec:>12} ETA {eta:>4}  {msg}",
+                    "{prefix:>12} [{bar:24}] {pos}/{len} cycles, ETA {eta}, {msg}",
                 )
                 .expect("template")
                 .progress_chars("=> "),
@@ -44,20 +45,22 @@ impl Observer for Bars {
             // Solves stop on a ratio: no cycle count to aim at, so no ETA.
             None => ProgressBar::new_spinner().with_style(
                 ProgressStyle::with_template(
-                    "{prefix:>14} {spinner} {pos} cycles {per_sec:>12} {elapsed:>4}  {msg}",
+                    "{prefix:>12} {spinner} {pos} cycles, {elapsed}, {msg}",
                 )
                 .expect("template"),
             ),
         };
         bar.set_prefix(label.to_string());
         self.bar = Some(bar);
+        self.started = std::time::Instant::now();
     }
 
     fn progress(&mut self, cycles: u64, ratio: f64, s: [f64; 3]) {
         if let Some(b) = &self.bar {
             b.set_position(cycles);
+            let rate = cycles as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
             b.set_message(format!(
-                "ratio {ratio:.2e}  stress [{:.4e} {:.4e} {:.4e}] Pa",
+                "{rate:.0} cycles/s, ratio {ratio:.2e}, stress [{:.3e} {:.3e} {:.3e}] Pa",
                 s[0], s[1], s[2]
             ));
         }
@@ -129,6 +132,7 @@ pub fn run(
     let mut bars = Bars {
         show: show_progress(),
         bar: None,
+        started: std::time::Instant::now(),
     };
     let result = specimens::bench::in_pool(threads, || scene::run_scene(&scene, &opts, &mut bars));
     bars.phase_done();
