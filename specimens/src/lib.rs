@@ -24,6 +24,7 @@
 //! | [`vtk`] | VTU/PVD writers for ParaView and a minimal reader |
 //! | [`packing`] | the shared benchmark CSV packings |
 //! | [`geometry`] | rigid-block geometry: convex polyhedra, tet mesh, Laguerre cells, cylinder trim, face contacts, polyhedral VTU |
+//! | [`blocks`] | rigid-block dynamics: quaternion bodies, face contacts for any model, block stress, density scaling, cylinder squeeze, patch test |
 //!
 //! ## Determinism
 //! Per-contact work runs in parallel into per-contact slots; each ball then gathers its
@@ -72,6 +73,7 @@ pub mod vtk;
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
 pub use solver::{RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
 pub mod genesis;
+pub mod blocks;
 pub mod geometry;
 pub mod measure;
 pub mod packing;

@@ -1,0 +1,158 @@
+//! [`BlockAssembly<M>`]: rigid blocks, their contacts and the cycle.
+//!
+//! One cycle: (1) law of motion ([`super::motion::integrate`]) from the last resultants;
+//! (2) every contact model steps with the new motion and the **previous** cycle's block
+//! stresses (Jacobi lag, decisions.md); (3) resultants and block stresses are gathered.
+//! A fresh assembly has zero forces and stresses.
+
+use contact_api::Method;
+use serde::{Deserialize, Serialize};
+
+use super::body::RigidBlocks;
+use super::context::BlockModel;
+use super::contacts::BlockContacts;
+use super::error::{BlockError, BlockResult, invalid};
+use super::motion::integrate;
+use super::scaling::{BlockTimestep, automatic_timestep, density_scale};
+use crate::geometry::{BlockContact, BlockSet};
+
+/// Parameters of a block assembly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BlockParams {
+    /// Density ρ (kg/m³) of the physical masses.
+    pub density: f64,
+    /// Local damping α ∈ [0, 1).
+    pub damping: f64,
+    /// Timestep rule.
+    pub timestep: BlockTimestep,
+    /// PFC "solve elastic": suspend every failure/slip limit of the models.
+    pub elastic_only: bool,
+}
+
+impl Default for BlockParams {
+    /// ρ = 2670, α = 0.7, density scaling with safety 0.5 (protocols.md §3).
+    fn default() -> Self {
+        BlockParams {
+            density: 2670.0,
+            damping: 0.7,
+            timestep: BlockTimestep::default(),
+            elastic_only: false,
+        }
+    }
+}
+
+/// Rigid blocks with a fixed list of face contacts driven by model `M`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(bound(serialize = "", deserialize = ""))]
+pub struct BlockAssembly<M: BlockModel> {
+    /// The bodies.
+    pub blocks: RigidBlocks,
+    /// The contacts.
+    pub contacts: BlockContacts<M>,
+    /// Parameters.
+    pub params: BlockParams,
+    /// Timestep in use (s; 1 under density scaling).
+    pub dt: f64,
+    /// Cycles run.
+    pub cycles: u64,
+}
+
+impl<M: BlockModel> BlockAssembly<M> {
+    /// An assembly of `set` with the face contacts `list` (indices into `set`), every contact a
+    /// copy of `template` with `method` applied, bonded when `bond`. The timestep (and density
+    /// scaling) is set from the initial stiffness.
+    pub fn new(
+        set: &BlockSet,
+        list: &[BlockContact],
+        template: &M,
+        method: Option<&Method>,
+        bond: bool,
+        params: BlockParams,
+    ) -> BlockResult<Self> {
+        if !(params.damping >= 0.0 && params.damping < 1.0) {
+            return Err(invalid("local damping", params.damping, "in [0, 1)"));
+        }
+        let blocks = RigidBlocks::from_set(set, params.density)?;
+        let contacts = BlockContacts::new(&blocks, list, template, method, bond)?;
+        let mut a = BlockAssembly {
+            blocks,
+            contacts,
+            params,
+            dt: 0.0,
+            cycles: 0,
+        };
+        a.update_timestep()?;
+        Ok(a)
+    }
+
+    /// Recomputes the timestep (and the scaled masses) from the current contact stiffness.
+    pub fn update_timestep(&mut self) -> BlockResult<()> {
+        self.dt = match self.params.timestep {
+            BlockTimestep::Fixed(dt) => {
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(invalid("timestep", dt, "finite, > 0"));
+                }
+                dt
+            }
+            BlockTimestep::Auto(s) => automatic_timestep(&self.blocks, &self.contacts, s)?,
+            BlockTimestep::Scaled(s) => density_scale(&mut self.blocks, &self.contacts, s)?,
+        };
+        Ok(())
+    }
+
+    /// Runs `n` cycles.
+    pub fn cycle(&mut self, n: u64) -> BlockResult<()> {
+        for _ in 0..n {
+            integrate(&mut self.blocks, self.dt, self.params.damping);
+            self.contacts
+                .step(&self.blocks, self.dt, self.params.elastic_only);
+            self.contacts.gather(&mut self.blocks);
+            self.cycles += 1;
+            if self.cycles % 64 == 0 {
+                self.check_finite()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Recomputes resultants and stresses from the stored contact loads and the current
+    /// applied loads (no motion, no model step).
+    pub fn refresh_resultants(&mut self) {
+        self.contacts.gather(&mut self.blocks);
+    }
+
+    fn check_finite(&self) -> BlockResult<()> {
+        let b = &self.blocks;
+        for k in 0..b.len() {
+            let ok = b.pos[k].iter().chain(b.vel[k].iter()).chain(b.omega[k].iter());
+            if !ok.into_iter().all(|x| x.is_finite()) {
+                return Err(BlockError::NonFinite {
+                    cycle: self.cycles,
+                    block: k,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Mechanical ratio (average): `Σ|F_unbalanced| / Σ|F_contact|` over free blocks, with the
+    /// contact-force sum over each free block's contacts (0 when nothing is loaded).
+    pub fn mechanical_ratio(&self) -> f64 {
+        let b = &self.blocks;
+        let free: Vec<bool> = (0..b.len()).map(|k| b.fixity[k].0 == 0).collect();
+        let unbalanced: f64 = (0..b.len())
+            .filter(|&k| free[k])
+            .map(|k| b.force[k].norm())
+            .sum();
+        let mut applied = 0.0;
+        for k in 0..self.contacts.len() {
+            let f = self.contacts.load[k].force.norm();
+            applied += f * (free[self.contacts.i[k]] as u8 + free[self.contacts.j[k]] as u8) as f64;
+        }
+        if applied > 0.0 {
+            unbalanced / applied
+        } else {
+            0.0
+        }
+    }
+}

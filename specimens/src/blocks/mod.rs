@@ -1,0 +1,35 @@
+//! Rigid-block dynamics: convex blocks from [`crate::geometry`] as rigid bodies, their fixed
+//! face contacts driven by any [`BlockModel`] (a [`contact_api::ContactModel`] that can read
+//! block stresses), block stress for the spring network's Poisson correction, and the
+//! protocols.md §3 cylinder squeeze and the lattice patch test.
+//!
+//! Conventions (decisions.md): SI or consistent model units; **tension positive** for contact
+//! forces and stresses; contact normal from end 1 (block `i`) to end 2 (block `j`); the
+//! model's force acts on end 1 at the contact point, block `j` gets the opposite; `du` is the
+//! motion of end 2 relative to end 1 at the contact point, in frame components.
+//!
+//! Layout (one concept per file):
+//! * [`body`]: [`RigidBlocks`] (SoA: centroid, quaternion, velocity, spin, angular momentum,
+//!   physical and inertial mass/inertia, fixity, applied loads, block stress);
+//! * [`motion`]: the law of motion (leapfrog, angular-momentum rotation, local damping);
+//! * [`scaling`]: [`BlockTimestep`] — fixed, automatic, density scaling (formulas there);
+//! * [`context`]: [`BlockModel`], how a model builds its per-step context from block stresses;
+//! * [`contacts`]: [`BlockContacts<M>`] (frames, kinematics, model step, gather, stress);
+//! * [`assembly`]: [`BlockAssembly<M>`] and [`BlockParams`]: the cycle;
+//! * [`lab`]: [`lab::cylinder_squeeze`] (protocols.md §3) with its stress–strain history;
+//! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6).
+
+pub mod assembly;
+pub mod body;
+pub mod contacts;
+pub mod context;
+pub mod error;
+pub mod motion;
+pub mod scaling;
+
+pub use assembly::{BlockAssembly, BlockParams};
+pub use body::RigidBlocks;
+pub use contacts::{BlockContacts, ContactLoad};
+pub use context::BlockModel;
+pub use error::{BlockError, BlockResult};
+pub use scaling::BlockTimestep;
