@@ -72,8 +72,8 @@ pub mod vtk;
 
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
 pub use solver::{RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
-pub mod genesis;
 pub mod blocks;
+pub mod genesis;
 pub mod geometry;
 pub mod measure;
 pub mod packing;

@@ -9,8 +9,8 @@ use contact_api::Method;
 use serde::{Deserialize, Serialize};
 
 use super::body::RigidBlocks;
-use super::context::BlockModel;
 use super::contacts::BlockContacts;
+use super::context::BlockModel;
 use super::error::{BlockError, BlockResult, invalid};
 use super::motion::integrate;
 use super::scaling::{BlockTimestep, automatic_timestep, density_scale};
@@ -124,7 +124,10 @@ impl<M: BlockModel> BlockAssembly<M> {
     fn check_finite(&self) -> BlockResult<()> {
         let b = &self.blocks;
         for k in 0..b.len() {
-            let ok = b.pos[k].iter().chain(b.vel[k].iter()).chain(b.omega[k].iter());
+            let ok = b.pos[k]
+                .iter()
+                .chain(b.vel[k].iter())
+                .chain(b.omega[k].iter());
             if !ok.into_iter().all(|x| x.is_finite()) {
                 return Err(BlockError::NonFinite {
                     cycle: self.cycles,

@@ -24,6 +24,7 @@ pub mod body;
 pub mod contacts;
 pub mod context;
 pub mod error;
+pub mod lab;
 pub mod motion;
 pub mod scaling;
 

@@ -20,8 +20,8 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
 use super::body::RigidBlocks;
-use super::context::BlockModel;
 use super::contacts::BlockContacts;
+use super::context::BlockModel;
 use super::error::{BlockError, BlockResult, invalid};
 
 /// How the timestep is chosen.

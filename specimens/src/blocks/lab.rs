@@ -1,0 +1,348 @@
+//! The cylinder squeeze of protocols.md §3 (and the same in tension).
+//!
+//! * **Platens**: blocks with a face on the cylinder's bottom or top cap (tags
+//!   `Clip(facets)`, `Clip(facets + 1)` of [`Cylinder::planes`]); velocity and spin fixed, moving
+//!   toward each other at `platen_velocity` each (apart in tension).
+//! * **Initial velocity field** linear in z: every free block starts with
+//!   `v_z = −s·v_p·(z_b − z_0)/(H/2)` (`s = +1` compression, `−1` tension), so the loading starts
+//!   in the quasi-static state it would reach anyway.
+//! * **Axial strain** `ε = (Δz_top − Δz_bottom)/H` (the platen displacement ×2/height; negative
+//!   in compression); **axial stress** `σ = ½(−F_top,z/A_top + F_bottom,z/A_bottom)`, the platen
+//!   reactions over the areas of the faces on the caps (tension positive).
+//! * **E** = σ/ε, the secant at the end of loading.
+//! * **ν**: over the outer-surface blocks (a face on a side facet) with centroid
+//!   `−1 < z − z_0 < 1`, the radial displacement `u_r = Δx·e_r` (e_r from the axis to the initial
+//!   centroid). `nu_measured = −mean(u_r/r_b)/ε` with `r_b` each block's initial radial distance
+//!   (the radial strain at the block); protocols.md's literal `−mean(u_r)/(R·ε)` (R the cylinder
+//!   radius) is reported as `nu_protocol`: it is biased low by the ratio of the blocks'
+//!   centroid radius to R (about −8 % for edge-3 tetrahedra).
+//!
+//! The axis position `(x_0, y_0)` and `z_0` are the volume-weighted centroid of the selected
+//! blocks, so a replica (shifted copy) needs no separate cylinder.
+
+use std::path::Path;
+use std::time::Instant;
+
+use contact_api::Method;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::assembly::{BlockAssembly, BlockParams};
+use super::context::BlockModel;
+use super::error::{BlockResult, invalid};
+use crate::body::Fixity;
+use crate::geometry::specimen::Specimen;
+use crate::geometry::trim::Cylinder;
+use crate::geometry::{BlockContact, BlockSet, FaceTag};
+
+/// Options of [`cylinder_squeeze`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SqueezeOptions {
+    /// The trimming cylinder the specimen was cut with (its facet count gives the cap tags; its
+    /// height H and radius are used for strain and for `nu_protocol`).
+    pub cylinder: Cylinder,
+    /// Only blocks of this group (e.g. one copy of a replicated specimen); `None`: all.
+    pub group: Option<u32>,
+    /// Platen speed, each (m per step under density scaling, m/s otherwise), > 0.
+    pub platen_velocity: f64,
+    /// Pull the platens apart instead (tension test).
+    pub tension: bool,
+    /// Loading steps.
+    pub steps: u64,
+    /// Assembly parameters (density, damping, timestep rule).
+    pub params: BlockParams,
+    /// Record the history every this many steps (≥ 1).
+    pub history_every: u64,
+}
+
+impl SqueezeOptions {
+    /// protocols.md §3: the protocol cylinder (radius 8, height 32, 64 facets, centre
+    /// (−20, 0, 0)), group 0, platens at 1e-5 each, 1600 scaled steps, ρ = 2670, α = 0.7,
+    /// density scaling (safety 0.5), history every 10 steps.
+    pub fn protocol() -> Self {
+        SqueezeOptions {
+            cylinder: crate::geometry::specimen::CylinderSpecimenOptions::protocol().cylinder,
+            group: Some(0),
+            platen_velocity: 1e-5,
+            tension: false,
+            steps: 1600,
+            params: BlockParams::default(),
+            history_every: 10,
+        }
+    }
+}
+
+/// One row of the stress–strain history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SqueezeSample {
+    /// Step count.
+    pub step: u64,
+    /// Axial strain (tension positive).
+    pub strain: f64,
+    /// Axial stress (Pa, tension positive).
+    pub stress: f64,
+    /// Secant modulus σ/ε (Pa).
+    pub secant: f64,
+    /// Poisson's ratio from the outer blocks' radial strain.
+    pub nu: f64,
+    /// Mechanical ratio (average).
+    pub ratio: f64,
+}
+
+/// What [`cylinder_squeeze`] measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SqueezeResult {
+    /// Blocks in the test.
+    pub blocks: usize,
+    /// Contacts in the test.
+    pub contacts: usize,
+    /// Platen blocks (bottom + top).
+    pub platens: usize,
+    /// Outer-surface blocks used for ν.
+    pub nu_blocks: usize,
+    /// Cross-section area (m²): mean of the bottom and top cap face areas.
+    pub area: f64,
+    /// Secant Young's modulus at the end (Pa).
+    pub e_measured: f64,
+    /// Poisson's ratio at the end, from `u_r/r_b` (see the module docs).
+    pub nu_measured: f64,
+    /// Poisson's ratio at the end, from `u_r/R` (protocols.md's literal rule).
+    pub nu_protocol: f64,
+    /// Relative change of the secant modulus over the last 25 % of the steps (settling).
+    pub e_drift: f64,
+    /// Axial strain and stress at the end.
+    pub strain: f64,
+    /// Axial stress at the end (Pa).
+    pub stress: f64,
+    /// Wall time of the loading (s), set-up excluded.
+    pub wall_seconds: f64,
+    /// Wall time of building the assembly (s).
+    pub setup_seconds: f64,
+    /// Contact-steps per second of the loading.
+    pub contact_steps_per_second: f64,
+    /// History, every `history_every` steps.
+    pub history: Vec<SqueezeSample>,
+}
+
+impl SqueezeResult {
+    /// The history as CSV: `step,strain,stress_pa,secant_pa,nu,mech_ratio`.
+    pub fn history_csv(&self) -> String {
+        let mut s = String::from("step,strain,stress_pa,secant_pa,nu,mech_ratio\n");
+        for h in &self.history {
+            s.push_str(&format!(
+                "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e}\n",
+                h.step, h.strain, h.stress, h.secant, h.nu, h.ratio
+            ));
+        }
+        s
+    }
+
+    /// Writes [`Self::history_csv`] atomically.
+    pub fn write_history_csv(&self, path: &Path) -> BlockResult<()> {
+        crate::checkpoint::atomic_write(path, self.history_csv().as_bytes())?;
+        Ok(())
+    }
+}
+
+/// The blocks of `spec` in `group` (all when `None`) with their contacts, re-indexed.
+pub fn select_group(spec: &Specimen, group: Option<u32>) -> (BlockSet, Vec<BlockContact>) {
+    let Some(g) = group else {
+        return (spec.blocks.clone(), spec.contacts.clone());
+    };
+    let mut map = vec![usize::MAX; spec.blocks.len()];
+    let mut set = BlockSet::default();
+    for (k, b) in spec.blocks.blocks.iter().enumerate() {
+        if b.group == g {
+            map[k] = set.blocks.len();
+            set.blocks.push(b.clone());
+        }
+    }
+    let contacts = spec
+        .contacts
+        .iter()
+        .filter(|c| map[c.i] != usize::MAX && map[c.j] != usize::MAX)
+        .map(|c| BlockContact {
+            i: map[c.i],
+            j: map[c.j],
+            ..*c
+        })
+        .collect();
+    (set, contacts)
+}
+
+struct Probe {
+    bottom: Vec<usize>,
+    top: Vec<usize>,
+    outer: Vec<(usize, Vector3<f64>, f64)>,
+    area_bottom: f64,
+    area_top: f64,
+    z0: f64,
+}
+
+impl Probe {
+    fn sample<M: BlockModel>(
+        &self,
+        a: &BlockAssembly<M>,
+        opts: &SqueezeOptions,
+    ) -> (f64, f64, f64, f64) {
+        let b = &a.blocks;
+        let mean_dz = |ids: &[usize]| {
+            ids.iter().map(|&k| b.displacement(k).z).sum::<f64>() / ids.len() as f64
+        };
+        let strain = (mean_dz(&self.top) - mean_dz(&self.bottom)) / opts.cylinder.height;
+        let f_top: f64 = self.top.iter().map(|&k| b.force[k].z).sum();
+        let f_bot: f64 = self.bottom.iter().map(|&k| b.force[k].z).sum();
+        let stress = 0.5 * (-f_top / self.area_top + f_bot / self.area_bottom);
+        let (mut sum_r, mut sum_rr) = (0.0, 0.0);
+        for (k, er, r) in &self.outer {
+            let ur = b.displacement(*k).dot(er);
+            sum_r += ur / r;
+            sum_rr += ur;
+        }
+        let n = self.outer.len().max(1) as f64;
+        let (nu, nu_p) = if strain != 0.0 {
+            (
+                -sum_r / n / strain,
+                -sum_rr / n / opts.cylinder.radius / strain,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        (strain, stress, nu, nu_p)
+    }
+}
+
+/// Runs the cylinder squeeze on the blocks of `spec` (one group), every contact a copy of
+/// `template` with `method` applied (e.g. `ComputeStiffness { emod: 80e9, poisson: 0.25 }` for
+/// the spring network, `Deformability { emod: 80e9, kratio: 2 }` for soft-bond), all bonded.
+pub fn cylinder_squeeze<M: BlockModel>(
+    spec: &Specimen,
+    template: &M,
+    method: &Method,
+    opts: &SqueezeOptions,
+) -> BlockResult<SqueezeResult> {
+    if !(opts.platen_velocity.is_finite() && opts.platen_velocity > 0.0) {
+        return Err(invalid(
+            "platen velocity",
+            opts.platen_velocity,
+            "finite, > 0",
+        ));
+    }
+    if opts.steps == 0 || opts.history_every == 0 {
+        return Err(invalid("steps / history_every", opts.steps, "≥ 1"));
+    }
+    let t_setup = Instant::now();
+    let (set, list) = select_group(spec, opts.group);
+    if set.is_empty() {
+        return Err(invalid(
+            "specimen group",
+            format!("{:?}", opts.group),
+            "a group with blocks",
+        ));
+    }
+    let nf = opts.cylinder.facets;
+    let (bottom_tag, top_tag) = (FaceTag::Clip(nf), FaceTag::Clip(nf + 1));
+    let has = |k: usize, pred: &dyn Fn(FaceTag) -> bool| {
+        set.blocks[k].shape.faces().iter().any(|f| pred(f.tag))
+    };
+    let bottom: Vec<usize> = (0..set.len())
+        .filter(|&k| has(k, &|t| t == bottom_tag))
+        .collect();
+    let top: Vec<usize> = (0..set.len())
+        .filter(|&k| has(k, &|t| t == top_tag))
+        .collect();
+    if bottom.is_empty() || top.is_empty() {
+        return Err(invalid(
+            "platens",
+            format!("{} bottom, {} top blocks", bottom.len(), top.len()),
+            "blocks on both caps (is the cylinder the one the specimen was cut with?)",
+        ));
+    }
+    let mut a = BlockAssembly::new(&set, &list, template, Some(method), true, opts.params)?;
+    let vol: f64 = a.blocks.volume.iter().sum();
+    let centre: Vector3<f64> = (0..a.blocks.len())
+        .map(|k| a.blocks.pos0[k] * a.blocks.volume[k])
+        .sum::<Vector3<f64>>()
+        / vol;
+    let z0 = centre.z;
+    let half = 0.5 * opts.cylinder.height;
+    let mut outer = Vec::new();
+    for k in 0..set.len() {
+        let side = has(k, &|t| matches!(t, FaceTag::Clip(c) if c < nf));
+        let p = a.blocks.pos0[k];
+        let d = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
+        if side && (p.z - z0).abs() < 1.0 && d.norm() > 0.0 {
+            outer.push((k, d.normalize(), d.norm()));
+        }
+    }
+    let probe = Probe {
+        area_bottom: set.tagged_area(bottom_tag),
+        area_top: set.tagged_area(top_tag),
+        bottom,
+        top,
+        outer,
+        z0,
+    };
+    let s = if opts.tension { -1.0 } else { 1.0 };
+    let vp = opts.platen_velocity;
+    for k in 0..a.blocks.len() {
+        let vz = -s * vp * (a.blocks.pos0[k].z - probe.z0) / half;
+        a.blocks
+            .set_velocity(k, Vector3::new(0.0, 0.0, vz), Vector3::zeros());
+    }
+    for &k in &probe.bottom {
+        a.blocks
+            .set_velocity(k, Vector3::new(0.0, 0.0, s * vp), Vector3::zeros());
+        a.blocks.fix(k, Fixity::ALL);
+    }
+    for &k in &probe.top {
+        a.blocks
+            .set_velocity(k, Vector3::new(0.0, 0.0, -s * vp), Vector3::zeros());
+        a.blocks.fix(k, Fixity::ALL);
+    }
+    let setup_seconds = t_setup.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let mut history = Vec::new();
+    let mut done = 0;
+    while done < opts.steps {
+        let n = opts.history_every.min(opts.steps - done);
+        a.cycle(n)?;
+        done += n;
+        let (strain, stress, nu, _) = probe.sample(&a, opts);
+        history.push(SqueezeSample {
+            step: done,
+            strain,
+            stress,
+            secant: if strain != 0.0 { stress / strain } else { 0.0 },
+            nu,
+            ratio: a.mechanical_ratio(),
+        });
+    }
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let (strain, stress, nu, nu_p) = probe.sample(&a, opts);
+    let e = stress / strain;
+    let back = history
+        .iter()
+        .rev()
+        .find(|h| h.step * 4 <= opts.steps * 3)
+        .map(|h| h.secant)
+        .unwrap_or(e);
+    Ok(SqueezeResult {
+        blocks: a.blocks.len(),
+        contacts: a.contacts.len(),
+        platens: probe.bottom.len() + probe.top.len(),
+        nu_blocks: probe.outer.len(),
+        area: 0.5 * (probe.area_bottom + probe.area_top),
+        e_measured: e,
+        nu_measured: nu,
+        nu_protocol: nu_p,
+        e_drift: (e - back) / e,
+        strain,
+        stress,
+        wall_seconds,
+        setup_seconds,
+        contact_steps_per_second: (a.contacts.len() as f64 * opts.steps as f64)
+            / wall_seconds.max(1e-12),
+        history,
+    })
+}

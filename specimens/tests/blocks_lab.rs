@@ -1,0 +1,83 @@
+//! Cylinder squeeze (protocols.md §3) on block specimens.
+
+use contact_api::Method;
+use nalgebra::{Point3, Vector3};
+use specimens::blocks::lab::{SqueezeOptions, SqueezeResult, cylinder_squeeze};
+use specimens::geometry::packing::PackingOptions;
+use specimens::geometry::specimen::{
+    CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
+};
+
+fn report(name: &str, r: &SqueezeResult, e_in: f64, nu_in: f64) {
+    eprintln!(
+        "{name}: blocks {} contacts {} platens {} nu_blocks {} | E/E_in {:.4} nu/nu_in {:.4} (protocol rule {:.4}) drift {:.2e} | strain {:.3e} | wall {:.2} s setup {:.2} s, {:.2e} contact-steps/s",
+        r.blocks,
+        r.contacts,
+        r.platens,
+        r.nu_blocks,
+        r.e_measured / e_in,
+        r.nu_measured / nu_in,
+        r.nu_protocol / nu_in,
+        r.e_drift,
+        r.strain,
+        r.wall_seconds,
+        r.setup_seconds,
+        r.contact_steps_per_second
+    );
+}
+
+fn protocol_spec(laguerre: bool) -> (Specimen, CylinderSpecimenOptions) {
+    let opts = CylinderSpecimenOptions {
+        replica: None,
+        ..CylinderSpecimenOptions::protocol()
+    };
+    let spec = if laguerre {
+        cylinder_laguerre(&opts, &PackingOptions::protocol(opts.min, opts.max, 1)).unwrap()
+    } else {
+        cylinder_tet(&opts, 3.0, 0.2, 1).unwrap()
+    };
+    (spec, opts)
+}
+
+/// The full protocols.md §3 runs (both geometries, soft-bond; run with `--ignored --nocapture`).
+#[test]
+#[ignore = "protocol-size run, tens of seconds"]
+fn protocol_cylinders_softbond() {
+    for lag in [false, true] {
+        let t = std::time::Instant::now();
+        let (spec, opts) = protocol_spec(lag);
+        eprintln!("geometry {:.1} s", t.elapsed().as_secs_f64());
+        let so = SqueezeOptions {
+            cylinder: opts.cylinder,
+            ..SqueezeOptions::protocol()
+        };
+        let sb = models::SoftBond {
+            ten: 1e100,
+            coh: 1e100,
+            ..Default::default()
+        };
+        let r = cylinder_squeeze(
+            &spec,
+            &sb,
+            &Method::Deformability {
+                emod: 80e9,
+                kratio: 2.0,
+            },
+            &so,
+        )
+        .unwrap();
+        report(
+            if lag {
+                "laguerre softbond"
+            } else {
+                "tet softbond"
+            },
+            &r,
+            80e9,
+            0.25,
+        );
+        r.write_history_csv(std::path::Path::new(&format!("/tmp/bd/sb_{lag}.csv")))
+            .unwrap();
+    }
+    let _ = (Point3::<f64>::origin(), Vector3::<f64>::zeros());
+}
