@@ -26,6 +26,7 @@ pub mod context;
 pub mod error;
 pub mod lab;
 pub mod motion;
+pub mod patch;
 pub mod scaling;
 
 pub use assembly::{BlockAssembly, BlockParams};
