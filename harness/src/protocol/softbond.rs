@@ -212,6 +212,7 @@ pub fn pull<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessE
             "normal_stress",
         ),
         wide: Some(("normal_displacement".into(), "normal_stress".into())),
+        long_csv: true,
     })
 }
 
@@ -445,6 +446,7 @@ pub fn pull_unload<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, H
             "normal_stress",
         ),
         wide: None,
+        long_csv: true,
     })
 }
 
@@ -523,6 +525,7 @@ pub fn shear_bond<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, Ha
             "shear_stress",
         ),
         wide: Some(("shear_displacement".into(), "shear_stress".into())),
+        long_csv: true,
     })
 }
 
@@ -655,5 +658,6 @@ fn rotate<M: ContactModel>(
             y,
         ),
         wide: Some((x.into(), y.into())),
+        long_csv: true,
     })
 }
