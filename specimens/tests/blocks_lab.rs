@@ -10,12 +10,13 @@ use specimens::geometry::specimen::{
 
 fn report(name: &str, r: &SqueezeResult, e_in: f64, nu_in: f64) {
     eprintln!(
-        "{name}: blocks {} contacts {} platens {} nu_blocks {} | E/E_in {:.4} nu/nu_in {:.4} (protocol rule {:.4}) drift {:.2e} | strain {:.3e} | wall {:.2} s setup {:.2} s, {:.2e} contact-steps/s",
+        "{name}: blocks {} contacts {} platens {} nu_blocks {} | E/E_in {:.4} (bulk {:.4}) nu/nu_in {:.4} (protocol rule {:.4}) drift {:.2e} | strain {:.3e} | wall {:.2} s setup {:.2} s, {:.2e} contact-steps/s",
         r.blocks,
         r.contacts,
         r.platens,
         r.nu_blocks,
         r.e_measured / e_in,
+        r.e_interior / e_in,
         r.nu_measured / nu_in,
         r.nu_protocol / nu_in,
         r.e_drift,
@@ -80,4 +81,57 @@ fn protocol_cylinders_softbond() {
             .unwrap();
     }
     let _ = (Point3::<f64>::origin(), Vector3::<f64>::zeros());
+}
+
+fn sn() -> models::SpringNetwork {
+    models::SpringNetwork {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    }
+}
+
+const SN_METHOD: Method = Method::ComputeStiffness {
+    emod: 80e9,
+    poisson: 0.25,
+};
+
+/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag).
+#[test]
+#[ignore = "protocol-size run, tens of seconds"]
+fn protocol_cylinders_springnetwork() {
+    let which = std::env::var("BLOCKS_GEOM").unwrap_or_else(|_| "tet,lag".into());
+    let safety: f64 = std::env::var("BLOCKS_SAFETY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.5);
+    let steps: u64 = std::env::var("BLOCKS_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1600);
+    for lag in [false, true] {
+        if !which.contains(if lag { "lag" } else { "tet" }) {
+            continue;
+        }
+        let (spec, opts) = protocol_spec(lag);
+        let mut so = SqueezeOptions {
+            cylinder: opts.cylinder,
+            steps,
+            ..SqueezeOptions::protocol()
+        };
+        so.params.timestep = specimens::blocks::BlockTimestep::Scaled(safety);
+        let r = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+        report(
+            if lag {
+                "laguerre springnetwork"
+            } else {
+                "tet springnetwork"
+            },
+            &r,
+            80e9,
+            0.25,
+        );
+        r.write_history_csv(std::path::Path::new(&format!("/tmp/bd/sn_{lag}.csv")))
+            .unwrap();
+    }
 }

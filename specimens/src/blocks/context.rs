@@ -31,3 +31,16 @@ impl BlockModel for models::Linear {
     #[inline]
     fn block_context(_: &ContactFrame, _: &Matrix3<f64>, _: &Matrix3<f64>) {}
 }
+
+impl BlockModel for models::SpringNetwork {
+    const USES_BLOCK_STRESS: bool = true;
+    /// The mean of the two blocks' stresses, rotated into the contact frame.
+    #[inline]
+    fn block_context(
+        frame: &ContactFrame,
+        stress1: &Matrix3<f64>,
+        stress2: &Matrix3<f64>,
+    ) -> models::PoissonInput {
+        models::PoissonInput::from_global(frame, stress1, stress2)
+    }
+}

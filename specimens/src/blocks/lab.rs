@@ -108,6 +108,13 @@ pub struct SqueezeResult {
     pub nu_measured: f64,
     /// Poisson's ratio at the end, from `u_r/R` (protocols.md's literal rule).
     pub nu_protocol: f64,
+    /// Bulk axial strain: the least-squares slope of `Δz` against `z` over the free blocks in
+    /// the middle half of the height (`|z − z_0| < H/4`), free of the rigid platen layers.
+    pub strain_interior: f64,
+    /// `stress / strain_interior` (Pa): the modulus of the bulk, without the end effect of the
+    /// rigid platen blocks (their centroid-to-cap layer does not deform, so the protocol's
+    /// platen strain over-counts the deforming length by about one block layer).
+    pub e_interior: f64,
     /// Relative change of the secant modulus over the last 25 % of the steps (settling).
     pub e_drift: f64,
     /// Axial strain and stress at the end.
@@ -180,6 +187,29 @@ struct Probe {
 }
 
 impl Probe {
+    fn bulk_strain<M: BlockModel>(&self, a: &BlockAssembly<M>, half: f64) -> f64 {
+        let b = &a.blocks;
+        let (mut n, mut sz, mut su, mut szz, mut szu) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..b.len() {
+            let z = b.pos0[k].z - self.z0;
+            if b.fixity[k].0 != 0 || z.abs() >= 0.5 * half {
+                continue;
+            }
+            let u = b.displacement(k).z;
+            n += 1.0;
+            sz += z;
+            su += u;
+            szz += z * z;
+            szu += z * u;
+        }
+        let den = n * szz - sz * sz;
+        if den > 0.0 {
+            (n * szu - sz * su) / den
+        } else {
+            0.0
+        }
+    }
+
     fn sample<M: BlockModel>(
         &self,
         a: &BlockAssembly<M>,
@@ -321,6 +351,7 @@ pub fn cylinder_squeeze<M: BlockModel>(
     let wall_seconds = t0.elapsed().as_secs_f64();
     let (strain, stress, nu, nu_p) = probe.sample(&a, opts);
     let e = stress / strain;
+    let strain_interior = probe.bulk_strain(&a, half);
     let back = history
         .iter()
         .rev()
@@ -337,6 +368,8 @@ pub fn cylinder_squeeze<M: BlockModel>(
         nu_measured: nu,
         nu_protocol: nu_p,
         e_drift: (e - back) / e,
+        strain_interior,
+        e_interior: stress / strain_interior,
         strain,
         stress,
         wall_seconds,

@@ -81,7 +81,11 @@ pub fn patch_test<M: BlockModel>(
     let eps = (strain + strain.transpose()) * 0.5;
     let scale = eps.amax();
     if !(scale > 0.0 && scale.is_finite()) || !(e > 0.0) {
-        return Err(invalid("patch strain / modulus", scale, "non-zero strain, E > 0"));
+        return Err(invalid(
+            "patch strain / modulus",
+            scale,
+            "non-zero strain, E > 0",
+        ));
     }
     let seeds: Vec<Vector3<f64>> = set
         .blocks
@@ -114,16 +118,29 @@ pub fn patch_test<M: BlockModel>(
     }
 
     // 2. Relaxed: boundary blocks driven to ε·p over `ramp` steps, the others free.
-    let mut a = BlockAssembly::new(set, list, template, Some(method), true, BlockParams::default())?;
+    let mut a = BlockAssembly::new(
+        set,
+        list,
+        template,
+        Some(method),
+        true,
+        BlockParams::default(),
+    )?;
     let ramp = 100u64;
     let boundary: Vec<bool> = set
         .blocks
         .iter()
-        .map(|b| b.shape.faces().iter().any(|f| matches!(f.tag, FaceTag::Boundary(_))))
+        .map(|b| {
+            b.shape
+                .faces()
+                .iter()
+                .any(|f| matches!(f.tag, FaceTag::Boundary(_)))
+        })
         .collect();
     for (k, p) in seeds.iter().enumerate() {
         if boundary[k] {
-            a.blocks.set_velocity(k, eps * p / ramp as f64, Vector3::zeros());
+            a.blocks
+                .set_velocity(k, eps * p / ramp as f64, Vector3::zeros());
             a.blocks.fix(k, Fixity::ALL);
         }
     }
@@ -142,7 +159,10 @@ pub fn patch_test<M: BlockModel>(
         }
     }
     let (lo, hi) = seeds.iter().fold(
-        (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),
     );
     let size = (hi - lo).amax();
@@ -171,7 +191,11 @@ pub fn patch_test<M: BlockModel>(
             kk = d;
         }
     }
-    let e_measured = if best > 0.0 { mean[(kk, kk)] / eps[(kk, kk)] } else { 0.0 };
+    let e_measured = if best > 0.0 {
+        mean[(kk, kk)] / eps[(kk, kk)]
+    } else {
+        0.0
+    };
     Ok(PatchReport {
         blocks: a.blocks.len(),
         contacts: a.contacts.len(),
