@@ -1,10 +1,10 @@
 //! Rigid-block dynamics: free rotation, bonded pairs, a compressed column.
 
-use contact_api::{FaceTag, Method};
+use contact_api::Method;
 use nalgebra::{Point3, Vector3};
 use specimens::Fixity;
 use specimens::blocks::{BlockAssembly, BlockParams, BlockTimestep};
-use specimens::geometry::{Block, BlockContact, BlockSet, ConvexPolyhedron};
+use specimens::geometry::{Block, BlockContact, BlockSet, ConvexPolyhedron, FaceTag};
 
 fn set_of(shapes: Vec<ConvexPolyhedron>) -> BlockSet {
     BlockSet {
@@ -172,15 +172,17 @@ fn a_bonded_pair_under_imposed_opening_and_shear_gives_the_models_force() {
     let f = e * d;
     assert!((a.blocks.force[0] - Vector3::new(f, 0.0, 0.0)).norm() < 1e-9 * f);
     assert!((a.blocks.force[1] + Vector3::new(f, 0.0, 0.0)).norm() < 1e-9 * f);
-    // Block stress of block 0: (1/V)·r ⊗ F = 0.5·F in xx, tension positive.
-    assert!((a.blocks.stress[0][(0, 0)] - 0.5 * f).abs() < 1e-9 * f);
+    // Block stress of block 0: (1/V)·r ⊗ F = (0.5 + δ/2)·F in xx (the contact point sits
+    // midway between the two material points), tension positive.
+    let r = a.contacts.load[0].point.x - a.blocks.pos[0].x;
+    assert!((r - 0.5 - 0.5 * d).abs() < 1e-15);
+    assert!((a.blocks.stress[0][(0, 0)] - r * f).abs() < 1e-9 * f);
     // Then a shear slide along y: ks = E/h, moments from the lever arm (±0.5 along x).
     a.blocks
         .set_velocity(1, Vector3::new(0.0, d, 0.0), Vector3::zeros());
     a.cycle(1).unwrap();
     let f0 = a.blocks.force[0];
     assert!((f0 - Vector3::new(f, f, 0.0)).norm() < 1e-9 * f, "{f0}");
-    let m0 = a.blocks.moment[0];
     // r × F about each centroid: (±0.5, 0, 0) × ±(f, f, 0) = (0, 0, f/2) for both.
     let m0 = a.blocks.moment[0];
     assert!(
@@ -280,7 +282,11 @@ fn a_compressed_column_relaxes_to_uniform_contact_forces() {
     }
     for b in 1..top {
         assert!(a.blocks.force[b].norm() < 1e-6 * f);
-        assert!((a.blocks.stress[b][(2, 2)] + f).abs() < 1e-6 * f);
+        // σ_zz = −F·(z_top − z_bottom)/V from the block's two contact points.
+        let arm = a.contacts.load[b].point.z - a.contacts.load[b - 1].point.z;
+        let want = -f * arm;
+        assert!((a.blocks.stress[b][(2, 2)] - want).abs() < 1e-6 * f);
+        assert!((arm - 1.0).abs() < 1e-4);
         assert!(a.blocks.omega[b].norm() < 1e-12);
     }
     assert!(a.mechanical_ratio() < 1e-6);

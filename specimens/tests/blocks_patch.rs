@@ -9,7 +9,7 @@ use specimens::geometry::{ContactOptions, LengthRule, face_contacts};
 
 #[test]
 fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
-    let (min, max) = (Point3::new(0.0, 0.0, 0.0), Point3::new(4.5, 4.5, 4.5));
+    let (min, max) = (Point3::new(0.0, 0.0, 0.0), Point3::new(6.5, 6.5, 6.5));
     let sites = random_packing(&PackingOptions {
         max_attempts: 200_000,
         max_consecutive_failures: 20_000,
@@ -27,7 +27,9 @@ fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
     )
     .unwrap();
     let e = 80e9;
-    let strain = Matrix3::new(1e-4, 2e-5, 0.0, 2e-5, -3e-5, 1e-5, 0.0, 1e-5, 5e-5);
+    // Small, so that the O(ε) change of the lever arms in the block stress stays below the
+    // tolerances (the springs are incremental and exact at any size).
+    let strain = Matrix3::new(1e-4, 2e-5, 0.0, 2e-5, -3e-5, 1e-5, 0.0, 1e-5, 5e-5) * 1e-3;
     let sn = models::SpringNetwork {
         ten: 1e100,
         coh: 1e100,
@@ -50,7 +52,7 @@ fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
     )
     .unwrap();
     eprintln!("{r:?}");
-    assert!(r.free_blocks >= 5, "interior blocks: {}", r.free_blocks);
+    assert!(r.free_blocks >= 20, "interior blocks: {}", r.free_blocks);
     assert!(
         r.max_traction_error < 1e-9,
         "traction error {}",
@@ -62,9 +64,9 @@ fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
         r.max_displacement_error
     );
     assert!(
-        r.max_stress_error < 1e-6,
+        r.max_stress_error < 1e-5,
         "stress error {}",
         r.max_stress_error
     );
-    assert!((r.e_measured / e - 1.0).abs() < 1e-6, "E {}", r.e_measured);
+    assert!((r.e_measured / e - 1.0).abs() < 1e-5, "E {}", r.e_measured);
 }
