@@ -10,15 +10,17 @@ use specimens::geometry::specimen::{
 
 fn report(name: &str, r: &SqueezeResult, e_in: f64, nu_in: f64) {
     eprintln!(
-        "{name}: blocks {} contacts {} platens {} nu_blocks {} | E/E_in {:.4} (bulk {:.4}) nu/nu_in {:.4} (protocol rule {:.4}) drift {:.2e} | strain {:.3e} | wall {:.2} s setup {:.2} s, {:.2e} contact-steps/s",
+        "{name}: blocks {} contacts {} platens {} nu_blocks {} | E/E_in {:.4} (bulk {:.4}, platen centroids {:.4}) nu/nu_in {:.4} (protocol rule {:.4}, bulk {:.4}) drift {:.2e} | strain {:.3e} | wall {:.2} s setup {:.2} s, {:.2e} contact-steps/s",
         r.blocks,
         r.contacts,
         r.platens,
         r.nu_blocks,
         r.e_measured / e_in,
         r.e_interior / e_in,
+        r.e_platen_centroids / e_in,
         r.nu_measured / nu_in,
         r.nu_protocol / nu_in,
+        r.nu_interior / nu_in,
         r.e_drift,
         r.strain,
         r.wall_seconds,
@@ -28,10 +30,13 @@ fn report(name: &str, r: &SqueezeResult, e_in: f64, nu_in: f64) {
 }
 
 fn protocol_spec(laguerre: bool) -> (Specimen, CylinderSpecimenOptions) {
-    let opts = CylinderSpecimenOptions {
+    let mut opts = CylinderSpecimenOptions {
         replica: None,
         ..CylinderSpecimenOptions::protocol()
     };
+    if std::env::var("BLOCKS_HRULE").as_deref() == Ok("dist") {
+        opts.contacts.length_rule = specimens::geometry::LengthRule::CentroidDistance;
+    }
     let spec = if laguerre {
         cylinder_laguerre(&opts, &PackingOptions::protocol(opts.min, opts.max, 1)).unwrap()
     } else {
@@ -120,6 +125,7 @@ fn protocol_cylinders_springnetwork() {
             ..SqueezeOptions::protocol()
         };
         so.params.timestep = specimens::blocks::BlockTimestep::Scaled(safety);
+        so.smooth_platens = std::env::var("BLOCKS_SMOOTH").is_ok();
         let r = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
         report(
             if lag {
@@ -134,4 +140,85 @@ fn protocol_cylinders_springnetwork() {
         r.write_history_csv(std::path::Path::new(&format!("/tmp/bd/sn_{lag}.csv")))
             .unwrap();
     }
+}
+
+fn small_laguerre() -> (Specimen, CylinderSpecimenOptions) {
+    let opts = CylinderSpecimenOptions {
+        min: Point3::new(-3.6, -3.6, -4.6),
+        max: Point3::new(3.6, 3.6, 4.6),
+        cylinder: specimens::geometry::trim::Cylinder {
+            facets: 32,
+            ..specimens::geometry::trim::Cylinder::along_z(Point3::origin(), 3.2, 8.0)
+        },
+        replica: None,
+        ..CylinderSpecimenOptions::protocol()
+    };
+    let spec = cylinder_laguerre(&opts, &PackingOptions::protocol(opts.min, opts.max, 3)).unwrap();
+    (spec, opts)
+}
+
+#[test]
+fn a_small_laguerre_spring_network_cylinder_lands_on_e_and_nu_and_soft_bond_does_not() {
+    let (spec, opts) = small_laguerre();
+    let so = SqueezeOptions {
+        cylinder: opts.cylinder,
+        group: None,
+        ..SqueezeOptions::protocol()
+    };
+    let r = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+    report("small laguerre springnetwork", &r, 80e9, 0.25);
+    let smooth = cylinder_squeeze(
+        &spec,
+        &sn(),
+        &SN_METHOD,
+        &SqueezeOptions {
+            smooth_platens: true,
+            ..so
+        },
+    )
+    .unwrap();
+    report(
+        "small laguerre springnetwork, smooth platens",
+        &smooth,
+        80e9,
+        0.25,
+    );
+    let sb = models::SoftBond {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let b = cylinder_squeeze(
+        &spec,
+        &sb,
+        &Method::Deformability {
+            emod: 80e9,
+            kratio: 2.0,
+        },
+        &so,
+    )
+    .unwrap();
+    report("small laguerre softbond", &b, 80e9, 0.25);
+    assert!(r.blocks > 100 && r.contacts > 500);
+    assert!((r.strain + 1e-5 * 1600.0 * 2.0 / 8.0).abs() < 1e-12);
+    assert!(r.e_drift.abs() < 0.01, "secant still moving: {}", r.e_drift);
+    // The bulk modulus (rigid platen layers excluded) of the Laguerre lattice is E.
+    assert!(
+        (r.e_interior / 80e9 - 1.0).abs() < 0.03,
+        "bulk E {}",
+        r.e_interior
+    );
+    assert!((smooth.e_interior / 80e9 - 1.0).abs() < 0.03);
+    // Smooth platens: no barrelling, ν from the outer blocks' radial strain.
+    assert!(
+        (smooth.nu_interior / 0.25 - 1.0).abs() < 0.05,
+        "ν {}",
+        smooth.nu_interior
+    );
+    // Soft-bond on the same blocks misses ν by far (it has no Poisson mechanism but geometry).
+    assert!(
+        (b.nu_measured / 0.25 - 1.0).abs() > 0.2,
+        "soft-bond ν {}",
+        b.nu_measured
+    );
 }

@@ -47,6 +47,10 @@ pub struct SqueezeOptions {
     pub platen_velocity: f64,
     /// Pull the platens apart instead (tension test).
     pub tension: bool,
+    /// Smooth (lubricated) platens: only the axial velocity and the spin of the platen blocks
+    /// are fixed, their lateral motion is free (no end friction, no barrelling). protocols.md
+    /// fixes the whole velocity (`false`, rough platens).
+    pub smooth_platens: bool,
     /// Loading steps.
     pub steps: u64,
     /// Assembly parameters (density, damping, timestep rule).
@@ -65,6 +69,7 @@ impl SqueezeOptions {
             group: Some(0),
             platen_velocity: 1e-5,
             tension: false,
+            smooth_platens: false,
             steps: 1600,
             params: BlockParams::default(),
             history_every: 10,
@@ -115,6 +120,12 @@ pub struct SqueezeResult {
     /// rigid platen blocks (their centroid-to-cap layer does not deform, so the protocol's
     /// platen strain over-counts the deforming length by about one block layer).
     pub e_interior: f64,
+    /// Poisson's ratio from the outer blocks' radial strain over `strain_interior` (both
+    /// strains of the bulk): `−mean(u_r/r_b)/strain_interior`.
+    pub nu_interior: f64,
+    /// `stress` over the platen displacement divided by the distance between the platens'
+    /// mean centroids (the length the springs span) instead of H (Pa).
+    pub e_platen_centroids: f64,
     /// Relative change of the secant modulus over the last 25 % of the steps (settling).
     pub e_drift: f64,
     /// Axial strain and stress at the end.
@@ -320,16 +331,21 @@ pub fn cylinder_squeeze<M: BlockModel>(
         a.blocks
             .set_velocity(k, Vector3::new(0.0, 0.0, vz), Vector3::zeros());
     }
-    for &k in &probe.bottom {
-        a.blocks
-            .set_velocity(k, Vector3::new(0.0, 0.0, s * vp), Vector3::zeros());
-        a.blocks.fix(k, Fixity::ALL);
+    let platen_fix = if opts.smooth_platens {
+        Fixity::velocity_axis(2).union(Fixity::SPIN)
+    } else {
+        Fixity::ALL
+    };
+    for (ids, v) in [(&probe.bottom, s * vp), (&probe.top, -s * vp)] {
+        for &k in ids {
+            a.blocks
+                .set_velocity(k, Vector3::new(0.0, 0.0, v), Vector3::zeros());
+            a.blocks.fix(k, platen_fix);
+        }
     }
-    for &k in &probe.top {
-        a.blocks
-            .set_velocity(k, Vector3::new(0.0, 0.0, -s * vp), Vector3::zeros());
-        a.blocks.fix(k, Fixity::ALL);
-    }
+    let mean_z0 =
+        |ids: &[usize]| ids.iter().map(|&k| a.blocks.pos0[k].z).sum::<f64>() / ids.len() as f64;
+    let platen_span = mean_z0(&probe.top) - mean_z0(&probe.bottom);
     let setup_seconds = t_setup.elapsed().as_secs_f64();
     let t0 = Instant::now();
     let mut history = Vec::new();
@@ -370,6 +386,8 @@ pub fn cylinder_squeeze<M: BlockModel>(
         e_drift: (e - back) / e,
         strain_interior,
         e_interior: stress / strain_interior,
+        nu_interior: nu * strain / strain_interior,
+        e_platen_centroids: e * platen_span / opts.cylinder.height,
         strain,
         stress,
         wall_seconds,
