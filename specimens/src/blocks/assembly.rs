@@ -108,7 +108,7 @@ impl<M: BlockModel> BlockAssembly<M> {
                 .step(&self.blocks, self.dt, self.params.elastic_only);
             self.contacts.gather(&mut self.blocks);
             self.cycles += 1;
-            if self.cycles % 64 == 0 {
+            if self.cycles.is_multiple_of(64) {
                 self.check_finite()?;
             }
         }

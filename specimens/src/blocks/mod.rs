@@ -19,6 +19,15 @@
 //! * [`lab`]: [`lab::cylinder_squeeze`] (protocols.md §3) with its stress–strain history;
 //! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6).
 
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
+)]
+#![allow(
+    clippy::needless_range_loop,
+    reason = "struct-of-arrays loops index several parallel vectors by the same block index"
+)]
+
 pub mod assembly;
 pub mod body;
 pub mod contacts;

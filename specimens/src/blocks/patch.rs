@@ -80,7 +80,7 @@ pub fn patch_test<M: BlockModel>(
     let (e, strain) = (opts.e, &opts.strain);
     let eps = (strain + strain.transpose()) * 0.5;
     let scale = eps.amax();
-    if !(scale > 0.0 && scale.is_finite()) || !(e > 0.0) {
+    if !(scale > 0.0 && scale.is_finite() && e > 0.0) {
         return Err(invalid(
             "patch strain / modulus",
             scale,
