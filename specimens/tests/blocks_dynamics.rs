@@ -1,6 +1,6 @@
 //! Rigid-block dynamics: free rotation, bonded pairs, a compressed column.
 
-use contact_api::Method;
+use contact_api::{ContactModel, Method};
 use nalgebra::{Point3, Vector3};
 use specimens::Fixity;
 use specimens::blocks::{BlockAssembly, BlockParams, BlockTimestep};
@@ -290,4 +290,57 @@ fn a_compressed_column_relaxes_to_uniform_contact_forces() {
         assert!(a.blocks.omega[b].norm() < 1e-12);
     }
     assert!(a.mechanical_ratio() < 1e-6);
+}
+
+#[test]
+fn automatic_timestep_and_density_scaling_follow_the_documented_formulas() {
+    let e = 1e9;
+    let method = Method::ComputeStiffness {
+        emod: e,
+        poisson: 0.0,
+    };
+    let set = set_of(vec![
+        cuboid([-1.0, 0.0, 0.0], [0.0, 1.0, 1.0]),
+        cuboid([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]),
+    ]);
+    let params = |timestep| BlockParams {
+        timestep,
+        ..free_params(1.0)
+    };
+    let auto = BlockAssembly::new(
+        &set,
+        &[pair_contact()],
+        &strong_sn(),
+        Some(&method),
+        true,
+        params(BlockTimestep::Auto(0.5)),
+    )
+    .unwrap();
+    // kn·A = ks·A = E (A = h = 1): K_t = 2E; lever arm 0.5: K_r = 2E·0.25 + k_twist + k_bend.
+    let st = auto.contacts.model[0]
+        .effective_stiffness(&auto.contacts.state[0], &auto.contacts.geometry[0]);
+    assert!((st.normal - e).abs() < 1e-6 * e && (st.shear - e).abs() < 1e-6 * e);
+    let kt = st.normal + st.shear;
+    let kr = kt * 0.25 + st.twist + st.bend;
+    let m: f64 = 1000.0;
+    let i_min = m / 6.0; // unit cube: m·(1 + 1)/12
+    let want = 0.5 * (m / kt).sqrt().min((i_min / kr).sqrt());
+    assert!(
+        (auto.dt - want).abs() < 1e-12 * want,
+        "{} vs {want}",
+        auto.dt
+    );
+    let scaled = BlockAssembly::new(
+        &set,
+        &[pair_contact()],
+        &strong_sn(),
+        Some(&method),
+        true,
+        params(BlockTimestep::Scaled(0.5)),
+    )
+    .unwrap();
+    assert_eq!(scaled.dt, 1.0);
+    assert!((scaled.blocks.inertial_mass[0] - kt / 0.25).abs() < 1e-9 * kt);
+    assert!((scaled.blocks.inertial_inertia[1][(2, 2)] - kr / 0.25).abs() < 1e-9 * kr);
+    assert_eq!(scaled.blocks.mass[0], m);
 }

@@ -216,6 +216,21 @@ fn a_small_laguerre_spring_network_cylinder_lands_on_e_and_nu_and_soft_bond_does
         "ν {}",
         smooth.nu_interior
     );
+    // The same in tension.
+    let t = cylinder_squeeze(
+        &spec,
+        &sn(),
+        &SN_METHOD,
+        &SqueezeOptions {
+            smooth_platens: true,
+            tension: true,
+            ..so
+        },
+    )
+    .unwrap();
+    report("small laguerre springnetwork, tension", &t, 80e9, 0.25);
+    assert!(t.strain > 0.0 && t.stress > 0.0);
+    assert!((t.e_interior / smooth.e_interior - 1.0).abs() < 1e-3);
     // Soft-bond on the same blocks misses ν by far (it has no Poisson mechanism but geometry).
     assert!(
         (b.nu_measured / 0.25 - 1.0).abs() > 0.2,

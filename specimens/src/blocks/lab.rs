@@ -17,6 +17,18 @@
 //!   radius) is reported as `nu_protocol`: it is biased low by the ratio of the blocks'
 //!   centroid radius to R (about −8 % for edge-3 tetrahedra).
 //!
+//! ## Measured (protocol size, 1600 scaled steps, density scaling s = 0.5, α = 0.7)
+//! E/E_in and ν/ν_in; "bulk" = over `strain_interior`; rough = protocols.md platens.
+//!
+//! | geometry, model | blocks / contacts | E protocol | E bulk | ν (u_r/r) | ν protocol | ν bulk |
+//! |---|---|---|---|---|---|---|
+//! | tet, spring network, rough | 2520 / 4594 | 1.159 | 1.066 | 1.149 | 1.068 | 1.057 |
+//! | tet, spring network, smooth | 2520 / 4594 | 1.126 | 1.049 | 1.084 | 1.010 | 1.010 |
+//! | Laguerre, spring network, rough | 4828 / 26717 | 1.044 | 1.001 | 1.086 | 1.045 | 1.041 |
+//! | Laguerre, spring network, smooth | 4828 / 26717 | 1.028 | 1.001 | 1.057 | 1.017 | 1.029 |
+//! | tet, soft-bond, rough | 2520 / 4594 | 0.888 | 0.823 | 0.524 | 0.485 | 0.486 |
+//! | Laguerre, soft-bond, rough | 4828 / 26717 | 0.791 | 0.768 | 0.500 | 0.481 | 0.486 |
+//!
 //! The axis position `(x_0, y_0)` and `z_0` are the volume-weighted centroid of the selected
 //! blocks, so a replica (shifted copy) needs no separate cylinder.
 
