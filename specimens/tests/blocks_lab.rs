@@ -238,3 +238,28 @@ fn a_small_laguerre_spring_network_cylinder_lands_on_e_and_nu_and_soft_bond_does
         b.nu_measured
     );
 }
+
+#[test]
+fn block_cycles_do_not_depend_on_the_thread_count() {
+    // The protocol tet cylinder has more contacts than the parallel threshold (4096).
+    let (spec, opts) = protocol_spec(false);
+    assert!(spec.contacts.len() > 4096);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let so = SqueezeOptions {
+                cylinder: opts.cylinder,
+                group: None,
+                steps: 50,
+                ..SqueezeOptions::protocol()
+            };
+            cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap()
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.history, b.history);
+    assert_eq!(a.stress.to_bits(), b.stress.to_bits());
+}
