@@ -28,6 +28,7 @@
 //! | [`history`] | cell histories to CSV |
 //! | [`scene`] | scenes in TOML (genesis parameters and steps) and their runner |
 //! | [`geometry`] | rigid-block geometry: convex polyhedra, tet mesh, Laguerre cells, cylinder trim, face contacts, polyhedral VTU |
+//! | [`blocks`] | rigid-block dynamics: quaternion bodies, face contacts for any model, block stress, density scaling, cylinder squeeze, patch test |
 //!
 //! ## Determinism
 //! Per-contact work runs in parallel into per-contact slots; each ball then gathers its
@@ -75,6 +76,7 @@ pub mod vtk;
 
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
 pub use solver::{PhaseTimes, RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
+pub mod blocks;
 pub mod genesis;
 pub mod geometry;
 pub mod measure;
