@@ -52,6 +52,18 @@ impl Check {
     }
 }
 
+/// `<label>: energy balance at end`: the work done on the contact (trapezoidal) against the
+/// stored plus dissipated energy of the last record, relative to the work, at 1e-9.
+pub fn energy_balance(label: &str, last: &crate::record::Record) -> Check {
+    Check::scaled(
+        format!("{label}: energy balance at end: work = strain + dissipated (J)"),
+        last.work,
+        last.energies.strain + last.energies.total_dissipated(),
+        last.work.abs().max(f64::MIN_POSITIVE),
+        1e-9,
+    )
+}
+
 /// True when every check passed (and there is at least one).
 pub fn all_passed(checks: &[Check]) -> bool {
     !checks.is_empty() && checks.iter().all(|c| c.passed)

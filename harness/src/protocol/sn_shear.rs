@@ -246,12 +246,6 @@ fn contact_checks<M: ContactModel>(
         }
     }
     let last = h.records.last().expect("records");
-    out.push(Check::scaled(
-        format!("{l}: energy balance at end: work = strain + dissipated (J)"),
-        last.work,
-        last.energies.strain + last.energies.total_dissipated(),
-        last.work.abs().max(f64::MIN_POSITIVE),
-        1e-9,
-    ));
+    out.push(crate::verify::energy_balance(l, last));
     Ok(out)
 }
