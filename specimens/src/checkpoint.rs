@@ -3,18 +3,24 @@
 //! File layout: a postcard-encoded [`Header`] (magic `BONDLAB\0`, format version, model name),
 //! then the postcard-encoded state: balls, domain, contacts (pairs, frames, model values,
 //! states, last outputs), the new-contact template, settings, timestep, time, cycle count,
-//! the RNG, the Verlet-list bookkeeping. Scratch buffers are rebuilt on load. A restored solver
-//! continues bit-identically to the one that was saved.
+//! the RNG, the Verlet-list bookkeeping, the walls (vertices, velocity, displacements) and
+//! their ball–facet contacts and templates. Scratch buffers are rebuilt on load. A restored
+//! solver continues bit-identically to the one that was saved.
+//!
+//! Version history: 1, balls and ball–ball contacts; 2, walls added. Files of another version
+//! are rejected with a message naming both versions (re-create them with this build).
 //!
 //! Writes are atomic: the file is written to `PATH.tmp`, synced, then renamed over `PATH`, so an
 //! interrupted save leaves the previous file intact.
 
 use crate::body::Balls;
 use crate::broadphase::BroadPhase;
+use crate::contact::wall::WallContactSet;
 use crate::contact::{ContactSet, ContactTemplate};
 use crate::domain::Domain;
 use crate::error::{Result, SpecimenError};
 use crate::solver::{Solver, SolverParams};
+use crate::wall::Wall;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
 use rand_pcg::Pcg64;
@@ -25,7 +31,7 @@ use std::path::Path;
 /// Magic bytes at the start of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"BONDLAB\0";
 /// Current checkpoint format version.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The checkpoint header.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,6 +60,8 @@ struct State<M: ContactModel> {
     disp: Vec<Vector3<f64>>,
     lengths_at_build: Vector3<f64>,
     rebuilds: u64,
+    walls: Vec<Wall>,
+    wall_contacts: WallContactSet<M>,
 }
 
 fn ck_err(path: &Path, reason: impl std::fmt::Display) -> SpecimenError {
@@ -92,6 +100,8 @@ impl<M: ContactModel> Solver<M> {
             disp: self.disp.clone(),
             lengths_at_build: self.lengths_at_build,
             rebuilds: self.rebuilds,
+            walls: self.walls.clone(),
+            wall_contacts: self.wall_contacts.clone(),
         };
         let mut out = postcard::to_stdvec(&header).map_err(|e| ck_err(Path::new("<memory>"), e))?;
         out.extend(postcard::to_stdvec(&state).map_err(|e| ck_err(Path::new("<memory>"), e))?);
@@ -110,7 +120,8 @@ impl<M: ContactModel> Solver<M> {
             return Err(ck_err(
                 path,
                 format!(
-                    "format version {} (this build reads {FORMAT_VERSION})",
+                    "format version {} (this build reads version {FORMAT_VERSION} only; \
+                     re-create the file with this build)",
                     header.version
                 ),
             ));
@@ -142,8 +153,16 @@ impl<M: ContactModel> Solver<M> {
         {
             return Err(ck_err(path, "contact refers to a missing ball"));
         }
+        if !st.wall_contacts.check(n, st.walls.len()) {
+            return Err(ck_err(
+                path,
+                "wall contact refers to a missing ball or wall",
+            ));
+        }
         let mut contacts = st.contacts;
         contacts.rebuild_adjacency(n);
+        let mut wall_contacts = st.wall_contacts;
+        wall_contacts.rebuild_index(n);
         Ok(Solver {
             balls: st.balls,
             domain: st.domain,
@@ -160,6 +179,8 @@ impl<M: ContactModel> Solver<M> {
             rebuilds: st.rebuilds,
             broad: BroadPhase::new(),
             candidates: Vec::new(),
+            walls: st.walls,
+            wall_contacts,
         })
     }
 

@@ -15,8 +15,11 @@
 //! `K_t,i = Σ kn·n_i² + ks·(1 − n_i²)`,
 //! `K_r,i = Σ k_twist·n_i² + (k_bend + ks·a²)·(1 − n_i²)`;
 //! `Δt_b = min_i (√(m/K_t,i), √(I/K_r,i))`, and `Δt = safety · min_b Δt_b`.
+//! Ball–facet contacts add to the sums of their ball in the same way (lever arm `R + g/2`);
+//! the wall, being kinematic, needs no step.
 
 use crate::body::{Balls, Fixity};
+use crate::contact::wall::WallContactSet;
 use crate::contact::{ContactSet, MIN_BALLS_PER_TASK};
 use crate::domain::Domain;
 use contact_api::ContactModel;
@@ -159,6 +162,7 @@ pub(crate) fn apply_boundaries(balls: &mut Balls, domain: &Domain) {
 pub(crate) fn stable_timestep<M: ContactModel>(
     balls: &Balls,
     contacts: &ContactSet<M>,
+    walls: &WallContactSet<M>,
     all_contacts: bool,
 ) -> Option<f64> {
     let radius = balls.radius();
@@ -182,6 +186,21 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                 }
                 let k = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
                 let n = frames[c].normal;
+                let arm = radius[b] + 0.5 * o.gap;
+                for i in 0..3 {
+                    let n2 = n[i] * n[i];
+                    kt[i] += k.normal * n2 + k.shear * (1.0 - n2);
+                    kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
+                }
+            }
+            for c in walls.ball_range(b) {
+                let o = &walls.outputs()[c];
+                if !(o.active || all_contacts) || !o.gap.is_finite() {
+                    continue;
+                }
+                let k = walls.models()[c]
+                    .effective_stiffness(&walls.states()[c], &walls.geometry(c, radius));
+                let n = walls.frames()[c].normal;
                 let arm = radius[b] + 0.5 * o.gap;
                 for i in 0..3 {
                     let n2 = n[i] * n[i];

@@ -15,7 +15,8 @@
 //! | [`body`] | [`Balls`] in struct-of-arrays storage, per-component [`Fixity`] |
 //! | [`domain`] | [`Domain`]: box, per-axis [`Boundary`], strain rate, minimum image |
 //! | [`broadphase`] | linked-cell list, deterministic pair order |
-//! | [`contact`] | [`ContactSet<M>`] (pairs, frames, models, states, outputs), [`ContactTemplate`], kernel frame transport |
+//! | [`contact`] | [`ContactSet<M>`] (pairs, frames, models, states, outputs), [`ContactTemplate`], kernel frame transport; [`contact::wall`]: ball–facet contacts [`WallContactSet<M>`] |
+//! | [`wall`] | [`Wall`]: kinematic planar walls (triangular facets, prescribed velocity, closest point) |
 //! | [`cycle`] | law of motion, local damping, stable timestep |
 //! | [`solver`] | [`Solver<M>`]: cycle, run/solve with callbacks, calm, model replacement |
 //! | [`measure`] | cell and sphere stress, porosity, coordination, [`Servo`] |
@@ -73,7 +74,11 @@ pub mod contact;
 pub mod cycle;
 pub mod solver;
 pub mod vtk;
+pub mod wall;
 
+pub use wall::{ClosestPoint, FacetRegion, Wall};
+
+pub use contact::wall::{WallContactOutput, WallContactSet};
 pub use contact::{ContactOutput, ContactSet, ContactTemplate};
 pub use solver::{PhaseTimes, RunOptions, RunReport, Solver, SolverParams, StopReason, Timestep};
 pub mod blocks;

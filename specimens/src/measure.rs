@@ -12,6 +12,11 @@ impl<M: ContactModel> Solver<M> {
     /// `σ = (1/V)·Σ_c F_c ⊗ l_c`, with `F_c` the force on ball 1 (global), `l_c` the branch
     /// vector from ball 1 to (the minimum image of) ball 2, V the domain volume. A compressed
     /// packing gives negative diagonal terms. Summed sequentially in contact order.
+    ///
+    /// Ball–ball contacts only: a ball–facet contact has no branch vector to a body of the
+    /// cell, and the walls' load is a boundary traction on the assembly, not a stress carried
+    /// across the periodic cell. For a wall-loaded specimen use [`Solver::sphere_stress`] or
+    /// [`Solver::wall_force`] over the wall area.
     pub fn cell_stress(&self) -> Matrix3<f64> {
         let mut s = Matrix3::zeros();
         for o in self.contacts.outputs() {
@@ -26,7 +31,9 @@ impl<M: ContactModel> Solver<M> {
     /// centre lies inside the sphere (centre `c`, radius `radius`, minimum image),
     /// `σ = ((1 − n)/ΣV_b)·Σ_b Σ_c (x_c − x_b) ⊗ F_c`, with `F_c` the force on ball b and `n`
     /// the sphere's porosity from the exact ball–sphere intersection volumes (overlaps between
-    /// balls not subtracted). Returns `(σ, n)`; zero stress when no ball is inside.
+    /// balls not subtracted). The contacts `c` of a ball are its ball–ball and its ball–facet
+    /// contacts (a platen's load on the balls inside the sphere counts). Returns `(σ, n)`; zero
+    /// stress when no ball is inside.
     pub fn sphere_stress(&self, centre: Vector3<f64>, radius: f64) -> Result<(Matrix3<f64>, f64)> {
         check_range(
             "measurement sphere radius (m)",
@@ -65,6 +72,13 @@ impl<M: ContactModel> Solver<M> {
                     (arm1 - o.branch, -o.force)
                 };
                 sum += f * arm.transpose();
+            }
+            let wc = &self.wall_contacts;
+            for ci in wc.ball_range(k) {
+                let o = &wc.outputs()[ci];
+                if o.active {
+                    sum += o.force * (o.point - b.pos()[k]).transpose();
+                }
             }
         }
         let porosity = 1.0 - v_cut / v_sphere;

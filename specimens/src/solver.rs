@@ -6,18 +6,27 @@
 //! 3. domain update (strain rate), periodic wrap, stop faces;
 //! 4. Verlet-list check: the contact list is rebuilt (and merged, keeping history) only when
 //!    `2·max|Δx| + Σ_periodic |ΔL|` since the last build reaches the skin;
-//! 5. force–displacement law of every contact (parallel, per contact);
-//! 6. gather of the contact loads on the balls (parallel, per ball, fixed order).
+//!    Walls ([`crate::wall`]) move by `v·Δt` in the same step; with walls the list is also
+//!    rebuilt when `max|Δx_ball| + max|Δx_wall|` reaches the skin (a ball–wall gap shrinks by
+//!    at most the sum of the two displacements);
+//! 5. force–displacement law of every contact (parallel, per contact), then of every
+//!    ball–facet contact ([`crate::contact::wall`]);
+//! 6. gather of the contact loads on the balls (parallel, per ball, fixed order), then of the
+//!    ball–facet loads (sequential, contact order).
+//!
+//! Without walls the wall steps are skipped (one emptiness test per cycle).
 //!
 //! Everything parallel writes per-contact or per-ball slots and every float reduction is either
 //! sequential or a `max`/`min`, so results are bit-identical for any thread count.
 
 use crate::body::Balls;
 use crate::broadphase::{BroadPhase, Pair};
+use crate::contact::wall::WallContactSet;
 use crate::contact::{ContactSet, ContactTemplate};
 use crate::cycle;
 use crate::domain::Domain;
 use crate::error::{Result, SpecimenError, check_range};
+use crate::wall::Wall;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
 use rand::SeedableRng;
@@ -149,6 +158,8 @@ pub struct Solver<M: ContactModel> {
     pub(crate) rebuilds: u64,
     pub(crate) broad: BroadPhase,
     pub(crate) candidates: Vec<Pair>,
+    pub(crate) walls: Vec<Wall>,
+    pub(crate) wall_contacts: WallContactSet<M>,
 }
 
 impl<M: ContactModel> Solver<M> {
@@ -215,6 +226,8 @@ impl<M: ContactModel> Solver<M> {
             rebuilds: 0,
             broad: BroadPhase::new(),
             candidates: Vec::new(),
+            walls: Vec::new(),
+            wall_contacts: WallContactSet::default(),
         };
         cycle::apply_boundaries(&mut s.balls, &s.domain);
         s.rebuild()?;
@@ -308,7 +321,8 @@ impl<M: ContactModel> Solver<M> {
         &mut self.rng
     }
 
-    /// Rebuilds the contact list now (broad phase + merge, history kept).
+    /// Rebuilds the contact list now (broad phase + merge, history kept), ball–ball and
+    /// ball–facet.
     pub fn rebuild(&mut self) -> Result<()> {
         let extra = self.skin + self.params.proximity;
         self.broad.find_pairs(
@@ -320,6 +334,9 @@ impl<M: ContactModel> Solver<M> {
         )?;
         self.contacts
             .merge(&self.candidates, &self.balls, &self.domain, &self.template)?;
+        if !self.walls.is_empty() {
+            self.detect_wall_contacts()?;
+        }
         for d in &mut self.disp {
             *d = Vector3::zeros();
         }
@@ -334,7 +351,17 @@ impl<M: ContactModel> Solver<M> {
         let dt = if self.dt > 0.0 { self.dt } else { 1.0 };
         self.contacts
             .compute_forces(&self.balls, &self.domain, dt, prime);
+        self.wall_contacts
+            .compute_forces(&self.walls, &self.balls, dt, prime, None);
+        self.gather_loads();
+    }
+
+    /// Ball–ball gather (which resets every ball's load), then the ball–facet loads on top.
+    pub(crate) fn gather_loads(&mut self) {
         self.contacts.gather(&mut self.balls, self.params.gravity);
+        if !self.wall_contacts.is_empty() {
+            self.wall_contacts.gather(&mut self.balls);
+        }
     }
 
     fn update_timestep(&mut self, force: bool) -> Result<()> {
@@ -342,12 +369,24 @@ impl<M: ContactModel> Solver<M> {
             Timestep::Fixed(dt) => self.dt = dt,
             Timestep::Auto { safety, interval } => {
                 if force || self.cycles.is_multiple_of(interval as u64) {
-                    let est =
-                        cycle::stable_timestep(&self.balls, &self.contacts, false).or_else(|| {
-                            (self.dt <= 0.0)
-                                .then(|| cycle::stable_timestep(&self.balls, &self.contacts, true))
-                                .flatten()
-                        });
+                    let est = cycle::stable_timestep(
+                        &self.balls,
+                        &self.contacts,
+                        &self.wall_contacts,
+                        false,
+                    )
+                    .or_else(|| {
+                        (self.dt <= 0.0)
+                            .then(|| {
+                                cycle::stable_timestep(
+                                    &self.balls,
+                                    &self.contacts,
+                                    &self.wall_contacts,
+                                    true,
+                                )
+                            })
+                            .flatten()
+                    });
                     match est {
                         Some(t) => self.dt = safety * t,
                         None if self.dt > 0.0 => {}
@@ -407,6 +446,14 @@ impl<M: ContactModel> Solver<M> {
                 drift += dl[k].abs();
             }
         }
+        if !self.walls.is_empty() {
+            let mut wmax: f64 = 0.0;
+            for w in &mut self.walls {
+                w.advance(dt);
+                wmax = wmax.max(w.moved.norm());
+            }
+            drift = drift.max(max_d2.sqrt() + wmax);
+        }
         lap(&mut times.boundaries);
         if drift >= self.skin {
             self.rebuild()?;
@@ -414,8 +461,12 @@ impl<M: ContactModel> Solver<M> {
         }
         self.contacts
             .compute_forces(&self.balls, &self.domain, dt, false);
+        if !self.wall_contacts.is_empty() {
+            self.wall_contacts
+                .compute_forces(&self.walls, &self.balls, dt, false, None);
+        }
         lap(&mut times.forces);
-        self.contacts.gather(&mut self.balls, self.params.gravity);
+        self.gather_loads();
         lap(&mut times.gather);
         self.time += dt;
         self.cycles += 1;
@@ -554,9 +605,16 @@ impl<M: ContactModel> Solver<M> {
     /// from its current geometry and a fresh state (forces, moments and history zero); ball
     /// velocities, spins and forces are zeroed. Typically followed by `apply_method(Bond …)`,
     /// then [`Solver::refresh_forces`]`(true)` and [`Solver::recompute_timestep`].
+    ///
+    /// Walls are carried over (position, velocity); their ball–facet contacts are kept the same
+    /// way, with models from `template` (which becomes every wall's template too: set another
+    /// one with [`Solver::set_wall_template`]). [`Solver::apply_method`] does not touch them.
     pub fn replace_model<N: ContactModel>(self, template: ContactTemplate<N>) -> Result<Solver<N>> {
         template.model.validate()?;
         let contacts = self.contacts.with_model(&template, self.balls.radius())?;
+        let wall_contacts = self
+            .wall_contacts
+            .with_model(&template, self.balls.radius())?;
         let mut s = Solver {
             balls: self.balls,
             domain: self.domain,
@@ -573,6 +631,8 @@ impl<M: ContactModel> Solver<M> {
             rebuilds: self.rebuilds,
             broad: self.broad,
             candidates: self.candidates,
+            walls: self.walls,
+            wall_contacts,
         };
         s.reset_motion();
         Ok(s)
@@ -618,7 +678,8 @@ impl<M: ContactModel> Solver<M> {
     }
 
     /// Average mechanical ratio: `Σ|F_unbalanced| / Σ(Σ_c|F_c| + |F_applied| + m|g|)` over the
-    /// balls with no fixed translational component (decisions.md). 0 when nothing is loaded.
+    /// balls with no fixed translational component (decisions.md); ball–facet contacts count
+    /// like contacts (once: the wall is never free). 0 when nothing is loaded.
     /// Computed on demand, sequentially (one pass over balls and one over contacts).
     pub fn average_ratio(&self) -> f64 {
         let b = &self.balls;
@@ -639,6 +700,12 @@ impl<M: ContactModel> Solver<M> {
                 if ends > 0 {
                     den += o.force.norm() * ends as f64;
                 }
+            }
+        }
+        let wc = &self.wall_contacts;
+        for (k, o) in wc.keys().iter().zip(wc.outputs()) {
+            if o.active && fix[k[0] as usize].translation_free() {
+                den += o.force.norm();
             }
         }
         if den > 0.0 { num / den } else { 0.0 }

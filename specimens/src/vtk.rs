@@ -8,6 +8,10 @@
 //!   Cell data: `force` (global force on ball 1, N), `normal_force` (N, tension positive),
 //!   `shear_force` (magnitude, N), `gap` (m), `bond_status` (0 unbonded, 1 bonded,
 //!   2 softening, 3 sliding, 4 broken in tension, 5 broken in shear), `ball1`, `ball2`.
+//! * Walls ([`write_walls_vtu`]): one `VTK_POLYGON` (a triangle) per facet, with its own three
+//!   points. Cell data: `wall` (index), `velocity` (the wall's, m/s), `force` (N, global: the
+//!   force the balls exert on this facet, from the contacts whose closest point lies on it; a
+//!   wall's facets sum to [`Solver::wall_force`]), `normal` (the facet's active side).
 //!
 //! Numbers are written in Rust's shortest round-trip form, so [`read_vtu`] gives back the exact
 //! values. Files are written atomically (temporary file + rename).
@@ -180,6 +184,53 @@ pub fn contacts_vtu<M: ContactModel>(s: &Solver<M>) -> String {
     g.finish()
 }
 
+/// The walls' facets as a VTU document (see the module docs).
+pub fn walls_vtu<M: ContactModel>(s: &Solver<M>) -> String {
+    let walls = s.walls();
+    let n: usize = walls.iter().map(|w| w.facets().len()).sum();
+    // Facet reactions: minus the force on the balls, summed in contact order.
+    let mut start = Vec::with_capacity(walls.len());
+    let mut k = 0;
+    for w in walls {
+        start.push(k);
+        k += w.facets().len();
+    }
+    let mut force = vec![Vector3::zeros(); n];
+    let wc = s.wall_contacts();
+    for (key, o) in wc.keys().iter().zip(wc.outputs()) {
+        if o.active {
+            force[start[key[1] as usize] + o.facet as usize] -= o.force;
+        }
+    }
+    let mut pts = Vec::with_capacity(3 * n);
+    let (mut vel, mut normal, mut id) = (Vec::new(), Vec::new(), Vec::new());
+    for (w, wall) in walls.iter().enumerate() {
+        for f in 0..wall.facets().len() {
+            pts.extend_from_slice(&wall.facet_vertices(f));
+            vel.push(wall.velocity());
+            normal.push(wall.facet_normal(f));
+            id.push(w as i64);
+        }
+    }
+    let mut g = Grid::new(3 * n, n);
+    g.open("Points");
+    g.array_vec("points", &pts);
+    g.close("Points");
+    g.cells(n, 3, 7);
+    g.open("CellData Vectors=\"force\"");
+    g.array_int("Int32", "wall", id.into_iter());
+    g.array_vec("velocity", &vel);
+    g.array_vec("force", &force);
+    g.array_vec("normal", &normal);
+    g.close("CellData");
+    g.finish()
+}
+
+/// Writes [`walls_vtu`] to `path` atomically.
+pub fn write_walls_vtu<M: ContactModel>(s: &Solver<M>, path: &Path) -> Result<()> {
+    atomic_write(path, walls_vtu(s).as_bytes())
+}
+
 /// Writes [`balls_vtu`] to `path` atomically.
 pub fn write_balls_vtu<M: ContactModel>(s: &Solver<M>, path: &Path) -> Result<()> {
     atomic_write(path, balls_vtu(s).as_bytes())
@@ -199,7 +250,7 @@ pub struct Pvd {
 
 impl Pvd {
     /// Adds a dataset at `time` (s); `part` distinguishes datasets at the same time (0 balls,
-    /// 1 contacts by convention).
+    /// 1 contacts, 2 walls by convention).
     pub fn push(&mut self, time: f64, file: &str, part: u32) {
         self.entries.push((time, file.to_string(), part));
     }

@@ -43,6 +43,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub mod frame;
+pub mod wall;
 
 /// Smallest parallel work unit of the contact loop (contacts per rayon task).
 const MIN_CONTACTS_PER_TASK: usize = 512;
