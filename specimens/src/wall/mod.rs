@@ -138,7 +138,8 @@ impl Wall {
                 .max((c - b).norm_squared())
                 .max((a - c).norm_squared());
             let area2 = cross.norm();
-            if !(area2 > 1e-12 * longest) {
+            // Finite vertices (checked above), so no NaN: repeated vertices give 0 <= 0.
+            if area2 <= 1e-12 * longest {
                 return Err(invalid(
                     &format!("facet {f} of wall `{name}` (vertices {idx:?})"),
                     format!("area {:e} m^2", 0.5 * area2),
