@@ -162,6 +162,69 @@ fn a_ball_bounces_off_a_moving_wall_as_in_the_wall_frame() {
 }
 
 #[test]
+fn a_wall_approaching_from_beyond_the_skin_is_detected_in_time() {
+    // The ball is at rest, so only the wall's own displacement can trigger the rebuild that
+    // finds the contact: without it the wall would pass the ball. Elastic: the ball leaves at
+    // 2W (the wall frame reflection).
+    let (wv, kn) = (0.5, 1e5);
+    let m = mass(R);
+    let dt = (m / kn).sqrt() / 200.0;
+    let mut s = Solver::new(
+        one_ball(Vector3::zeros()),
+        stop_box(),
+        linear(kn, 0.0),
+        fixed(dt),
+    )
+    .unwrap();
+    let gap0 = 10.0 * s.skin();
+    let wall = Wall::rectangle(
+        "w",
+        Vector3::new(R + gap0, 0.0, 0.0),
+        -Vector3::x(),
+        [5.0 * R, 5.0 * R],
+    )
+    .unwrap();
+    let w = s.add_wall(wall, linear(kn, 0.0)).unwrap();
+    assert_eq!(s.wall_contacts().len(), 0);
+    s.set_wall_velocity(w, Vector3::new(-wv, 0.0, 0.0)).unwrap();
+    let rebuilds = s.rebuild_count();
+    let cycles = (gap0 / wv / dt) as u64 + 2000;
+    s.cycle(cycles).unwrap();
+    assert!(s.rebuild_count() >= rebuilds + 9, "{}", s.rebuild_count());
+    let v = s.balls().vel()[0].x;
+    assert!((v + 2.0 * wv).abs() < 1e-3 * 2.0 * wv, "{v}");
+}
+
+#[test]
+fn wall_contact_history_survives_rebuilds() {
+    let mut s = floor_scene(8);
+    s.cycle(100).unwrap();
+    let before = s.wall_contacts().clone();
+    s.rebuild().unwrap();
+    let after = s.wall_contacts();
+    let mut matched = 0;
+    for (c, k) in before.keys().iter().enumerate() {
+        if let Ok(j) = after.keys().binary_search(k) {
+            assert_eq!(before.states()[c], after.states()[j]);
+            assert_eq!(before.frames()[c], after.frames()[j]);
+            matched += 1;
+        } else {
+            assert!(
+                !before.outputs()[c].active,
+                "an active wall contact was dropped"
+            );
+        }
+    }
+    assert!(matched > 300 && before.active_count() == after.active_count());
+    // Rolling and sliding balls: stored shear forces, turned with their frames.
+    let sheared = (0..after.len())
+        .filter(|&c| after.outputs()[c].active)
+        .filter(|&c| after.states()[c].force.y != 0.0 || after.states()[c].force.z != 0.0)
+        .count();
+    assert!(sheared > 30, "{sheared} of {}", after.active_count());
+}
+
+#[test]
 fn edge_and_vertex_contacts_push_along_the_oblique_normal() {
     let kn = 1e5;
     let delta = 1e-5;
