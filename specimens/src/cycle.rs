@@ -17,7 +17,7 @@
 //! `Δt_b = min_i (√(m/K_t,i), √(I/K_r,i))`, and `Δt = safety · min_b Δt_b`.
 
 use crate::body::{Balls, Fixity};
-use crate::contact::{ContactSet, MIN_BALLS_PER_TASK};
+use crate::contact::{ContactSet, MIN_BALLS_PER_TASK, isa};
 use crate::domain::Domain;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
@@ -63,71 +63,155 @@ pub(crate) fn integrate_wrap(
     damping: f64,
     disp: &mut [Vector3<f64>],
 ) -> f64 {
-    let any_stop = (0..3).any(|k| !after.is_periodic(k));
     let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
-    let AffineField {
-        affine,
-        rate,
-        centre,
-    } = field;
+    let k = Integrator {
+        force,
+        moment,
+        mass,
+        inertia,
+        fixity,
+        field,
+        after,
+        dt,
+        damping,
+        any_stop: (0..3).any(|k| !after.is_periodic(k)),
+    };
+    let avx2 = isa::has_avx2();
     (
-        pos.par_iter_mut(),
-        vel.par_iter_mut(),
-        spin.par_iter_mut(),
-        disp.par_iter_mut(),
+        pos.par_chunks_mut(MIN_BALLS_PER_TASK),
+        vel.par_chunks_mut(MIN_BALLS_PER_TASK),
+        spin.par_chunks_mut(MIN_BALLS_PER_TASK),
+        disp.par_chunks_mut(MIN_BALLS_PER_TASK),
     )
         .into_par_iter()
         .enumerate()
-        .with_min_len(MIN_BALLS_PER_TASK)
-        .map(|(b, (x, v, w, dx))| {
-            let fix = fixity[b];
-            let inv_m = 1.0 / mass[b];
-            let inv_i = 1.0 / inertia[b];
-            let f = force[b];
-            let t = moment[b];
-            if fix == Fixity::FREE {
-                for k in 0..3 {
+        .map(|(chunk, (x, v, w, dx))| {
+            let base = chunk * MIN_BALLS_PER_TASK;
+            if avx2 {
+                // SAFETY: the CPU has AVX2 (checked at run time just above).
+                #[cfg(target_arch = "x86_64")]
+                return unsafe { k.chunk_avx2(base, x, v, w, dx) };
+            }
+            k.chunk(base, x, v, w, dx)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// What the law of motion reads, shared by the parallel chunks.
+struct Integrator<'a> {
+    force: &'a [Vector3<f64>],
+    moment: &'a [Vector3<f64>],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    fixity: &'a [Fixity],
+    field: AffineField,
+    after: &'a Domain,
+    dt: f64,
+    damping: f64,
+    any_stop: bool,
+}
+
+impl Integrator<'_> {
+    /// [`Integrator::chunk`] compiled for AVX2 (same operations, so the same bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn chunk_avx2(
+        &self,
+        base: usize,
+        x: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        w: &mut [Vector3<f64>],
+        dx: &mut [Vector3<f64>],
+    ) -> f64 {
+        self.chunk(base, x, v, w, dx)
+    }
+
+    /// Balls `base..base + x.len()`; returns their largest squared displacement.
+    #[inline(always)]
+    fn chunk(
+        &self,
+        base: usize,
+        x: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        w: &mut [Vector3<f64>],
+        dx: &mut [Vector3<f64>],
+    ) -> f64 {
+        let mut max_d2 = 0.0f64;
+        let items = x.iter_mut().zip(v).zip(w).zip(dx).enumerate();
+        for (k, (((x, v), w), dx)) in items {
+            let s = self.ball(base + k, x, v, w, dx);
+            max_d2 = max_d2.max(s);
+        }
+        max_d2
+    }
+
+    /// One ball; returns its squared displacement since the last rebuild (`+inf` if not
+    /// finite).
+    #[inline(always)]
+    fn ball(
+        &self,
+        b: usize,
+        x: &mut Vector3<f64>,
+        v: &mut Vector3<f64>,
+        w: &mut Vector3<f64>,
+        dx: &mut Vector3<f64>,
+    ) -> f64 {
+        let AffineField {
+            affine,
+            rate,
+            centre,
+        } = self.field;
+        let (dt, damping) = (self.dt, self.damping);
+        let fix = self.fixity[b];
+        let inv_m = 1.0 / self.mass[b];
+        let inv_i = 1.0 / self.inertia[b];
+        let f = self.force[b];
+        let t = self.moment[b];
+        if fix == Fixity::FREE {
+            for k in 0..3 {
+                let fk = f[k] - damping * f[k].abs() * sign(v[k]);
+                v[k] += fk * inv_m * dt;
+                let tk = t[k] - damping * t[k].abs() * sign(w[k]);
+                w[k] += tk * inv_i * dt;
+            }
+        } else {
+            for k in 0..3 {
+                if fix.velocity(k) {
+                    if affine {
+                        v[k] = rate[k] * (x[k] - centre[k]);
+                    }
+                } else {
                     let fk = f[k] - damping * f[k].abs() * sign(v[k]);
                     v[k] += fk * inv_m * dt;
+                }
+                if !fix.spin(k) {
                     let tk = t[k] - damping * t[k].abs() * sign(w[k]);
                     w[k] += tk * inv_i * dt;
                 }
-            } else {
-                for k in 0..3 {
-                    if fix.velocity(k) {
-                        if affine {
-                            v[k] = rate[k] * (x[k] - centre[k]);
-                        }
-                    } else {
-                        let fk = f[k] - damping * f[k].abs() * sign(v[k]);
-                        v[k] += fk * inv_m * dt;
-                    }
-                    if !fix.spin(k) {
-                        let tk = t[k] - damping * t[k].abs() * sign(w[k]);
-                        w[k] += tk * inv_i * dt;
-                    }
+            }
+        }
+        let step = *v * dt;
+        *x += step;
+        *dx += step;
+        // Boundaries with the updated domain.
+        self.after.wrap(x);
+        if self.any_stop && self.after.outside_stop_faces(x) {
+            for k in 0..3 {
+                if !fix.velocity(k) {
+                    v[k] = 0.0;
+                }
+                if !fix.spin(k) {
+                    w[k] = 0.0;
                 }
             }
-            let step = *v * dt;
-            *x += step;
-            *dx += step;
-            // Boundaries with the updated domain.
-            after.wrap(x);
-            if any_stop && after.outside_stop_faces(x) {
-                for k in 0..3 {
-                    if !fix.velocity(k) {
-                        v[k] = 0.0;
-                    }
-                    if !fix.spin(k) {
-                        w[k] = 0.0;
-                    }
-                }
-            }
-            // Displacement for the Verlet check (max is exact in any order).
-            let s = dx.norm_squared();
-            if s.is_finite() { s } else { f64::INFINITY }
-        })
-        .reduce(|| 0.0, f64::max)
+        }
+        // Displacement for the Verlet check (max is exact in any order).
+        let s = dx.norm_squared();
+        if s.is_finite() { s } else { f64::INFINITY }
+    }
 }
 
 /// Wraps positions on periodic axes and stops balls outside stop faces.

@@ -144,6 +144,9 @@ pub struct ContactSet<M: ContactModel> {
     adj_start: Vec<u32>,
     #[serde(skip)]
     adj: Vec<u32>,
+    /// Where ball `b`'s end-1 entries start in `adj` (its end-2 entries come first).
+    #[serde(skip)]
+    adj_split: Vec<u32>,
     #[serde(skip)]
     cursor: Vec<u32>,
     #[serde(skip)]
@@ -160,6 +163,7 @@ impl<M: ContactModel> Default for ContactSet<M> {
             outputs: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
+            adj_split: Vec::new(),
             cursor: Vec::new(),
             spare: MergeBuffers::default(),
         }
@@ -431,26 +435,40 @@ impl<M: ContactModel> ContactSet<M> {
         Ok(())
     }
 
-    /// Rebuilds the per-ball adjacency from `pairs` (counting sort, increasing contact index).
+    /// Rebuilds the per-ball adjacency from `pairs` (counting sort). Each ball lists the
+    /// contacts where it is end 2, then those where it is end 1 (`adj_split[b]` between them),
+    /// each group by increasing contact index. As `pairs` is sorted by `(i, j)` with `i < j`,
+    /// every end-2 contact of a ball precedes its end-1 contacts, so the list is also in
+    /// increasing contact index overall (the gather order).
     pub(crate) fn rebuild_adjacency(&mut self, n_balls: usize) {
+        // adj_start[b + 1]: entries of ball b; adj_split[b]: its end-2 entries (counts first).
         self.adj_start.clear();
         self.adj_start.resize(n_balls + 1, 0);
+        self.adj_split.clear();
+        self.adj_split.resize(n_balls, 0);
         for p in &self.pairs {
             self.adj_start[p[0] as usize + 1] += 1;
             self.adj_start[p[1] as usize + 1] += 1;
+            self.adj_split[p[1] as usize] += 1;
         }
         for b in 0..n_balls {
             self.adj_start[b + 1] += self.adj_start[b];
+            self.adj_split[b] += self.adj_start[b];
         }
         self.adj.clear();
         self.adj.resize(2 * self.pairs.len(), 0);
+        // Two cursors per ball: end-2 entries from adj_start, end-1 entries from adj_split.
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.adj_start[..n_balls]);
+        self.cursor.extend_from_slice(&self.adj_split);
         for (c, p) in self.pairs.iter().enumerate() {
-            for (end, &b) in p.iter().enumerate() {
-                let slot = &mut self.cursor[b as usize];
-                self.adj[*slot as usize] = 2 * c as u32 + end as u32;
-                *slot += 1;
+            for (slot, e) in [
+                (n_balls + p[0] as usize, 2 * c as u32),
+                (p[1] as usize, 2 * c as u32 + 1),
+            ] {
+                let at = &mut self.cursor[slot];
+                self.adj[*at as usize] = e;
+                *at += 1;
             }
         }
     }
@@ -458,17 +476,22 @@ impl<M: ContactModel> ContactSet<M> {
     /// One force–displacement step of every contact, in parallel; results in `outputs`.
     /// With `prime`, the increments are zero (initial forces from the geometry alone).
     pub(crate) fn compute_forces(&mut self, balls: &Balls, domain: &Domain, dt: f64, prime: bool) {
-        let pos = balls.pos();
-        let vel = balls.vel();
-        let spin = balls.spin();
-        let radius = balls.radius();
-        let mass = balls.mass();
-        let ctx = M::Context::default();
-        let kernel = domain.image_kernel();
+        let kernel = ForceKernel {
+            pos: balls.pos(),
+            vel: balls.vel(),
+            spin: balls.spin(),
+            radius: balls.radius(),
+            mass: balls.mass(),
+            image: domain.image_kernel(),
+            ctx: M::Context::default(),
+            dt,
+            prime,
+            pairs: &self.pairs,
+            models: &self.models,
+        };
+        let avx2 = isa::has_avx2();
         // Chunks of contacts per rayon task, each a plain sequential loop over zipped slices
         // (no per-item producer overhead); every contact writes only its own slots.
-        let pairs = &self.pairs;
-        let models = &self.models;
         (
             self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
             self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
@@ -478,105 +501,249 @@ impl<M: ContactModel> ContactSet<M> {
             .enumerate()
             .for_each(|(chunk, (states, frames, outputs))| {
                 let base = chunk * MIN_CONTACTS_PER_TASK;
-                let end = base + outputs.len();
-                let items = pairs[base..end]
-                    .iter()
-                    .zip(&models[base..end])
-                    .zip(states.iter_mut())
-                    .zip(frames.iter_mut())
-                    .zip(outputs.iter_mut());
-                for ((((&p, model), state), frame), out) in items {
-                    let (i, j) = (p[0] as usize, p[1] as usize);
-                    let (xi, xj) = (pos[i], pos[j]);
-                    let (r1, r2) = (radius[i], radius[j]);
-                    // Same geometry as `pair_geometry`, with the image shift as floats.
-                    let (d, shift) = kernel.min_image_f(&(xj - xi));
-                    let dist = d.norm();
-                    let n = if dist > 1e-300 {
-                        d * (1.0 / dist)
-                    } else {
-                        frame.normal
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 (checked at run time just above).
+                    #[cfg(target_arch = "x86_64")]
+                    unsafe {
+                        kernel.chunk_avx2(base, states, frames, outputs)
                     };
-                    let gap = dist - r1 - r2;
-                    let geometry = ContactGeometry {
-                        gap,
-                        ends: ContactEnds::BallBall { r1, r2 },
-                    };
-                    // The contract: a contact that was inactive and still is needs no law call and
-                    // carries nothing; its frame is transported when it becomes active again.
-                    if !out.active && !model.is_active(state, &geometry) {
-                        *out = ContactOutput {
-                            branch: d,
-                            gap,
-                            ..Default::default()
-                        };
-                        continue;
-                    }
-                    let a1 = r1 + 0.5 * gap; // xc − x1 = a1·n
-                    let a2 = r2 + 0.5 * gap; // xc − x2 = −a2·n
-                    let (w1, w2) = (spin[i], spin[j]);
-                    let (du, dtheta) = if prime {
-                        frame::transport(frame, &n, 0.0);
-                        (Vector3::zeros(), Vector3::zeros())
-                    } else {
-                        frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
-                        let v2 = vel[j] + kernel.image_velocity_f(&shift);
-                        let vrel = v2 + w2.cross(&(n * -a2)) - vel[i] - w1.cross(&(n * a1));
-                        (
-                            frame.to_local(&(vrel * dt)),
-                            frame.to_local(&((w2 - w1) * dt)),
-                        )
-                    };
-                    let (m1, m2) = (mass[i], mass[j]);
-                    let input = StepInput {
-                        geometry,
-                        du,
-                        dtheta,
-                        inertial_mass: m1 * m2 / (m1 + m2),
-                        dt,
-                        elastic_only: false,
-                    };
-                    let r = model.step(state, &input, &ctx);
-                    let f = frame.to_global(&r.force);
-                    let m = frame.to_global(&r.moment);
-                    // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
-                    let nxf = n.cross(&f);
-                    *out = ContactOutput {
-                        force: f,
-                        torque1: nxf * a1 + m,
-                        torque2: nxf * a2 - m,
-                        branch: d,
-                        gap,
-                        active: r.active,
-                        events: r.events,
-                    };
+                } else {
+                    kernel.chunk(base, states, frames, outputs);
                 }
             });
     }
 
-    /// Sums the contact loads on every ball (fixed order), adds applied forces and gravity, and
+    /// Sums the contact loads on every ball (fixed order: increasing contact index, see
+    /// [`ContactSet::rebuild_adjacency`]), adds applied forces and gravity, and writes the
+    /// balls' unbalanced force and moment.
     pub(crate) fn gather(&self, balls: &mut Balls, gravity: Vector3<f64>) {
         let (force, moment, applied_f, applied_m, mass) = balls.gather_view();
-        let outputs = &self.outputs;
-        (force.par_iter_mut(), moment.par_iter_mut())
+        let g = Gather {
+            outputs: &self.outputs,
+            adj: &self.adj,
+            adj_start: &self.adj_start,
+            adj_split: &self.adj_split,
+            applied_f,
+            applied_m,
+            mass,
+            gravity,
+        };
+        let avx2 = isa::has_avx2();
+        (
+            force.par_chunks_mut(MIN_BALLS_PER_TASK),
+            moment.par_chunks_mut(MIN_BALLS_PER_TASK),
+        )
             .into_par_iter()
             .enumerate()
-            .with_min_len(MIN_BALLS_PER_TASK)
-            .for_each(|(b, (f, t))| {
-                let mut fs = applied_f[b] + gravity * mass[b];
-                let mut ts = applied_m[b];
-                for &e in self.ball_contacts(b) {
-                    let o = &outputs[(e >> 1) as usize];
-                    // Branch-free (the end alternates unpredictably): `fs + (−f) = fs − f`
-                    // exactly, and the torque is picked by a select of the address.
-                    let end1 = e & 1 == 0;
-                    let sign = if end1 { 1.0 } else { -1.0 };
-                    let t = if end1 { &o.torque1 } else { &o.torque2 };
-                    fs += o.force * sign;
-                    ts += *t;
+            .for_each(|(chunk, (f, t))| {
+                let base = chunk * MIN_BALLS_PER_TASK;
+                if avx2 {
+                    // SAFETY: the CPU has AVX2 (checked at run time just above).
+                    #[cfg(target_arch = "x86_64")]
+                    unsafe {
+                        g.chunk_avx2(base, f, t)
+                    };
+                } else {
+                    g.chunk(base, f, t);
                 }
-                *f = fs;
-                *t = ts;
             });
+    }
+}
+
+/// Everything the contact kernel reads, shared by the parallel chunks.
+struct ForceKernel<'a, M: ContactModel> {
+    pos: &'a [Vector3<f64>],
+    vel: &'a [Vector3<f64>],
+    spin: &'a [Vector3<f64>],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    image: ImageKernel,
+    ctx: M::Context,
+    dt: f64,
+    prime: bool,
+    pairs: &'a [Pair],
+    models: &'a [M],
+}
+
+impl<M: ContactModel> ForceKernel<'_, M> {
+    /// [`ForceKernel::chunk`] compiled for AVX2 (same operations, so the same bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn chunk_avx2(
+        &self,
+        base: usize,
+        states: &mut [M::State],
+        frames: &mut [ContactFrame],
+        outputs: &mut [ContactOutput],
+    ) {
+        self.chunk(base, states, frames, outputs)
+    }
+
+    /// One step of contacts `base..base + outputs.len()` (see the module docs).
+    #[inline(always)]
+    fn chunk(
+        &self,
+        base: usize,
+        states: &mut [M::State],
+        frames: &mut [ContactFrame],
+        outputs: &mut [ContactOutput],
+    ) {
+        let (pos, vel, spin, radius, mass) = (self.pos, self.vel, self.spin, self.radius, self.mass);
+        let kernel = &self.image;
+        let dt = self.dt;
+        let end = base + outputs.len();
+        let items = self.pairs[base..end]
+            .iter()
+            .zip(&self.models[base..end])
+            .zip(states.iter_mut())
+            .zip(frames.iter_mut())
+            .zip(outputs.iter_mut());
+        for ((((&p, model), state), frame), out) in items {
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            let (xi, xj) = (pos[i], pos[j]);
+            let (r1, r2) = (radius[i], radius[j]);
+            // Same geometry as `pair_geometry`, with the image shift as floats.
+            let (d, shift) = kernel.min_image_f(&(xj - xi));
+            let dist = d.norm();
+            let n = if dist > 1e-300 {
+                d * (1.0 / dist)
+            } else {
+                frame.normal
+            };
+            let gap = dist - r1 - r2;
+            let geometry = ContactGeometry {
+                gap,
+                ends: ContactEnds::BallBall { r1, r2 },
+            };
+            // The contract: a contact that was inactive and still is needs no law call and
+            // carries nothing; its frame is transported when it becomes active again.
+            if !out.active && !model.is_active(state, &geometry) {
+                *out = ContactOutput {
+                    branch: d,
+                    gap,
+                    ..Default::default()
+                };
+                continue;
+            }
+            let a1 = r1 + 0.5 * gap; // xc − x1 = a1·n
+            let a2 = r2 + 0.5 * gap; // xc − x2 = −a2·n
+            let (w1, w2) = (spin[i], spin[j]);
+            let (du, dtheta) = if self.prime {
+                frame::transport(frame, &n, 0.0);
+                (Vector3::zeros(), Vector3::zeros())
+            } else {
+                frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
+                let v2 = vel[j] + kernel.image_velocity_f(&shift);
+                let vrel = v2 + w2.cross(&(n * -a2)) - vel[i] - w1.cross(&(n * a1));
+                (
+                    frame.to_local(&(vrel * dt)),
+                    frame.to_local(&((w2 - w1) * dt)),
+                )
+            };
+            let (m1, m2) = (mass[i], mass[j]);
+            let input = StepInput {
+                geometry,
+                du,
+                dtheta,
+                inertial_mass: m1 * m2 / (m1 + m2),
+                dt,
+                elastic_only: false,
+            };
+            let r = model.step(state, &input, &self.ctx);
+            let f = frame.to_global(&r.force);
+            let m = frame.to_global(&r.moment);
+            // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
+            let nxf = n.cross(&f);
+            *out = ContactOutput {
+                force: f,
+                torque1: nxf * a1 + m,
+                torque2: nxf * a2 - m,
+                branch: d,
+                gap,
+                active: r.active,
+                events: r.events,
+            };
+        }
+    }
+}
+
+/// Everything the gather reads, shared by the parallel chunks.
+struct Gather<'a> {
+    outputs: &'a [ContactOutput],
+    adj: &'a [u32],
+    adj_start: &'a [u32],
+    adj_split: &'a [u32],
+    applied_f: &'a [Vector3<f64>],
+    applied_m: &'a [Vector3<f64>],
+    mass: &'a [f64],
+    gravity: Vector3<f64>,
+}
+
+impl Gather<'_> {
+    /// [`Gather::chunk`] compiled for AVX2 (same operations, so the same bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn chunk_avx2(&self, base: usize, f: &mut [Vector3<f64>], t: &mut [Vector3<f64>]) {
+        self.chunk(base, f, t)
+    }
+
+    /// Loads of balls `base..base + f.len()`. A ball's entries are its end-2 contacts, then
+    /// its end-1 contacts (`adj_split` between them), so the two loops need no per-entry
+    /// select; `fs − f` is exactly `fs + (−f)`.
+    #[inline(always)]
+    fn chunk(&self, base: usize, f: &mut [Vector3<f64>], t: &mut [Vector3<f64>]) {
+        let outputs = self.outputs;
+        for (k, (f, t)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
+            let b = base + k;
+            let mut fs = self.applied_f[b] + self.gravity * self.mass[b];
+            let mut ts = self.applied_m[b];
+            let (lo, mid, hi) = (
+                self.adj_start[b] as usize,
+                self.adj_split[b] as usize,
+                self.adj_start[b + 1] as usize,
+            );
+            for &e in &self.adj[lo..mid] {
+                let o = &outputs[(e >> 1) as usize];
+                fs -= o.force;
+                ts += o.torque2;
+            }
+            for &e in &self.adj[mid..hi] {
+                let o = &outputs[(e >> 1) as usize];
+                fs += o.force;
+                ts += o.torque1;
+            }
+            *f = fs;
+            *t = ts;
+        }
+    }
+}
+
+/// Run-time selection of the instruction set for the hot loops.
+pub(crate) mod isa {
+    /// True when the hot loops may run their AVX2 build: the CPU has it and
+    /// `BONDLAB_NO_AVX2` is not set (to compare builds). The AVX2 build performs the same IEEE
+    /// operations in the same order (Rust never fuses `a·b + c` into an FMA nor reassociates),
+    /// so results are bit-identical; only the encoding differs (three-operand VEX, fewer moves).
+    #[inline]
+    pub(crate) fn has_avx2() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::sync::OnceLock;
+            static AVX2: OnceLock<bool> = OnceLock::new();
+            *AVX2.get_or_init(|| {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::env::var_os("BONDLAB_NO_AVX2").is_none()
+            })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
     }
 }
