@@ -7,8 +7,9 @@
 //!   table; exits non-zero when a check fails.
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
-//! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--threads 1,2]
-//!   [--steps N]` times the stepping loop (ns per contact-step, speed-up, peak memory).
+//! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...
+//!   [--tile N] [--threads 1,2] [--steps N] [--genesis]` times the stepping loop (ns per
+//!   contact-step, speed-up, peak memory, cost per step vs balls, a whole genesis).
 //!
 //! Bad input prints one line naming the problem and exits with status 2.
 
@@ -92,9 +93,21 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
         /// Timed steps per run [default: 10000 for 2k balls, 2000 for 20k, 2000 for other
-        /// packings, 1000 for checkpoints].
+        /// packings, 1000 for checkpoints and the A10 brick, 200 for larger bricks and the
+        /// scaling rows].
         #[arg(long)]
         steps: Option<u64>,
+        /// A bonded soft-bond S0 brick of this resolution to build and time (repeatable)
+        /// [default: 10 and 20 when nothing else is given].
+        #[arg(long, value_name = "RES")]
+        brick: Vec<f64>,
+        /// Also time each packing repeated this many times along z (cost per step vs balls)
+        /// [default: 5 for bench-20000 when nothing else is given].
+        #[arg(long, value_name = "N")]
+        tile: Option<usize>,
+        /// Also time a whole A10 genesis (protocols.md §1.1; minutes).
+        #[arg(long)]
+        genesis: bool,
     },
 }
 
@@ -134,7 +147,18 @@ fn main() -> ExitCode {
             checkpoint,
             threads,
             steps,
-        } => commands::bench::run(&packing, &checkpoint, &threads, steps),
+            brick,
+            tile,
+            genesis,
+        } => commands::bench::run(&commands::bench::BenchArgs {
+            packings: packing,
+            checkpoints: checkpoint,
+            threads,
+            steps,
+            bricks: brick,
+            tile,
+            genesis,
+        }),
     };
     match result {
         Ok(code) => code,
