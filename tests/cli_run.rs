@@ -209,6 +209,9 @@ fn bench_times_a_packing_and_rejects_bad_files() {
             && lines[1].contains("steps/s")
             && lines[1].contains("peak memory")
     );
+    // The same final state on 1 and 2 threads.
+    let sum = |l: &str| l.split("checksum ").nth(1).map(str::to_owned);
+    assert!(sum(lines[0]).is_some() && sum(lines[0]) == sum(lines[1]), "{text}");
 
     // Scaling rows: the packing and it tiled 2x along z, same law, cost per ball-step.
     let out = bondlab(&[

@@ -61,6 +61,8 @@ pub struct BenchResult {
     pub pairs: usize,
     /// Contact-list rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// [`state_checksum`] at the end: equal for every thread count.
+    pub checksum: u64,
 }
 
 impl BenchResult {
@@ -93,7 +95,21 @@ pub fn time_solver<M: ContactModel>(s: &mut Solver<M>, steps: u64) -> Result<Ben
         active: s.contacts().active_count(),
         pairs: s.contacts().len(),
         rebuilds: s.rebuild_count() - r0,
+        checksum: state_checksum(s),
     })
+}
+
+/// FNV-1a over the bits of every ball's position, velocity and spin component: equal checksums
+/// mean bit-identical states (results do not depend on the thread count).
+pub fn state_checksum<M: ContactModel>(s: &Solver<M>) -> u64 {
+    let b = s.balls();
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for v in b.pos().iter().chain(b.vel()).chain(b.spin()) {
+        for k in 0..3 {
+            h = (h ^ v[k].to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 /// Runs `f` in a pool of `threads` threads.

@@ -238,6 +238,31 @@ pub(crate) fn apply_boundaries(balls: &mut Balls, domain: &Domain) {
         });
 }
 
+/// The per-contact terms of the timestep sums of the module docs, computed once per contact
+/// (not once per end) with the same operations, so the per-ball sums are unchanged bit for bit.
+#[derive(Debug, Clone, Copy, Default)]
+struct StiffnessTerms {
+    /// `kn·n_i² + ks·(1 − n_i²)`.
+    kt: [f64; 3],
+    /// `k_twist·n_i²`.
+    twist: [f64; 3],
+    /// `1 − n_i²`.
+    perp: [f64; 3],
+    /// `k_bend`.
+    bend: f64,
+    /// `ks`.
+    shear: f64,
+    /// `g/2` (m): the lever arm of a ball of radius r is `r + g/2`.
+    half_gap: f64,
+    /// Whether the contact counts (active at the last step, or all contacts asked for).
+    used: bool,
+}
+
+thread_local! {
+    /// Scratch for [`stable_timestep`], reused between calls (it only grows).
+    static TERMS: std::cell::RefCell<Vec<StiffnessTerms>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Stable timestep estimate before the safety factor (s); `None` when no ball has stiffness.
 /// With `all_contacts`, inactive contacts count too (used before any force exists).
 pub(crate) fn stable_timestep<M: ContactModel>(
@@ -252,39 +277,69 @@ pub(crate) fn stable_timestep<M: ContactModel>(
     let frames = contacts.frames();
     let models = contacts.models();
     let states = contacts.states();
-    let dt = (0..balls.len())
-        .into_par_iter()
-        .with_min_len(MIN_BALLS_PER_TASK)
-        .map(|b| {
-            let mut kt = Vector3::<f64>::zeros();
-            let mut kr = Vector3::<f64>::zeros();
-            for &e in contacts.ball_contacts(b) {
-                let c = (e >> 1) as usize;
+    let mut terms = TERMS.with(|t| std::mem::take(&mut *t.borrow_mut()));
+    terms.clear();
+    terms.resize(contacts.len(), StiffnessTerms::default());
+    // Pass 1, per contact: the model's stiffness and the normal's terms.
+    terms
+        .par_chunks_mut(MIN_BALLS_PER_TASK)
+        .enumerate()
+        .for_each(|(chunk, out)| {
+            let base = chunk * MIN_BALLS_PER_TASK;
+            for (k, t) in out.iter_mut().enumerate() {
+                let c = base + k;
                 let o = &outputs[c];
                 if !(o.active || all_contacts) {
-                    continue;
+                    continue; // `used` stays false
                 }
-                let k = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
+                let st = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
                 let n = frames[c].normal;
-                let arm = radius[b] + 0.5 * o.gap;
                 for i in 0..3 {
                     let n2 = n[i] * n[i];
-                    kt[i] += k.normal * n2 + k.shear * (1.0 - n2);
-                    kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
+                    t.kt[i] = st.normal * n2 + st.shear * (1.0 - n2);
+                    t.twist[i] = st.twist * n2;
+                    t.perp[i] = 1.0 - n2;
                 }
+                t.bend = st.bend;
+                t.shear = st.shear;
+                t.half_gap = 0.5 * o.gap;
+                t.used = true;
             }
-            // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
-            // correctly rounded): two square roots per ball instead of six.
-            let (kt, kr) = (kt.max(), kr.max());
-            let mut t = f64::INFINITY;
-            if kt > 0.0 {
-                t = (mass[b] / kt).sqrt();
-            }
-            if kr > 0.0 {
-                t = t.min((inertia[b] / kr).sqrt());
-            }
-            t
-        })
-        .reduce(|| f64::INFINITY, f64::min);
+        });
+    // Pass 2, per ball, its contacts in the fixed order of the adjacency.
+    let dt = {
+        let terms = &terms;
+        (0..balls.len())
+            .into_par_iter()
+            .with_min_len(MIN_BALLS_PER_TASK)
+            .map(|b| {
+                let mut kt = Vector3::<f64>::zeros();
+                let mut kr = Vector3::<f64>::zeros();
+                for &e in contacts.ball_contacts(b) {
+                    let t = &terms[(e >> 1) as usize];
+                    if !t.used {
+                        continue;
+                    }
+                    let arm = radius[b] + t.half_gap;
+                    for i in 0..3 {
+                        kt[i] += t.kt[i];
+                        kr[i] += t.twist[i] + (t.bend + t.shear * arm * arm) * t.perp[i];
+                    }
+                }
+                // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
+                // correctly rounded): two square roots per ball instead of six.
+                let (kt, kr) = (kt.max(), kr.max());
+                let mut t = f64::INFINITY;
+                if kt > 0.0 {
+                    t = (mass[b] / kt).sqrt();
+                }
+                if kr > 0.0 {
+                    t = t.min((inertia[b] / kr).sqrt());
+                }
+                t
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+    };
+    TERMS.with(|t| *t.borrow_mut() = terms);
     (dt.is_finite() && dt > 0.0).then_some(dt)
 }

@@ -67,7 +67,7 @@ fn print_runs(label: &str, runs: &[BenchResult]) {
             format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))
         });
         println!(
-            "{label}: {} balls, {} contacts, {} thread(s), {} steps: {:.1} ns/contact-step, {:.0} steps/s, speed-up {:.2}x, {:.3} s, {} rebuilds, peak memory {mem}",
+            "{label}: {} balls, {} contacts, {} thread(s), {} steps: {:.1} ns/contact-step, {:.0} steps/s, speed-up {:.2}x, {:.3} s, {} rebuilds, peak memory {mem}, checksum {:016x}",
             r.balls,
             r.active,
             r.threads,
@@ -76,9 +76,24 @@ fn print_runs(label: &str, runs: &[BenchResult]) {
             r.steps_per_s(),
             speedup,
             r.wall,
-            r.rebuilds
+            r.rebuilds,
+            r.checksum
         );
     }
+}
+
+/// The runs of one input on several thread counts must end in the same state.
+fn check_same(label: &str, runs: &[BenchResult]) -> Result<()> {
+    if let Some(r) = runs.iter().find(|r| r.checksum != runs[0].checksum) {
+        bail!(
+            "{label}: the state after {} thread(s) differs from the one after {} (checksums {:016x} vs {:016x}): results must not depend on the thread count",
+            r.threads,
+            runs[0].threads,
+            r.checksum,
+            runs[0].checksum
+        );
+    }
+    Ok(())
 }
 
 /// What `bondlab bench` was asked to time.
@@ -176,6 +191,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             .map(|&t| bench_packing(&p, *n, t, true))
             .collect::<specimens::Result<Vec<_>>>()?;
         print_runs(&path.display().to_string(), &runs);
+        check_same(&path.display().to_string(), &runs)?;
         if let Some(l) = reference_line(p.balls.len()) {
             println!("{l}");
         }
@@ -203,10 +219,9 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             .iter()
             .map(|&t| bench_solver(&s, n, t))
             .collect::<specimens::Result<Vec<_>>>()?;
-        print_runs(
-            &format!("brick resolution {res} soft-bond S0 (built in {built:.1} s)"),
-            &runs,
-        );
+        let label = format!("brick resolution {res} soft-bond S0 (built in {built:.1} s)");
+        print_runs(&label, &runs);
+        check_same(&label, &runs)?;
     }
     for path in checkpoints {
         let runs = threads
@@ -214,6 +229,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             .map(|&t| bench_checkpoint(path, steps.unwrap_or(1_000), t))
             .collect::<specimens::Result<Vec<_>>>()?;
         print_runs(&path.display().to_string(), &runs);
+        check_same(&path.display().to_string(), &runs)?;
     }
     if *genesis {
         let t = *threads.iter().max().unwrap_or(&1);
