@@ -211,7 +211,10 @@ fn bench_times_a_packing_and_rejects_bad_files() {
     );
     // The same final state on 1 and 2 threads.
     let sum = |l: &str| l.split("checksum ").nth(1).map(str::to_owned);
-    assert!(sum(lines[0]).is_some() && sum(lines[0]) == sum(lines[1]), "{text}");
+    assert!(
+        sum(lines[0]).is_some() && sum(lines[0]) == sum(lines[1]),
+        "{text}"
+    );
 
     // Scaling rows: the packing and it tiled 2x along z, same law, cost per ball-step.
     let out = bondlab(&[
@@ -226,24 +229,47 @@ fn bench_times_a_packing_and_rejects_bad_files() {
         "2",
     ]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(text.contains("tiled 2x along z: 128 balls"), "{text}");
-    let rows: Vec<_> = text.lines().filter(|l| l.contains("scaling, 1 thread(s)")).collect();
+    let rows: Vec<_> = text
+        .lines()
+        .filter(|l| l.contains("scaling, 1 thread(s)"))
+        .collect();
     assert_eq!(rows.len(), 2, "{text}");
-    assert!(rows[0].contains("64 balls") && rows[1].contains("128 balls"), "{text}");
+    assert!(
+        rows[0].contains("64 balls") && rows[1].contains("128 balls"),
+        "{text}"
+    );
     assert!(rows[1].contains("ns per ball-step"), "{text}");
     // A tiny bonded soft-bond brick, built on the spot.
     let out = bondlab(&["bench", "--brick", "3", "--threads", "1", "--steps", "10"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let row = text
         .lines()
         .find(|l| l.contains("brick resolution 3 soft-bond S0"))
         .unwrap_or_else(|| panic!("{text}"));
-    assert!(row.contains("ns/contact-step") && row.contains("10 steps"), "{row}");
+    assert!(
+        row.contains("ns/contact-step") && row.contains("10 steps"),
+        "{row}"
+    );
     let e = one_line_error(&bondlab(&["bench", "--brick", "0.5"]));
     assert!(e.contains("--brick") && e.contains("0.5"), "{e}");
-    let e = one_line_error(&bondlab(&["bench", "--packing", p.to_str().unwrap(), "--tile", "0"]));
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--tile",
+        "0",
+    ]));
     assert!(e.contains("--tile"), "{e}");
 
     let bad = dir.join("bad.csv");

@@ -308,9 +308,16 @@ mod tests {
     fn cube() -> Packing {
         let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(1e-2)).unwrap();
         let mut balls = crate::body::Balls::new();
-        for (k, x) in [[1e-3, 2e-3, 3e-3], [5e-3, 5e-3, 9.5e-3]].iter().enumerate() {
+        for (k, x) in [[1e-3, 2e-3, 3e-3], [5e-3, 5e-3, 9.5e-3]]
+            .iter()
+            .enumerate()
+        {
             let i = balls
-                .add(Vector3::new(x[0], x[1], x[2]), 1e-3 + k as f64 * 1e-4, 2000.0)
+                .add(
+                    Vector3::new(x[0], x[1], x[2]),
+                    1e-3 + k as f64 * 1e-4,
+                    2000.0,
+                )
                 .unwrap();
             balls.vel_mut()[i] = Vector3::new(0.1, 0.0, k as f64);
         }
@@ -369,7 +376,12 @@ mod tests {
             .filter(|(m, st)| m.bond_status(st).is_bonded())
             .count();
         // S0 bonds every contact with gap <= 0 (g = 0), and only those.
-        let touching = s.contacts().outputs().iter().filter(|o| o.gap <= 0.0).count();
+        let touching = s
+            .contacts()
+            .outputs()
+            .iter()
+            .filter(|o| o.gap <= 0.0)
+            .count();
         assert!(bonded > 0 && bonded == touching, "{bonded} vs {touching}");
         let r = bench_solver(&s, 5, 1).unwrap();
         assert_eq!(r.steps, 5);

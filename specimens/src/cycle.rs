@@ -278,7 +278,7 @@ pub(crate) fn stable_timestep<M: ContactModel>(
     let models = contacts.models();
     let states = contacts.states();
     let mut terms = TERMS.with(|t| std::mem::take(&mut *t.borrow_mut()));
-    terms.clear();
+    // Every entry is rewritten below, so no clearing (it would be a memset of the whole list).
     terms.resize(contacts.len(), StiffnessTerms::default());
     // Pass 1, per contact: the model's stiffness and the normal's terms.
     terms
@@ -290,7 +290,8 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                 let c = base + k;
                 let o = &outputs[c];
                 if !(o.active || all_contacts) {
-                    continue; // `used` stays false
+                    t.used = false;
+                    continue;
                 }
                 let st = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
                 let n = frames[c].normal;

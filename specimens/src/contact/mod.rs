@@ -591,7 +591,8 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         frames: &mut [ContactFrame],
         outputs: &mut [ContactOutput],
     ) {
-        let (pos, vel, spin, radius, mass) = (self.pos, self.vel, self.spin, self.radius, self.mass);
+        let (pos, vel, spin, radius, mass) =
+            (self.pos, self.vel, self.spin, self.radius, self.mass);
         let kernel = &self.image;
         let dt = self.dt;
         let end = base + outputs.len();
