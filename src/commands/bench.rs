@@ -168,10 +168,11 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
     let mut brick_list = bricks.clone();
     if defaults {
         for (name, n) in DEFAULTS {
+            // Scaling rows: 2k and 20k as they are, and 20k tiled 5x (100k balls).
             let copies = if name == "bench-20000.csv" {
                 Some(tile.unwrap_or(5))
             } else {
-                *tile
+                Some(tile.unwrap_or(1))
             };
             jobs.push((default_packing(name), steps.unwrap_or(n), copies));
         }
