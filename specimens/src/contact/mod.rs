@@ -748,3 +748,101 @@ pub(crate) mod isa {
         }
     }
 }
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::solver::{Solver, SolverParams, Timestep};
+    use models::Linear;
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// The AVX2 build of the contact kernel and of the gather give the same bits as the
+    /// baseline build, on a moving, spinning periodic packing with history.
+    #[test]
+    fn avx2_build_is_bit_identical() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(1e-2)).unwrap();
+        let mut rng = Pcg64::seed_from_u64(5);
+        let mut balls = Balls::new();
+        for _ in 0..300 {
+            let x = Vector3::new(rng.random(), rng.random(), rng.random()) * 1e-2;
+            let i = balls.add(x, rng.random_range(6e-4..9e-4), 2000.0).unwrap();
+            balls.vel_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 0.1;
+            balls.spin_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 50.0;
+        }
+        let law = Linear {
+            kn: 1e5,
+            ks: 4e4,
+            fric: 0.5,
+            ..Default::default()
+        };
+        let params = SolverParams {
+            timestep: Timestep::Fixed(1e-6),
+            ..Default::default()
+        };
+        let mut s = Solver::new(balls, domain, ContactTemplate::new(law), params).unwrap();
+        s.cycle(30).unwrap();
+        let (balls, image) = (s.balls(), s.domain().image_kernel());
+        let mut a = s.contacts().clone();
+        let mut b = a.clone();
+        assert!(a.active_count() > 50, "{}", a.active_count());
+        for (set, avx2) in [(&mut a, false), (&mut b, true)] {
+            let k = ForceKernel {
+                pos: balls.pos(),
+                vel: balls.vel(),
+                spin: balls.spin(),
+                radius: balls.radius(),
+                mass: balls.mass(),
+                image,
+                ctx: (),
+                dt: 1e-6,
+                prime: false,
+                pairs: &set.pairs,
+                models: &set.models,
+            };
+            if avx2 {
+                // SAFETY: checked above.
+                unsafe { k.chunk_avx2(0, &mut set.states, &mut set.frames, &mut set.outputs) };
+            } else {
+                k.chunk(0, &mut set.states, &mut set.frames, &mut set.outputs);
+            }
+        }
+        let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
+        for (oa, ob) in a.outputs.iter().zip(&b.outputs) {
+            assert_eq!(bits(&oa.force), bits(&ob.force));
+            assert_eq!(bits(&oa.torque1), bits(&ob.torque1));
+            assert_eq!(bits(&oa.torque2), bits(&ob.torque2));
+            assert_eq!(oa.gap.to_bits(), ob.gap.to_bits());
+            assert_eq!(oa.active, ob.active);
+        }
+        for (fa, fb) in a.frames.iter().zip(&b.frames) {
+            assert_eq!(bits(&fa.t1), bits(&fb.t1));
+            assert_eq!(bits(&fa.t2), bits(&fb.t2));
+        }
+        // Gather: both builds, same loads.
+        let n = balls.len();
+        let (mut f1, mut t1) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+        let (mut f2, mut t2) = (f1.clone(), t1.clone());
+        let g = Gather {
+            outputs: &a.outputs,
+            adj: &a.adj,
+            adj_start: &a.adj_start,
+            adj_split: &a.adj_split,
+            applied_f: balls.applied_force(),
+            applied_m: balls.applied_moment(),
+            mass: balls.mass(),
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+        };
+        g.chunk(0, &mut f1, &mut t1);
+        // SAFETY: checked above.
+        unsafe { g.chunk_avx2(0, &mut f2, &mut t2) };
+        assert!(f1.iter().any(|f| f.norm() > 1e-3));
+        for k in 0..n {
+            assert_eq!(bits(&f1[k]), bits(&f2[k]));
+            assert_eq!(bits(&t1[k]), bits(&t2[k]));
+        }
+    }
+}
