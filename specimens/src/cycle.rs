@@ -20,7 +20,7 @@
 
 use crate::body::{Balls, Fixity};
 use crate::contact::wall::WallContactSet;
-use crate::contact::{ContactSet, MIN_BALLS_PER_TASK};
+use crate::contact::{ContactSet, MIN_BALLS_PER_TASK, isa};
 use crate::domain::Domain;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
@@ -66,71 +66,155 @@ pub(crate) fn integrate_wrap(
     damping: f64,
     disp: &mut [Vector3<f64>],
 ) -> f64 {
-    let any_stop = (0..3).any(|k| !after.is_periodic(k));
     let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
-    let AffineField {
-        affine,
-        rate,
-        centre,
-    } = field;
+    let k = Integrator {
+        force,
+        moment,
+        mass,
+        inertia,
+        fixity,
+        field,
+        after,
+        dt,
+        damping,
+        any_stop: (0..3).any(|k| !after.is_periodic(k)),
+    };
+    let avx2 = isa::has_avx2();
     (
-        pos.par_iter_mut(),
-        vel.par_iter_mut(),
-        spin.par_iter_mut(),
-        disp.par_iter_mut(),
+        pos.par_chunks_mut(MIN_BALLS_PER_TASK),
+        vel.par_chunks_mut(MIN_BALLS_PER_TASK),
+        spin.par_chunks_mut(MIN_BALLS_PER_TASK),
+        disp.par_chunks_mut(MIN_BALLS_PER_TASK),
     )
         .into_par_iter()
         .enumerate()
-        .with_min_len(MIN_BALLS_PER_TASK)
-        .map(|(b, (x, v, w, dx))| {
-            let fix = fixity[b];
-            let inv_m = 1.0 / mass[b];
-            let inv_i = 1.0 / inertia[b];
-            let f = force[b];
-            let t = moment[b];
-            if fix == Fixity::FREE {
-                for k in 0..3 {
+        .map(|(chunk, (x, v, w, dx))| {
+            let base = chunk * MIN_BALLS_PER_TASK;
+            if avx2 {
+                // SAFETY: the CPU has AVX2 (checked at run time just above).
+                #[cfg(target_arch = "x86_64")]
+                return unsafe { k.chunk_avx2(base, x, v, w, dx) };
+            }
+            k.chunk(base, x, v, w, dx)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// What the law of motion reads, shared by the parallel chunks.
+struct Integrator<'a> {
+    force: &'a [Vector3<f64>],
+    moment: &'a [Vector3<f64>],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    fixity: &'a [Fixity],
+    field: AffineField,
+    after: &'a Domain,
+    dt: f64,
+    damping: f64,
+    any_stop: bool,
+}
+
+impl Integrator<'_> {
+    /// [`Integrator::chunk`] compiled for AVX2 (same operations, so the same bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn chunk_avx2(
+        &self,
+        base: usize,
+        x: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        w: &mut [Vector3<f64>],
+        dx: &mut [Vector3<f64>],
+    ) -> f64 {
+        self.chunk(base, x, v, w, dx)
+    }
+
+    /// Balls `base..base + x.len()`; returns their largest squared displacement.
+    #[inline(always)]
+    fn chunk(
+        &self,
+        base: usize,
+        x: &mut [Vector3<f64>],
+        v: &mut [Vector3<f64>],
+        w: &mut [Vector3<f64>],
+        dx: &mut [Vector3<f64>],
+    ) -> f64 {
+        let mut max_d2 = 0.0f64;
+        let items = x.iter_mut().zip(v).zip(w).zip(dx).enumerate();
+        for (k, (((x, v), w), dx)) in items {
+            let s = self.ball(base + k, x, v, w, dx);
+            max_d2 = max_d2.max(s);
+        }
+        max_d2
+    }
+
+    /// One ball; returns its squared displacement since the last rebuild (`+inf` if not
+    /// finite).
+    #[inline(always)]
+    fn ball(
+        &self,
+        b: usize,
+        x: &mut Vector3<f64>,
+        v: &mut Vector3<f64>,
+        w: &mut Vector3<f64>,
+        dx: &mut Vector3<f64>,
+    ) -> f64 {
+        let AffineField {
+            affine,
+            rate,
+            centre,
+        } = self.field;
+        let (dt, damping) = (self.dt, self.damping);
+        let fix = self.fixity[b];
+        let inv_m = 1.0 / self.mass[b];
+        let inv_i = 1.0 / self.inertia[b];
+        let f = self.force[b];
+        let t = self.moment[b];
+        if fix == Fixity::FREE {
+            for k in 0..3 {
+                let fk = f[k] - damping * f[k].abs() * sign(v[k]);
+                v[k] += fk * inv_m * dt;
+                let tk = t[k] - damping * t[k].abs() * sign(w[k]);
+                w[k] += tk * inv_i * dt;
+            }
+        } else {
+            for k in 0..3 {
+                if fix.velocity(k) {
+                    if affine {
+                        v[k] = rate[k] * (x[k] - centre[k]);
+                    }
+                } else {
                     let fk = f[k] - damping * f[k].abs() * sign(v[k]);
                     v[k] += fk * inv_m * dt;
+                }
+                if !fix.spin(k) {
                     let tk = t[k] - damping * t[k].abs() * sign(w[k]);
                     w[k] += tk * inv_i * dt;
                 }
-            } else {
-                for k in 0..3 {
-                    if fix.velocity(k) {
-                        if affine {
-                            v[k] = rate[k] * (x[k] - centre[k]);
-                        }
-                    } else {
-                        let fk = f[k] - damping * f[k].abs() * sign(v[k]);
-                        v[k] += fk * inv_m * dt;
-                    }
-                    if !fix.spin(k) {
-                        let tk = t[k] - damping * t[k].abs() * sign(w[k]);
-                        w[k] += tk * inv_i * dt;
-                    }
+            }
+        }
+        let step = *v * dt;
+        *x += step;
+        *dx += step;
+        // Boundaries with the updated domain.
+        self.after.wrap(x);
+        if self.any_stop && self.after.outside_stop_faces(x) {
+            for k in 0..3 {
+                if !fix.velocity(k) {
+                    v[k] = 0.0;
+                }
+                if !fix.spin(k) {
+                    w[k] = 0.0;
                 }
             }
-            let step = *v * dt;
-            *x += step;
-            *dx += step;
-            // Boundaries with the updated domain.
-            after.wrap(x);
-            if any_stop && after.outside_stop_faces(x) {
-                for k in 0..3 {
-                    if !fix.velocity(k) {
-                        v[k] = 0.0;
-                    }
-                    if !fix.spin(k) {
-                        w[k] = 0.0;
-                    }
-                }
-            }
-            // Displacement for the Verlet check (max is exact in any order).
-            let s = dx.norm_squared();
-            if s.is_finite() { s } else { f64::INFINITY }
-        })
-        .reduce(|| 0.0, f64::max)
+        }
+        // Displacement for the Verlet check (max is exact in any order).
+        let s = dx.norm_squared();
+        if s.is_finite() { s } else { f64::INFINITY }
+    }
 }
 
 /// Wraps positions on periodic axes and stops balls outside stop faces.
@@ -157,6 +241,31 @@ pub(crate) fn apply_boundaries(balls: &mut Balls, domain: &Domain) {
         });
 }
 
+/// The per-contact terms of the timestep sums of the module docs, computed once per contact
+/// (not once per end) with the same operations, so the per-ball sums are unchanged bit for bit.
+#[derive(Debug, Clone, Copy, Default)]
+struct StiffnessTerms {
+    /// `kn·n_i² + ks·(1 − n_i²)`.
+    kt: [f64; 3],
+    /// `k_twist·n_i²`.
+    twist: [f64; 3],
+    /// `1 − n_i²`.
+    perp: [f64; 3],
+    /// `k_bend`.
+    bend: f64,
+    /// `ks`.
+    shear: f64,
+    /// `g/2` (m): the lever arm of a ball of radius r is `r + g/2`.
+    half_gap: f64,
+    /// Whether the contact counts (active at the last step, or all contacts asked for).
+    used: bool,
+}
+
+thread_local! {
+    /// Scratch for [`stable_timestep`], reused between calls (it only grows).
+    static TERMS: std::cell::RefCell<Vec<StiffnessTerms>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Stable timestep estimate before the safety factor (s); `None` when no ball has stiffness.
 /// With `all_contacts`, inactive contacts count too (used before any force exists).
 pub(crate) fn stable_timestep<M: ContactModel>(
@@ -172,54 +281,85 @@ pub(crate) fn stable_timestep<M: ContactModel>(
     let frames = contacts.frames();
     let models = contacts.models();
     let states = contacts.states();
-    let dt = (0..balls.len())
-        .into_par_iter()
-        .with_min_len(MIN_BALLS_PER_TASK)
-        .map(|b| {
-            let mut kt = Vector3::<f64>::zeros();
-            let mut kr = Vector3::<f64>::zeros();
-            for &e in contacts.ball_contacts(b) {
-                let c = (e >> 1) as usize;
+    let mut terms = TERMS.with(|t| std::mem::take(&mut *t.borrow_mut()));
+    // Every entry is rewritten below, so no clearing (it would be a memset of the whole list).
+    terms.resize(contacts.len(), StiffnessTerms::default());
+    // Pass 1, per contact: the model's stiffness and the normal's terms.
+    terms
+        .par_chunks_mut(MIN_BALLS_PER_TASK)
+        .enumerate()
+        .for_each(|(chunk, out)| {
+            let base = chunk * MIN_BALLS_PER_TASK;
+            for (k, t) in out.iter_mut().enumerate() {
+                let c = base + k;
                 let o = &outputs[c];
                 if !(o.active || all_contacts) {
+                    t.used = false;
                     continue;
                 }
-                let k = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
+                let st = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
                 let n = frames[c].normal;
-                let arm = radius[b] + 0.5 * o.gap;
                 for i in 0..3 {
                     let n2 = n[i] * n[i];
-                    kt[i] += k.normal * n2 + k.shear * (1.0 - n2);
-                    kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
+                    t.kt[i] = st.normal * n2 + st.shear * (1.0 - n2);
+                    t.twist[i] = st.twist * n2;
+                    t.perp[i] = 1.0 - n2;
                 }
+                t.bend = st.bend;
+                t.shear = st.shear;
+                t.half_gap = 0.5 * o.gap;
+                t.used = true;
             }
-            for c in walls.ball_range(b) {
-                let o = &walls.outputs()[c];
-                if !(o.active || all_contacts) || !o.gap.is_finite() {
-                    continue;
+        });
+    // Pass 2, per ball, its contacts in the fixed order of the adjacency.
+    let dt = {
+        let terms = &terms;
+        (0..balls.len())
+            .into_par_iter()
+            .with_min_len(MIN_BALLS_PER_TASK)
+            .map(|b| {
+                let mut kt = Vector3::<f64>::zeros();
+                let mut kr = Vector3::<f64>::zeros();
+                for &e in contacts.ball_contacts(b) {
+                    let t = &terms[(e >> 1) as usize];
+                    if !t.used {
+                        continue;
+                    }
+                    let arm = radius[b] + t.half_gap;
+                    for i in 0..3 {
+                        kt[i] += t.kt[i];
+                        kr[i] += t.twist[i] + (t.bend + t.shear * arm * arm) * t.perp[i];
+                    }
                 }
-                let k = walls.models()[c]
-                    .effective_stiffness(&walls.states()[c], &walls.geometry(c, radius));
-                let n = walls.frames()[c].normal;
-                let arm = radius[b] + 0.5 * o.gap;
-                for i in 0..3 {
-                    let n2 = n[i] * n[i];
-                    kt[i] += k.normal * n2 + k.shear * (1.0 - n2);
-                    kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
+                for c in walls.ball_range(b) {
+                    let o = &walls.outputs()[c];
+                    if !(o.active || all_contacts) || !o.gap.is_finite() {
+                        continue;
+                    }
+                    let k = walls.models()[c]
+                        .effective_stiffness(&walls.states()[c], &walls.geometry(c, radius));
+                    let n = walls.frames()[c].normal;
+                    let arm = radius[b] + 0.5 * o.gap;
+                    for i in 0..3 {
+                        let n2 = n[i] * n[i];
+                        kt[i] += k.normal * n2 + k.shear * (1.0 - n2);
+                        kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
+                    }
                 }
-            }
-            // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
-            // correctly rounded): two square roots per ball instead of six.
-            let (kt, kr) = (kt.max(), kr.max());
-            let mut t = f64::INFINITY;
-            if kt > 0.0 {
-                t = (mass[b] / kt).sqrt();
-            }
-            if kr > 0.0 {
-                t = t.min((inertia[b] / kr).sqrt());
-            }
-            t
-        })
-        .reduce(|| f64::INFINITY, f64::min);
+                // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
+                // correctly rounded): two square roots per ball instead of six.
+                let (kt, kr) = (kt.max(), kr.max());
+                let mut t = f64::INFINITY;
+                if kt > 0.0 {
+                    t = (mass[b] / kt).sqrt();
+                }
+                if kr > 0.0 {
+                    t = t.min((inertia[b] / kr).sqrt());
+                }
+                t
+            })
+            .reduce(|| f64::INFINITY, f64::min)
+    };
+    TERMS.with(|t| *t.borrow_mut() = terms);
     (dt.is_finite() && dt > 0.0).then_some(dt)
 }
