@@ -121,6 +121,34 @@ impl<M: BlockModel> BlockAssembly<M> {
         self.contacts.gather(&mut self.blocks);
     }
 
+    /// Deletes the blocks `k` with `remove[k]` and every contact touching them (the others keep
+    /// their state and force; indices are compacted, order kept), then recomputes resultants and
+    /// block stresses. Faces left without a contact are traction free. The timestep (and density
+    /// scaling) is **not** recomputed: call [`Self::update_timestep`] if the stiffness sums
+    /// changed enough to matter. Returns the number of contacts removed.
+    pub fn remove_blocks(&mut self, remove: &[bool]) -> BlockResult<usize> {
+        let nb = self.blocks.len();
+        if remove.len() != nb {
+            return Err(invalid(
+                "block removal mask",
+                format!("{} entries", remove.len()),
+                &format!("one per block ({nb})"),
+            ));
+        }
+        let mut map = vec![usize::MAX; nb];
+        let mut next = 0;
+        for k in 0..nb {
+            if !remove[k] {
+                map[k] = next;
+                next += 1;
+            }
+        }
+        self.blocks.retain_mask(remove);
+        let removed = self.contacts.retain_ends(&map);
+        self.refresh_resultants();
+        Ok(removed)
+    }
+
     fn check_finite(&self) -> BlockResult<()> {
         let b = &self.blocks;
         for k in 0..b.len() {

@@ -120,6 +120,34 @@ impl RigidBlocks {
         Ok(rb)
     }
 
+    /// Drops the blocks `k` with `remove[k]` (same length as the blocks), keeping the order
+    /// of the others.
+    pub fn retain_mask(&mut self, remove: &[bool]) {
+        fn keep<T>(v: &mut Vec<T>, remove: &[bool]) {
+            let mut it = remove.iter();
+            v.retain(|_| !*it.next().unwrap_or(&false));
+        }
+        keep(&mut self.id, remove);
+        keep(&mut self.group, remove);
+        keep(&mut self.pos, remove);
+        keep(&mut self.pos0, remove);
+        keep(&mut self.seed0, remove);
+        keep(&mut self.orient, remove);
+        keep(&mut self.vel, remove);
+        keep(&mut self.omega, remove);
+        keep(&mut self.ang_mom, remove);
+        keep(&mut self.volume, remove);
+        keep(&mut self.mass, remove);
+        keep(&mut self.inertia, remove);
+        keep(&mut self.inertial_mass, remove);
+        keep(&mut self.inertial_inertia, remove);
+        keep(&mut self.fixity, remove);
+        keep(&mut self.force, remove);
+        keep(&mut self.moment, remove);
+        keep(&mut self.applied, remove);
+        keep(&mut self.stress, remove);
+    }
+
     /// Number of blocks.
     pub fn len(&self) -> usize {
         self.pos.len()

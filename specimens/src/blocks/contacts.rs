@@ -128,6 +128,33 @@ impl<M: BlockModel> BlockContacts<M> {
         Ok(c)
     }
 
+    /// Keeps the contacts whose two ends survive a block deletion, renumbering the ends by
+    /// `map` (old block index → new, `usize::MAX` for a deleted block); returns how many
+    /// contacts were dropped.
+    pub fn retain_ends(&mut self, map: &[usize]) -> usize {
+        let drop: Vec<bool> = (0..self.len())
+            .map(|k| map[self.i[k]] == usize::MAX || map[self.j[k]] == usize::MAX)
+            .collect();
+        fn keep<T>(v: &mut Vec<T>, drop: &[bool]) {
+            let mut it = drop.iter();
+            v.retain(|_| !*it.next().unwrap_or(&false));
+        }
+        keep(&mut self.i, &drop);
+        keep(&mut self.j, &drop);
+        keep(&mut self.point0, &drop);
+        keep(&mut self.normal0, &drop);
+        keep(&mut self.frame, &drop);
+        keep(&mut self.geometry, &drop);
+        keep(&mut self.model, &drop);
+        keep(&mut self.state, &drop);
+        keep(&mut self.load, &drop);
+        for k in 0..self.i.len() {
+            self.i[k] = map[self.i[k]];
+            self.j[k] = map[self.j[k]];
+        }
+        drop.iter().filter(|&&d| d).count()
+    }
+
     /// Number of contacts.
     pub fn len(&self) -> usize {
         self.i.len()
@@ -217,18 +244,21 @@ impl<M: BlockModel> BlockContacts<M> {
     /// Gathers [`Self::load`] and the applied loads into the blocks' resultant force, moment
     /// and stress (`σ = sym((1/V)·Σ r ⊗ F)`, `r = x_c − x_b`), in contact order.
     pub fn gather(&self, blocks: &mut RigidBlocks) {
+        // `blocks.stress` accumulates `Σ r ⊗ F` first (no scratch allocation in the cycle).
         let nb = blocks.len();
-        let mut sum = vec![Matrix3::<f64>::zeros(); nb];
+        let sum = &mut blocks.stress;
         for b in 0..nb {
             let mut f = Vector3::zeros();
             let mut m = Vector3::zeros();
+            let mut s = Matrix3::zeros();
             for (fa, r) in &blocks.applied[b] {
                 f += fa;
                 m += r.cross(fa);
-                sum[b] += r * fa.transpose();
+                s += r * fa.transpose();
             }
             blocks.force[b] = f;
             blocks.moment[b] = m;
+            sum[b] = s;
         }
         for k in 0..self.len() {
             let (a, b) = (self.i[k], self.j[k]);
@@ -237,13 +267,13 @@ impl<M: BlockModel> BlockContacts<M> {
             let r_b = l.point - blocks.pos[b];
             blocks.force[a] += l.force;
             blocks.moment[a] += r_a.cross(&l.force) + l.moment;
-            sum[a] += r_a * l.force.transpose();
+            blocks.stress[a] += r_a * l.force.transpose();
             blocks.force[b] -= l.force;
             blocks.moment[b] -= r_b.cross(&l.force) + l.moment;
-            sum[b] -= r_b * l.force.transpose();
+            blocks.stress[b] -= r_b * l.force.transpose();
         }
         for b in 0..nb {
-            let s = sum[b] / blocks.volume[b];
+            let s = blocks.stress[b] / blocks.volume[b];
             blocks.stress[b] = (s + s.transpose()) * 0.5;
         }
     }

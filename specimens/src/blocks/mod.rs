@@ -17,7 +17,11 @@
 //! * [`contacts`]: [`BlockContacts<M>`] (frames, kinematics, model step, gather, stress);
 //! * [`assembly`]: [`BlockAssembly<M>`] and [`BlockParams`]: the cycle;
 //! * [`lab`]: [`lab::cylinder_squeeze`] (protocols.md §3) with its stress–strain history;
-//! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6).
+//! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6);
+//! * [`boundary`]: stress boundary conditions (facet tractions counted in the block stress,
+//!   roller faces);
+//! * [`prestress`]: [`BlockAssembly::install_stress`], initial contact forces from a stress
+//!   tensor (spring part = total − Poisson part).
 
 #![allow(
     clippy::neg_cmp_op_on_partial_ord,
@@ -30,12 +34,14 @@
 
 pub mod assembly;
 pub mod body;
+pub mod boundary;
 pub mod contacts;
 pub mod context;
 pub mod error;
 pub mod lab;
 pub mod motion;
 pub mod patch;
+pub mod prestress;
 pub mod scaling;
 
 pub use assembly::{BlockAssembly, BlockParams};
