@@ -92,16 +92,51 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             spec.x, spec.y
         )));
     }
+    svg_xy(
+        &spec.title,
+        &xc.axis_label(),
+        &yc.axis_label(),
+        spec.size,
+        &lines,
+    )
+}
+
+/// Renders labelled `(x, y)` series as SVG line plots with the same style as [`svg`] (for
+/// data that is not a contact history, e.g. a displacement profile of a block specimen).
+/// Non-finite points are dropped; an error when no finite point is left.
+pub fn svg_xy(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    size: (u32, u32),
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<String, HarnessError> {
+    let lines: Vec<(String, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(l, p)| {
+            let pts = p
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            (l.clone(), pts)
+        })
+        .collect();
+    if lines.iter().all(|(_, p)| p.is_empty()) {
+        return Err(HarnessError::Empty(format!(
+            "no finite ({x_label}, {y_label}) values to plot"
+        )));
+    }
     let all = || lines.iter().flat_map(|(_, p)| p.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1));
     let (xs, ys) = (x1 - x0, y1 - y0);
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&spec.title, ("sans-serif", 26))
+            .caption(title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
@@ -113,8 +148,8 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             .configure_mesh()
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
-            .x_desc(xc.axis_label())
-            .y_desc(yc.axis_label())
+            .x_desc(x_label)
+            .y_desc(y_label)
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
             .draw()

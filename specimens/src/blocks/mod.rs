@@ -20,6 +20,8 @@
 //! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6);
 //! * [`boundary`]: stress boundary conditions (facet tractions counted in the block stress,
 //!   roller faces);
+//! * [`hole`]: [`hole::hole_test`] (protocols.md §4) and the plane-strain Kirsch reference;
+//! * [`output`]: [`output::assembly_vtu`], blocks at their current pose with displacement;
 //! * [`prestress`]: [`BlockAssembly::install_stress`], initial contact forces from a stress
 //!   tensor (spring part = total − Poisson part).
 
@@ -38,8 +40,10 @@ pub mod boundary;
 pub mod contacts;
 pub mod context;
 pub mod error;
+pub mod hole;
 pub mod lab;
 pub mod motion;
+pub mod output;
 pub mod patch;
 pub mod prestress;
 pub mod scaling;
