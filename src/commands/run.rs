@@ -111,6 +111,12 @@ pub fn run(
     threads: Option<usize>,
     resume: bool,
 ) -> Result<ExitCode> {
+    // A block scene (top-level `kind = "blocks"`) has its own format and runner.
+    if let Ok(text) = std::fs::read_to_string(path)
+        && specimens::blocks::scene::is_block_scene(&text)
+    {
+        return run_blocks(path, out);
+    }
     let scene = scene::load(path)?;
     let out = out
         .map(Path::to_path_buf)
@@ -146,6 +152,29 @@ pub fn run(
         run.wall
     );
     Ok(if run.states.iter().any(|s| s.stress_ok == Some(false)) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Runs the block scene at `path` into `out` (default `out/<scene name>`), printing its rows.
+fn run_blocks(path: &Path, out: Option<&Path>) -> Result<ExitCode> {
+    use specimens::blocks::scene as bscene;
+    let scene = bscene::load(path)?;
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| Path::new("out").join(&scene.name));
+    println!(
+        "block scene {} ({}), {} model(s), output {}",
+        scene.name,
+        path.display(),
+        scene.models.len(),
+        out.display()
+    );
+    let rows = bscene::run_block_scene(&scene, &out)?;
+    print!("{}", specimens::blocks::scene_run::rows_table(&rows));
+    Ok(if rows.iter().any(|r| r.pass == Some(false)) {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

@@ -57,8 +57,9 @@ pub fn run(out: &Path) -> Result<ExitCode> {
         failed += suite.failures().len();
         let _ = writeln!(markdown, "{suite}");
     }
+    failed += super::verify_blocks::run(out, false)?;
     println!(
-        "\n{} closed-form checks and the conformance suites: {} failed in {:.2} s",
+        "\n{} closed-form checks, the conformance suites and the block rows: {} failed in {:.2} s",
         rows.len(),
         failed,
         start.elapsed().as_secs_f64()

@@ -23,7 +23,8 @@
 //! The mechanical ratio alone is a weak test here: its denominator holds the whole pre-stress
 //! (every contact carries ~σ·A), so it is small from the first step after excavation. A solve
 //! therefore stops when the ratio is below `ratio_limit` **and** the largest displacement
-//! changed by less than `settle_tol` (relative) over the last `check_every` steps.
+//! changed by less than `settle_tol` (relative) over the last `check_every` steps
+//! (displacements below `1e-9·|σ|/E·L` count as zero: round-off of a specimen at rest).
 //!
 //! ## Measures (per copy, hole centre `c`, hole radius a, band half-width w = mesh edge)
 //! * vertical profile: blocks with `|x − c_x| < w`, binned by `z − c_z` (bin width w), mean
@@ -101,11 +102,15 @@ impl HoleOptions {
         }
     }
 
-    /// The protocol with a coarser mesh (edge 5, 2 blocks through the thickness): ~4 times
-    /// fewer blocks, for tests and `verify --quick`.
+    /// The protocol plate with a coarser mesh (edge 5) and one cell through a thickness of 5
+    /// (y ∈ [−2.5, 2.5]; plane strain holds whatever the thickness, the y faces being rollers),
+    /// settle tolerance 1e-3: ~7 times fewer blocks, for tests and `verify --quick`.
     pub fn quick() -> Self {
         let mut o = Self::protocol();
         o.plate.edge = 5.0;
+        o.plate.min.y = -2.5;
+        o.plate.max.y = 2.5;
+        o.settle_tol = 1e-3;
         o
     }
 }
@@ -271,14 +276,18 @@ fn solve(
     reference: &[Vector3<f64>],
     opts: &HoleOptions,
 ) -> BlockResult<(u64, bool)> {
+    // Displacements below 1e-9 of the elastic scale |σ|/E·L are round-off (a preloaded
+    // specimen at rest moves by ~1e-17 m).
+    let extent = (opts.plate.max - opts.plate.min).amax();
+    let floor = 1e-9 * opts.stress.amax() / opts.emod * extent;
     let mut steps = 0;
     let mut last = max_displacement(a, reference);
     while steps < opts.max_steps {
         a.cycle(opts.check_every)?;
         steps += opts.check_every;
         let now = max_displacement(a, reference);
-        let settled = (now - last).abs() <= opts.settle_tol * now.max(f64::MIN_POSITIVE);
-        if a.mechanical_ratio() < opts.ratio_limit && (settled || now == 0.0) {
+        let settled = (now - last).abs() <= opts.settle_tol * now.max(floor);
+        if a.mechanical_ratio() < opts.ratio_limit && settled {
             return Ok((steps, true));
         }
         last = now;

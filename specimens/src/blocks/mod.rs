@@ -22,6 +22,9 @@
 //!   roller faces);
 //! * [`hole`]: [`hole::hole_test`] (protocols.md §4) and the plane-strain Kirsch reference;
 //! * [`output`]: [`output::assembly_vtu`], blocks at their current pose with displacement;
+//! * [`scene`], [`scene_run`]: block scenes in TOML ([`scene::load`],
+//!   [`scene::run_block_scene`]) and their result rows;
+//! * [`verify`]: the block rows of `bondlab verify` ([`verify::run`]);
 //! * [`prestress`]: [`BlockAssembly::install_stress`], initial contact forces from a stress
 //!   tensor (spring part = total − Poisson part).
 
@@ -47,6 +50,9 @@ pub mod output;
 pub mod patch;
 pub mod prestress;
 pub mod scaling;
+pub mod scene;
+pub mod scene_run;
+pub mod verify;
 
 pub use assembly::{BlockAssembly, BlockParams};
 pub use body::RigidBlocks;

@@ -1,0 +1,370 @@
+//! Running a [`BlockScene`]: build the specimen, run the test on every copy, report rows.
+//!
+//! ## Sizes
+//! * `protocol`: protocols.md §3 cylinders ([`CylinderSpecimenOptions::protocol`], tet edge 3)
+//!   and the §4 plate ([`HoleOptions::protocol`], edge 10/3).
+//! * `quick`: a cylinder of radius 3.2 and height 8 (32 facets) centred at the origin in the
+//!   box ±3.6 × ±3.6 × ±4.6, replica +10 in x (tet edge 1.5; Voronoi balls as in the protocol,
+//!   a few hundred blocks per copy), and [`HoleOptions::quick`].
+//!
+//! ## Measures of a squeeze row
+//! "The" modulus and Poisson's ratio are the **middle-half** ones (`e_interior`,
+//! `nu_interior` of [`SqueezeResult`]): the axial strain is the least-squares slope of `Δz`
+//! over the free blocks with `|z − z_0| < H/4`. protocols.md's literal rule (platen strain
+//! `2·Δz_platen/H`, ν from `u_r/R`) is reported beside them. Reason: the platen blocks are
+//! rigid and fixed, so the layer between their centroids and the caps does not deform and the
+//! platen strain under-counts the deforming length (E comes out high by about one block layer
+//! over H: +16 % for edge-3 tetrahedra), and `u_r/R` takes the outer blocks' centroids for the
+//! surface (ν low by their inset); neither is a property of the lattice. Both bulk measures
+//! use only quantities inside the specimen.
+//!
+//! Pass rule: spring-network rows pass when both bulk ratios are within 3 % of the inputs
+//! (10 % for `quick` specimens, which are surface dominated); soft-bond rows are reported, not
+//! judged (soft-bond needs calibration, protocols.md §3). Hole rows pass when the crown
+//! opening `u_top` is within 15 % of plane-strain Kirsch and the ν = 0 copy opens more than
+//! every ν > 0 copy.
+
+use std::path::Path;
+use std::time::Instant;
+
+use contact_api::Method;
+use nalgebra::{Matrix3, Point3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::error::BlockResult;
+use super::hole::{HoleOptions, hole_test};
+use super::lab::{SqueezeOptions, SqueezeResult, cylinder_squeeze};
+use super::scene::{BlockScene, GeometryKind, ModelSpec, SpecimenSize, TestSpec};
+use crate::geometry::packing::PackingOptions;
+use crate::geometry::specimen::{
+    CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
+};
+use crate::geometry::trim::Cylinder;
+use crate::geometry::vtu::PolyhedraVtu;
+
+/// An input, the measured bulk value (the judged one) and protocols.md's literal value.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    /// The model input.
+    pub input: f64,
+    /// Middle-half measure.
+    pub bulk: f64,
+    /// protocols.md's literal measure.
+    pub protocol: f64,
+}
+
+/// Hole measures of one copy (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HoleMeasured {
+    /// Crown opening.
+    pub u_top: f64,
+    /// Plane-strain Kirsch crown opening at the same blocks.
+    pub u_top_kirsch: f64,
+    /// Side closure.
+    pub u_side: f64,
+    /// Plane-strain Kirsch side closure.
+    pub u_side_kirsch: f64,
+}
+
+/// One result row of a block scene (one copy, one model).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BlockRow {
+    /// Scene geometry label.
+    pub geometry: String,
+    /// Model name, with its key input.
+    pub model: String,
+    /// Group (copy).
+    pub group: u32,
+    /// Blocks of the copy.
+    pub blocks: usize,
+    /// Contacts of the copy.
+    pub contacts: usize,
+    /// Young's modulus (Pa), squeeze rows.
+    pub e: Option<Measured>,
+    /// Poisson's ratio, squeeze rows.
+    pub nu: Option<Measured>,
+    /// Hole rows.
+    pub hole: Option<HoleMeasured>,
+    /// Tolerance of the pass rule (relative).
+    pub tolerance: f64,
+    /// `Some(pass)` when judged, `None` when only reported.
+    pub pass: Option<bool>,
+    /// Wall time of the test (s), geometry excluded (for hole rows: the whole two-copy run).
+    pub wall_seconds: f64,
+    /// Contact-steps per second of the loading (squeeze rows; 0 otherwise).
+    pub contact_steps_per_second: f64,
+}
+
+/// The rows as a Markdown table (ratios measured/input; the bulk measure first).
+pub fn rows_table(rows: &[BlockRow]) -> String {
+    let mut s = String::from(
+        "| geometry | model | blocks | contacts | E/E_in bulk (protocol) | ν/ν_in bulk (protocol) | hole u_top / Kirsch (u_side / Kirsch) | wall s | contact-steps/s | result |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let m = |m: &Option<Measured>| match m {
+            Some(m) if m.input != 0.0 => {
+                format!("{:.4} ({:.4})", m.bulk / m.input, m.protocol / m.input)
+            }
+            _ => "-".into(),
+        };
+        let h = match &r.hole {
+            Some(h) => format!(
+                "{:.3e} m / {:.3} ({:.3})",
+                h.u_top,
+                h.u_top / h.u_top_kirsch,
+                h.u_side / h.u_side_kirsch
+            ),
+            None => "-".into(),
+        };
+        let res = match r.pass {
+            Some(true) => format!("pass (±{:.0} %)", 100.0 * r.tolerance),
+            Some(false) => format!("FAIL (±{:.0} %)", 100.0 * r.tolerance),
+            None => "reported".into(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.2e} | {} |\n",
+            r.geometry,
+            r.model,
+            r.blocks,
+            r.contacts,
+            m(&r.e),
+            m(&r.nu),
+            h,
+            r.wall_seconds,
+            r.contact_steps_per_second,
+            res
+        ));
+    }
+    s
+}
+
+fn quick_cylinder() -> CylinderSpecimenOptions {
+    CylinderSpecimenOptions {
+        min: Point3::new(-3.6, -3.6, -4.6),
+        max: Point3::new(3.6, 3.6, 4.6),
+        cylinder: Cylinder {
+            facets: 32,
+            ..Cylinder::along_z(Point3::origin(), 3.2, 8.0)
+        },
+        replica: Some((Vector3::new(10.0, 0.0, 0.0), 1)),
+        ..CylinderSpecimenOptions::protocol()
+    }
+}
+
+fn squeeze_row(
+    scene: &BlockScene,
+    group: u32,
+    model: &ModelSpec,
+    r: &SqueezeResult,
+    quick: bool,
+) -> BlockRow {
+    let (label, nu_in) = match model {
+        ModelSpec::SpringNetwork { poisson, .. } => {
+            (format!("springnetwork ν={poisson}"), *poisson)
+        }
+        ModelSpec::SoftBond { kratio, .. } => (format!("softbond κ*={kratio}"), 0.25),
+    };
+    let e_in = match model {
+        ModelSpec::SpringNetwork { emod, .. } | ModelSpec::SoftBond { emod, .. } => *emod,
+    };
+    let e = Measured {
+        input: e_in,
+        bulk: r.e_interior,
+        protocol: r.e_measured,
+    };
+    let nu = Measured {
+        input: nu_in,
+        bulk: r.nu_interior,
+        protocol: r.nu_protocol,
+    };
+    let tolerance = if quick { 0.10 } else { 0.03 };
+    let within = |m: &Measured| m.input > 0.0 && (m.bulk / m.input - 1.0).abs() <= tolerance;
+    let pass = match model {
+        ModelSpec::SpringNetwork { poisson, .. } => {
+            Some(within(&e) && (*poisson == 0.0 || within(&nu)))
+        }
+        ModelSpec::SoftBond { .. } => None,
+    };
+    BlockRow {
+        geometry: scene.specimen.geometry.label().to_string(),
+        model: label,
+        group,
+        blocks: r.blocks,
+        contacts: r.contacts,
+        e: Some(e),
+        nu: Some(nu),
+        hole: None,
+        tolerance,
+        pass,
+        wall_seconds: r.wall_seconds,
+        contact_steps_per_second: r.contact_steps_per_second,
+    }
+}
+
+fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
+    let TestSpec::Squeeze {
+        steps,
+        platen_velocity,
+        tension,
+        smooth_platens,
+        history_every,
+    } = scene.test
+    else {
+        unreachable!("run_squeeze is called for squeeze scenes");
+    };
+    let sp = &scene.specimen;
+    let quick = sp.size == SpecimenSize::Quick;
+    let mut opts = if quick {
+        quick_cylinder()
+    } else {
+        CylinderSpecimenOptions::protocol()
+    };
+    if !scene.models.iter().any(|(g, _)| *g == 1) {
+        opts.replica = None;
+    }
+    let spec: Specimen = match sp.geometry {
+        GeometryKind::CylinderTet => {
+            let edge = sp.edge.unwrap_or(if quick { 1.5 } else { 3.0 });
+            cylinder_tet(&opts, edge, sp.jitter, sp.seed)?
+        }
+        GeometryKind::CylinderVoronoi => cylinder_laguerre(
+            &opts,
+            &PackingOptions::protocol(opts.min, opts.max, sp.seed),
+        )?,
+        GeometryKind::PlateHole => unreachable!("the parser pairs plate-hole with the hole test"),
+    };
+    PolyhedraVtu::from_blocks(&spec.blocks)?.write(&out.join("specimen.vtu"))?;
+    let mut rows = Vec::new();
+    for (group, model) in &scene.models {
+        let so = SqueezeOptions {
+            cylinder: opts.cylinder,
+            group: Some(*group),
+            platen_velocity,
+            tension,
+            smooth_platens,
+            steps,
+            history_every,
+            ..SqueezeOptions::protocol()
+        };
+        let r = match *model {
+            ModelSpec::SpringNetwork { emod, poisson } => cylinder_squeeze(
+                &spec,
+                &models::SpringNetwork {
+                    ten: 1e100,
+                    coh: 1e100,
+                    ..Default::default()
+                },
+                &Method::ComputeStiffness { emod, poisson },
+                &so,
+            )?,
+            ModelSpec::SoftBond { emod, kratio } => cylinder_squeeze(
+                &spec,
+                &models::SoftBond {
+                    ten: 1e100,
+                    coh: 1e100,
+                    ..Default::default()
+                },
+                &Method::Deformability { emod, kratio },
+                &so,
+            )?,
+        };
+        r.write_history_csv(&out.join(format!("squeeze-g{group}-{}.csv", model.name())))?;
+        rows.push(squeeze_row(scene, *group, model, &r, quick));
+    }
+    Ok(rows)
+}
+
+fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
+    let TestSpec::Hole {
+        stress,
+        ratio_limit,
+        settle_tol,
+        max_steps,
+        check_every,
+    } = scene.test
+    else {
+        unreachable!("run_hole is called for hole scenes");
+    };
+    let sp = &scene.specimen;
+    let mut opts = if sp.size == SpecimenSize::Quick {
+        HoleOptions::quick()
+    } else {
+        HoleOptions::protocol()
+    };
+    if let Some(e) = sp.edge {
+        opts.plate.edge = e;
+    }
+    opts.plate.jitter = sp.jitter;
+    opts.plate.seed = sp.seed;
+    opts.stress = Matrix3::from_diagonal(&Vector3::from(stress));
+    opts.ratio_limit = ratio_limit;
+    opts.settle_tol = settle_tol;
+    opts.max_steps = max_steps;
+    opts.check_every = check_every;
+    for (g, m) in &scene.models {
+        if let ModelSpec::SpringNetwork { emod, poisson } = *m {
+            opts.emod = emod;
+            opts.poisson[*g as usize] = poisson;
+        }
+    }
+    if !scene.models.iter().any(|(g, _)| *g == 1) {
+        opts.plate.replica = None;
+    }
+    let r = hole_test(&opts, Some(out))?;
+    let max_nu_top = r
+        .copies
+        .iter()
+        .filter(|c| c.poisson > 0.0)
+        .map(|c| c.u_top)
+        .fold(f64::NEG_INFINITY, f64::max);
+    Ok(r.copies
+        .iter()
+        .map(|c| {
+            let kirsch_ok = (c.u_top / c.u_top_kirsch - 1.0).abs() <= 0.15;
+            let trend_ok = c.poisson > 0.0 || c.u_top > max_nu_top;
+            BlockRow {
+                geometry: scene.specimen.geometry.label().to_string(),
+                model: format!("springnetwork ν={}", c.poisson),
+                group: c.group,
+                blocks: c.blocks,
+                contacts: c.contacts,
+                e: None,
+                nu: None,
+                hole: Some(HoleMeasured {
+                    u_top: c.u_top,
+                    u_top_kirsch: c.u_top_kirsch,
+                    u_side: c.u_side,
+                    u_side_kirsch: c.u_side_kirsch,
+                }),
+                tolerance: 0.15,
+                pass: Some(kirsch_ok && trend_ok && r.converged),
+                wall_seconds: r.wall_seconds,
+                contact_steps_per_second: 0.0,
+            }
+        })
+        .collect())
+}
+
+/// Runs `scene`, writing its files under `out` (created): `specimen.vtu` and one history CSV
+/// per copy for a squeeze; the hole's profile CSV, plots, VTU and summary for a hole; and
+/// `summary.md` (the rows table) for both. Returns one row per copy.
+pub fn run_block_scene(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
+    std::fs::create_dir_all(out).map_err(|e| super::error::BlockError::InvalidInput {
+        what: "output directory".into(),
+        value: out.display().to_string(),
+        allowed: format!("a creatable directory ({e})"),
+    })?;
+    let t = Instant::now();
+    let rows = match scene.test {
+        TestSpec::Squeeze { .. } => run_squeeze(scene, out)?,
+        TestSpec::Hole { .. } => run_hole(scene, out)?,
+    };
+    let text = format!(
+        "# {} ({:.1} s)\n\n{}",
+        scene.name,
+        t.elapsed().as_secs_f64(),
+        rows_table(&rows)
+    );
+    crate::checkpoint::atomic_write(&out.join("summary.md"), text.as_bytes())?;
+    Ok(rows)
+}
