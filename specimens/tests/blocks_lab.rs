@@ -263,3 +263,55 @@ fn block_cycles_do_not_depend_on_the_thread_count() {
     assert_eq!(a.history, b.history);
     assert_eq!(a.stress.to_bits(), b.stress.to_bits());
 }
+
+/// Speed of the squeeze and the cost of the Poisson correction (issue 7 item 6): the protocol
+/// tet cylinder with the spring network at ν = 0.25 and ν = 0, and soft-bond, interleaved in
+/// one run (`--ignored --nocapture`).
+#[test]
+#[ignore = "timing run, tens of seconds"]
+fn squeeze_speed_and_poisson_cost() {
+    let (spec, opts) = protocol_spec(false);
+    let so = SqueezeOptions {
+        cylinder: opts.cylinder,
+        steps: 800,
+        ..SqueezeOptions::protocol()
+    };
+    let nu0 = Method::ComputeStiffness {
+        emod: 80e9,
+        poisson: 0.0,
+    };
+    let sb = models::SoftBond {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let sbm = Method::Deformability {
+        emod: 80e9,
+        kratio: 2.0,
+    };
+    let (mut t25, mut t0, mut tsb) = (0.0, 0.0, 0.0);
+    let mut n = (0, 0);
+    for _ in 0..3 {
+        let a = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+        let b = cylinder_squeeze(&spec, &sn(), &nu0, &so).unwrap();
+        let c = cylinder_squeeze(&spec, &sb, &sbm, &so).unwrap();
+        t25 += a.wall_seconds;
+        t0 += b.wall_seconds;
+        tsb += c.wall_seconds;
+        n = (a.blocks, a.contacts);
+    }
+    let cs = |t: f64| (n.1 as f64 * 800.0 * 3.0) / t;
+    eprintln!(
+        "tet cylinder {} blocks {} contacts, 3×800 steps: ν=0.25 {:.2} s ({:.3e} contact-steps/s), ν=0 {:.2} s ({:.3e}), soft-bond {:.2} s ({:.3e}); ν=0.25/ν=0 {:.3}, ν=0.25/soft-bond {:.3}",
+        n.0,
+        n.1,
+        t25,
+        cs(t25),
+        t0,
+        cs(t0),
+        tsb,
+        cs(tsb),
+        t25 / t0,
+        t25 / tsb
+    );
+}

@@ -29,6 +29,11 @@
 //! | tet, soft-bond, rough | 2520 / 4594 | 0.888 | 0.823 | 0.524 | 0.485 | 0.486 |
 //! | Laguerre, soft-bond, rough | 4828 / 26717 | 0.791 | 0.768 | 0.500 | 0.481 | 0.486 |
 //!
+//! ## Speed (tests/blocks_lab.rs `squeeze_speed_and_poisson_cost`, 2 shared cores, load ~10)
+//! Protocol tet cylinder, 2520 blocks / 4594 contacts, 3 × 800 steps interleaved in one run:
+//! spring network ν = 0.25 7.0e5 contact-steps/s, ν = 0 8.8e5 (the Poisson force costs
+//! ×1.25 here; the stress rotation into the frame is paid by both), soft-bond 1.0e6.
+//!
 //! The axis position `(x_0, y_0)` and `z_0` are the volume-weighted centroid of the selected
 //! blocks, so a replica (shifted copy) needs no separate cylinder.
 
