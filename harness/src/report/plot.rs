@@ -103,7 +103,8 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
 
 /// Renders labelled `(x, y)` series as SVG line plots with the same style as [`svg`] (for
 /// data that is not a contact history, e.g. a displacement profile of a block specimen).
-/// Non-finite points are dropped; an error when no finite point is left.
+/// A point with a non-finite coordinate breaks its line there (a gap, e.g. across a hole); an
+/// error when no finite point is left.
 pub fn svg_xy(
     title: &str,
     x_label: &str,
@@ -111,16 +112,21 @@ pub fn svg_xy(
     size: (u32, u32),
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<String, HarnessError> {
-    let lines: Vec<(String, Vec<(f64, f64)>)> = series
+    // Each series as its runs of finite points.
+    let segments: Vec<(String, Vec<Vec<(f64, f64)>>)> = series
         .iter()
         .map(|(l, p)| {
-            let pts = p
-                .iter()
-                .copied()
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
+            let runs = p
+                .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+                .filter(|r| !r.is_empty())
+                .map(<[(f64, f64)]>::to_vec)
                 .collect();
-            (l.clone(), pts)
+            (l.clone(), runs)
         })
+        .collect();
+    let lines: Vec<(String, Vec<(f64, f64)>)> = segments
+        .iter()
+        .map(|(l, runs)| (l.clone(), runs.concat()))
         .collect();
     if lines.iter().all(|(_, p)| p.is_empty()) {
         return Err(HarnessError::Empty(format!(
@@ -154,15 +160,18 @@ pub fn svg_xy(
             .y_label_formatter(&yfmt)
             .draw()
             .map_err(plot_err)?;
-        for (i, (label, pts)) in lines.iter().enumerate() {
+        for (i, (label, runs)) in segments.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+            for (k, run) in runs.iter().enumerate() {
+                let drawn = chart
+                    .draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
+                    .map_err(plot_err)?;
+                if k == 0 {
+                    drawn.label(label.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                }
+            }
         }
         chart
             .configure_series_labels()
@@ -184,4 +193,52 @@ pub fn write_svg(
 ) -> Result<(), HarnessError> {
     let text = svg(histories, spec)?;
     super::write_atomic(path, text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::svg_xy;
+
+    #[test]
+    fn a_non_finite_point_breaks_the_line_and_an_empty_plot_is_an_error() {
+        let pts = vec![
+            (0.0, 1.0),
+            (1.0, 2.0),
+            (1.5, f64::NAN),
+            (2.0, 1.0),
+            (3.0, 0.0),
+        ];
+        let one = svg_xy(
+            "t",
+            "x (m)",
+            "y (m)",
+            (400, 300),
+            &[("legend-a".into(), pts.clone())],
+        )
+        .unwrap();
+        let whole: Vec<(f64, f64)> = pts.into_iter().filter(|p| p.1.is_finite()).collect();
+        let two = svg_xy(
+            "t",
+            "x (m)",
+            "y (m)",
+            (400, 300),
+            &[("legend-a".into(), whole)],
+        )
+        .unwrap();
+        // The grid is drawn with polylines too: the gap adds exactly one.
+        assert_eq!(
+            one.matches("<polyline").count(),
+            two.matches("<polyline").count() + 1
+        );
+        // One legend entry either way.
+        assert_eq!(one.matches("legend-a").count(), 1);
+        let e = svg_xy(
+            "t",
+            "x",
+            "y",
+            (400, 300),
+            &[("a".into(), vec![(f64::NAN, 1.0)])],
+        );
+        assert!(e.is_err());
+    }
 }

@@ -506,13 +506,17 @@ fn write_outputs(r: &HoleResult, dir: &Path) -> BlockResult<()> {
         let mut series = Vec::new();
         for c in &r.copies {
             let bins = if vertical { &c.vertical } else { &c.horizontal };
-            series.push((
-                format!("ν = {}", c.poisson),
-                bins.iter().map(|b| (b.coord, b.u)).collect(),
-            ));
+            // A NaN point at the centre breaks each line across the hole.
+            let line = |f: &dyn Fn(&ProfileBin) -> f64| -> Vec<(f64, f64)> {
+                let mut pts: Vec<(f64, f64)> = bins.iter().map(|b| (b.coord, f(b))).collect();
+                let at = pts.partition_point(|p| p.0 < 0.0);
+                pts.insert(at, (0.0, f64::NAN));
+                pts
+            };
+            series.push((format!("ν = {}", c.poisson), line(&|b| b.u)));
             series.push((
                 format!("Kirsch, plane strain, ν = {}", c.poisson),
-                bins.iter().map(|b| (b.coord, b.kirsch)).collect(),
+                line(&|b| b.kirsch),
             ));
         }
         let svg = harness::report::plot::svg_xy(title, xl, yl, (900, 600), &series).map_err(err)?;
