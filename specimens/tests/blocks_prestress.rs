@@ -241,3 +241,49 @@ fn removing_blocks_drops_their_contacts_and_frees_the_faces() {
     assert_eq!(unbalanced, 4);
     assert!(a.remove_blocks(&[true]).is_err());
 }
+
+#[test]
+fn a_restored_block_assembly_continues_bit_identically() {
+    let (_, mut a) = preloaded(0.25);
+    // Something moving: remove a block so the neighbours relax, then save mid-run.
+    let mut mask = vec![false; a.blocks.len()];
+    mask[a.blocks.len() / 2] = true;
+    a.remove_blocks(&mask).unwrap();
+    a.cycle(50).unwrap();
+    let dir = std::env::temp_dir().join(format!("bondlab-bck-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("a.bck");
+    a.save(&path).unwrap();
+    let mut b = BlockAssembly::<models::SpringNetwork>::load(&path).unwrap();
+    assert_eq!(a, b);
+    a.cycle(100).unwrap();
+    b.cycle(100).unwrap();
+    assert!(a.blocks.displacement(0).norm() > 0.0 || a.blocks.vel.iter().any(|v| v.norm() > 0.0));
+    for k in 0..a.blocks.len() {
+        for d in 0..3 {
+            assert_eq!(a.blocks.pos[k][d].to_bits(), b.blocks.pos[k][d].to_bits());
+            assert_eq!(
+                a.blocks.stress[k][(d, d)].to_bits(),
+                b.blocks.stress[k][(d, d)].to_bits()
+            );
+        }
+    }
+    assert_eq!(a, b);
+    // Wrong model, corrupt bytes and a wrong magic are clear errors.
+    let e = BlockAssembly::<models::SoftBond>::load(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("springnetwork") && e.contains("softbond"), "{e}");
+    let mut bytes = std::fs::read(&path).unwrap();
+    bytes.truncate(bytes.len() / 2);
+    let e = BlockAssembly::<models::SpringNetwork>::from_checkpoint_bytes(&bytes, &path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("checkpoint") && e.contains("body"), "{e}");
+    bytes[0] = b'X';
+    let e = BlockAssembly::<models::SpringNetwork>::from_checkpoint_bytes(&bytes, &path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad magic"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -24,6 +24,7 @@
 //! * [`output`]: [`output::assembly_vtu`], blocks at their current pose with displacement;
 //! * [`scene`], [`scene_run`]: block scenes in TOML ([`scene::load`],
 //!   [`scene::run_block_scene`]) and their result rows;
+//! * [`checkpoint`]: versioned, atomic save/restore of a [`BlockAssembly`];
 //! * [`verify`]: the block rows of `bondlab verify` ([`verify::run`]);
 //! * [`prestress`]: [`BlockAssembly::install_stress`], initial contact forces from a stress
 //!   tensor (spring part = total − Poisson part).
@@ -40,6 +41,7 @@
 pub mod assembly;
 pub mod body;
 pub mod boundary;
+pub mod checkpoint;
 pub mod contacts;
 pub mod context;
 pub mod error;
