@@ -64,6 +64,9 @@ enum Command {
         /// Output directory for the CSV, plots and report.
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
+        /// Small specimens for the assembly rows (rigid blocks: a minute instead of ~10).
+        #[arg(long)]
+        quick: bool,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -122,7 +125,7 @@ fn main() -> ExitCode {
                 commands::protocol::run(name, model, &sets, &out)
             }
         }
-        Command::Verify { out } => commands::verify::run(&out),
+        Command::Verify { out, quick } => commands::verify::run(&out, quick),
         Command::Run {
             scene,
             out,

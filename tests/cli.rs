@@ -95,12 +95,18 @@ fn bad_input_is_one_line_and_exit_2() {
 #[test]
 fn verify_passes_and_writes_a_report() {
     let dir = scratch("verify");
-    let out = bondlab(&["verify", "--out", dir.to_str().unwrap()]);
+    // --quick: small block specimens (the protocol-size block rows take ~10 min on 2 cores).
+    let out = bondlab(&["verify", "--quick", "--out", dir.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert!(text.contains(": 0 failed"), "{text}");
     assert!(text.contains("energy_balance"));
     assert!(dir.join("verify.md").exists());
+    assert!(
+        text.contains("cylinder-voronoi") && text.contains("plate-hole"),
+        "{text}"
+    );
+    assert!(dir.join("blocks.md").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -101,7 +101,8 @@ const SN_METHOD: Method = Method::ComputeStiffness {
     poisson: 0.25,
 };
 
-/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag).
+/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag,
+/// BLOCKS_HRULE=dist, BLOCKS_SMOOTH, BLOCKS_NU, BLOCKS_SAFETY, BLOCKS_STEPS).
 #[test]
 #[ignore = "protocol-size run, tens of seconds"]
 fn protocol_cylinders_springnetwork() {
@@ -126,7 +127,15 @@ fn protocol_cylinders_springnetwork() {
         };
         so.params.timestep = specimens::blocks::BlockTimestep::Scaled(safety);
         so.smooth_platens = std::env::var("BLOCKS_SMOOTH").is_ok();
-        let r = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+        // BLOCKS_NU: the input ν (0 shows the bare lattice's own Poisson effect).
+        let method = match std::env::var("BLOCKS_NU").ok().and_then(|s| s.parse().ok()) {
+            Some(poisson) => Method::ComputeStiffness {
+                emod: 80e9,
+                poisson,
+            },
+            None => SN_METHOD,
+        };
+        let r = cylinder_squeeze(&spec, &sn(), &method, &so).unwrap();
         report(
             if lag {
                 "laguerre springnetwork"

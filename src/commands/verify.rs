@@ -15,8 +15,9 @@ struct Row {
     check: Check,
 }
 
-/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`.
-pub fn run(out: &Path) -> Result<ExitCode> {
+/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`; `quick` uses
+/// small specimens for the assembly rows (rigid blocks).
+pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
     let start = Instant::now();
     let mut rows = Vec::new();
     let mut markdown = String::from("# bondlab verify\n\n");
@@ -57,7 +58,7 @@ pub fn run(out: &Path) -> Result<ExitCode> {
         failed += suite.failures().len();
         let _ = writeln!(markdown, "{suite}");
     }
-    failed += super::verify_blocks::run(out, false)?;
+    failed += super::verify_blocks::run(out, quick)?;
     println!(
         "\n{} closed-form checks, the conformance suites and the block rows: {} failed in {:.2} s",
         rows.len(),

@@ -29,6 +29,19 @@
 //! | tet, soft-bond, rough | 2520 / 4594 | 0.888 | 0.823 | 0.524 | 0.485 | 0.486 |
 //! | Laguerre, soft-bond, rough | 4828 / 26717 | 0.791 | 0.768 | 0.500 | 0.481 | 0.486 |
 //!
+//! ## Where the tetrahedral mismatch comes from (rough platens, protocol size)
+//! * Bare lattice (`ν = 0` input): E bulk 1.064, ν bulk 0.0042. So the +6.5 % in E is the
+//!   lattice's own stiffness with `h` = projected centroid distance, not the Poisson term; the
+//!   bare lattice's ν adds about 0.004 (1.7 % of 0.25) to the corrected one.
+//! * `h = |c_j − c_i|` (`LengthRule::CentroidDistance`): E bulk 0.930, ν bulk 1.064 — it
+//!   under-stiffens by cos θ as expected and leaves ν unchanged, so it is no fix.
+//! * h from each centroid's distance to the shared face plane, `d_i + d_j`, is the projected
+//!   centroid distance itself (`(c_j − c_i)·n` with the face between them), so it is the
+//!   decision's rule, not an alternative; Delaunay circumcentres do not apply to a Kuhn mesh
+//!   (the 6 tetrahedra of a cube share one circumsphere: `h = 0` before jitter).
+//! * Smooth platens: ν bulk 1.010 (the rough-platen excess is end restraint: barrelling adds
+//!   +4 % on the Laguerre cylinder as well), E bulk 1.049.
+//!
 //! ## Speed (tests/blocks_lab.rs `squeeze_speed_and_poisson_cost`, 2 shared cores, load ~10)
 //! Protocol tet cylinder, 2520 blocks / 4594 contacts, 3 × 800 steps interleaved in one run:
 //! spring network ν = 0.25 7.0e5 contact-steps/s, ν = 0 8.8e5 (the Poisson force costs
