@@ -150,3 +150,40 @@ fn spring_network_decks_run_without_naming_the_model() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn run_dispatches_a_block_scene_and_reports_its_rows() {
+    let dir = scratch("blockscene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("quick-tet.toml");
+    std::fs::write(
+        &scene,
+        "kind = \"blocks\"\n[specimen]\ngeometry = \"cylinder-tet\"\nsize = \"quick\"\n\
+         [[models]]\ngroup = 0\nkind = \"springnetwork\"\n[test]\nkind = \"squeeze\"\nsteps = 200\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = bondlab(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("block scene quick-tet"), "{text}");
+    assert!(
+        text.contains("| cylinder-tet | springnetwork ν=0.25 |"),
+        "{text}"
+    );
+    assert!(out_dir.join("summary.md").is_file());
+    // A bad key is one error line naming file, line and key.
+    std::fs::write(&scene, "kind = \"blocks\"\nbogus = 1\n").unwrap();
+    let out = bondlab(&["run", scene.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("quick-tet.toml") && err.contains("line 2") && err.contains("bogus"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -101,6 +101,9 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
     )
 }
 
+/// A run of finite points of one plotted line.
+type Run = Vec<(f64, f64)>;
+
 /// Renders labelled `(x, y)` series as SVG line plots with the same style as [`svg`] (for
 /// data that is not a contact history, e.g. a displacement profile of a block specimen).
 /// A point with a non-finite coordinate breaks its line there (a gap, e.g. across a hole); an
@@ -113,7 +116,7 @@ pub fn svg_xy(
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<String, HarnessError> {
     // Each series as its runs of finite points.
-    let segments: Vec<(String, Vec<Vec<(f64, f64)>>)> = series
+    let segments: Vec<(String, Vec<Run>)> = series
         .iter()
         .map(|(l, p)| {
             let runs = p
