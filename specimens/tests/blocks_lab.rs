@@ -101,7 +101,8 @@ const SN_METHOD: Method = Method::ComputeStiffness {
     poisson: 0.25,
 };
 
-/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag).
+/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag,
+/// BLOCKS_HRULE=dist, BLOCKS_SMOOTH, BLOCKS_NU, BLOCKS_SAFETY, BLOCKS_STEPS).
 #[test]
 #[ignore = "protocol-size run, tens of seconds"]
 fn protocol_cylinders_springnetwork() {
@@ -126,7 +127,15 @@ fn protocol_cylinders_springnetwork() {
         };
         so.params.timestep = specimens::blocks::BlockTimestep::Scaled(safety);
         so.smooth_platens = std::env::var("BLOCKS_SMOOTH").is_ok();
-        let r = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+        // BLOCKS_NU: the input ν (0 shows the bare lattice's own Poisson effect).
+        let method = match std::env::var("BLOCKS_NU").ok().and_then(|s| s.parse().ok()) {
+            Some(poisson) => Method::ComputeStiffness {
+                emod: 80e9,
+                poisson,
+            },
+            None => SN_METHOD,
+        };
+        let r = cylinder_squeeze(&spec, &sn(), &method, &so).unwrap();
         report(
             if lag {
                 "laguerre springnetwork"
@@ -262,4 +271,56 @@ fn block_cycles_do_not_depend_on_the_thread_count() {
     let (a, b) = (run(1), run(2));
     assert_eq!(a.history, b.history);
     assert_eq!(a.stress.to_bits(), b.stress.to_bits());
+}
+
+/// Speed of the squeeze and the cost of the Poisson correction (issue 7 item 6): the protocol
+/// tet cylinder with the spring network at ν = 0.25 and ν = 0, and soft-bond, interleaved in
+/// one run (`--ignored --nocapture`).
+#[test]
+#[ignore = "timing run, tens of seconds"]
+fn squeeze_speed_and_poisson_cost() {
+    let (spec, opts) = protocol_spec(false);
+    let so = SqueezeOptions {
+        cylinder: opts.cylinder,
+        steps: 800,
+        ..SqueezeOptions::protocol()
+    };
+    let nu0 = Method::ComputeStiffness {
+        emod: 80e9,
+        poisson: 0.0,
+    };
+    let sb = models::SoftBond {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let sbm = Method::Deformability {
+        emod: 80e9,
+        kratio: 2.0,
+    };
+    let (mut t25, mut t0, mut tsb) = (0.0, 0.0, 0.0);
+    let mut n = (0, 0);
+    for _ in 0..3 {
+        let a = cylinder_squeeze(&spec, &sn(), &SN_METHOD, &so).unwrap();
+        let b = cylinder_squeeze(&spec, &sn(), &nu0, &so).unwrap();
+        let c = cylinder_squeeze(&spec, &sb, &sbm, &so).unwrap();
+        t25 += a.wall_seconds;
+        t0 += b.wall_seconds;
+        tsb += c.wall_seconds;
+        n = (a.blocks, a.contacts);
+    }
+    let cs = |t: f64| (n.1 as f64 * 800.0 * 3.0) / t;
+    eprintln!(
+        "tet cylinder {} blocks {} contacts, 3×800 steps: ν=0.25 {:.2} s ({:.3e} contact-steps/s), ν=0 {:.2} s ({:.3e}), soft-bond {:.2} s ({:.3e}); ν=0.25/ν=0 {:.3}, ν=0.25/soft-bond {:.3}",
+        n.0,
+        n.1,
+        t25,
+        cs(t25),
+        t0,
+        cs(t0),
+        tsb,
+        cs(tsb),
+        t25 / t0,
+        t25 / tsb
+    );
 }

@@ -92,16 +92,60 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             spec.x, spec.y
         )));
     }
+    svg_xy(
+        &spec.title,
+        &xc.axis_label(),
+        &yc.axis_label(),
+        spec.size,
+        &lines,
+    )
+}
+
+/// A run of finite points of one plotted line.
+type Run = Vec<(f64, f64)>;
+
+/// Renders labelled `(x, y)` series as SVG line plots with the same style as [`svg`] (for
+/// data that is not a contact history, e.g. a displacement profile of a block specimen).
+/// A point with a non-finite coordinate breaks its line there (a gap, e.g. across a hole); an
+/// error when no finite point is left.
+pub fn svg_xy(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    size: (u32, u32),
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<String, HarnessError> {
+    // Each series as its runs of finite points.
+    let segments: Vec<(String, Vec<Run>)> = series
+        .iter()
+        .map(|(l, p)| {
+            let runs = p
+                .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+                .filter(|r| !r.is_empty())
+                .map(<[(f64, f64)]>::to_vec)
+                .collect();
+            (l.clone(), runs)
+        })
+        .collect();
+    let lines: Vec<(String, Vec<(f64, f64)>)> = segments
+        .iter()
+        .map(|(l, runs)| (l.clone(), runs.concat()))
+        .collect();
+    if lines.iter().all(|(_, p)| p.is_empty()) {
+        return Err(HarnessError::Empty(format!(
+            "no finite ({x_label}, {y_label}) values to plot"
+        )));
+    }
     let all = || lines.iter().flat_map(|(_, p)| p.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1));
     let (xs, ys) = (x1 - x0, y1 - y0);
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&spec.title, ("sans-serif", 26))
+            .caption(title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
@@ -113,21 +157,24 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             .configure_mesh()
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
-            .x_desc(xc.axis_label())
-            .y_desc(yc.axis_label())
+            .x_desc(x_label)
+            .y_desc(y_label)
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
             .draw()
             .map_err(plot_err)?;
-        for (i, (label, pts)) in lines.iter().enumerate() {
+        for (i, (label, runs)) in segments.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+            for (k, run) in runs.iter().enumerate() {
+                let drawn = chart
+                    .draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
+                    .map_err(plot_err)?;
+                if k == 0 {
+                    drawn.label(label.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                }
+            }
         }
         chart
             .configure_series_labels()
@@ -149,4 +196,52 @@ pub fn write_svg(
 ) -> Result<(), HarnessError> {
     let text = svg(histories, spec)?;
     super::write_atomic(path, text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::svg_xy;
+
+    #[test]
+    fn a_non_finite_point_breaks_the_line_and_an_empty_plot_is_an_error() {
+        let pts = vec![
+            (0.0, 1.0),
+            (1.0, 2.0),
+            (1.5, f64::NAN),
+            (2.0, 1.0),
+            (3.0, 0.0),
+        ];
+        let one = svg_xy(
+            "t",
+            "x (m)",
+            "y (m)",
+            (400, 300),
+            &[("legend-a".into(), pts.clone())],
+        )
+        .unwrap();
+        let whole: Vec<(f64, f64)> = pts.into_iter().filter(|p| p.1.is_finite()).collect();
+        let two = svg_xy(
+            "t",
+            "x (m)",
+            "y (m)",
+            (400, 300),
+            &[("legend-a".into(), whole)],
+        )
+        .unwrap();
+        // The grid is drawn with polylines too: the gap adds exactly one.
+        assert_eq!(
+            one.matches("<polyline").count(),
+            two.matches("<polyline").count() + 1
+        );
+        // One legend entry either way.
+        assert_eq!(one.matches("legend-a").count(), 1);
+        let e = svg_xy(
+            "t",
+            "x",
+            "y",
+            (400, 300),
+            &[("a".into(), vec![(f64::NAN, 1.0)])],
+        );
+        assert!(e.is_err());
+    }
 }

@@ -17,7 +17,17 @@
 //! * [`contacts`]: [`BlockContacts<M>`] (frames, kinematics, model step, gather, stress);
 //! * [`assembly`]: [`BlockAssembly<M>`] and [`BlockParams`]: the cycle;
 //! * [`lab`]: [`lab::cylinder_squeeze`] (protocols.md §3) with its stress–strain history;
-//! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6).
+//! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6);
+//! * [`boundary`]: stress boundary conditions (facet tractions counted in the block stress,
+//!   roller faces);
+//! * [`hole`]: [`hole::hole_test`] (protocols.md §4) and the plane-strain Kirsch reference;
+//! * [`output`]: [`output::assembly_vtu`], blocks at their current pose with displacement;
+//! * [`scene`], [`scene_run`]: block scenes in TOML ([`scene::load`],
+//!   [`scene::run_block_scene`]) and their result rows;
+//! * [`checkpoint`]: versioned, atomic save/restore of a [`BlockAssembly`];
+//! * [`verify`]: the block rows of `bondlab verify` ([`verify::run`]);
+//! * [`prestress`]: [`BlockAssembly::install_stress`], initial contact forces from a stress
+//!   tensor (spring part = total − Poisson part).
 
 #![allow(
     clippy::neg_cmp_op_on_partial_ord,
@@ -30,13 +40,21 @@
 
 pub mod assembly;
 pub mod body;
+pub mod boundary;
+pub mod checkpoint;
 pub mod contacts;
 pub mod context;
 pub mod error;
+pub mod hole;
 pub mod lab;
 pub mod motion;
+pub mod output;
 pub mod patch;
+pub mod prestress;
 pub mod scaling;
+pub mod scene;
+pub mod scene_run;
+pub mod verify;
 
 pub use assembly::{BlockAssembly, BlockParams};
 pub use body::RigidBlocks;
