@@ -3,8 +3,9 @@
 //! * `bondlab models [NAME]` lists the built-in models and their properties.
 //! * `bondlab protocol NAME --model M [--set prop=value]... [--out DIR]` drives one model
 //!   through a single-contact protocol and writes CSV, SVG and a summary.
-//! * `bondlab verify [--out DIR]` runs every protocol with closed-form checks and prints the
-//!   table; exits non-zero when a check fails.
+//! * `bondlab verify [--out DIR] [--quick]` runs every protocol with closed-form checks, then
+//!   the brick lab tests (genesis, bonding, tt, tt2, ucs2, triax) with their consistency checks,
+//!   and prints the tables; exits non-zero when a check fails.
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--threads 1,2]
@@ -64,6 +65,10 @@ enum Command {
         /// Output directory for the CSV, plots and report.
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
+        /// Run the brick lab set on a resolution-6 brick (S0: tt, tt2, ucs2; S10: tt2, ucs2)
+        /// instead of the full resolution-10 set.
+        #[arg(long)]
+        quick: bool,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -122,7 +127,7 @@ fn main() -> ExitCode {
                 commands::protocol::run(name, model, &sets, &out)
             }
         }
-        Command::Verify { out } => commands::verify::run(&out),
+        Command::Verify { out, quick } => commands::verify::run(&out, quick),
         Command::Run {
             scene,
             out,

@@ -26,6 +26,7 @@
 //! | [`bench`] | timing of the stepping loop (ns per contact-step, peak memory) |
 //! | [`bonding`] | the §1.2 bonding variants (soft-bond, per-contact strength draws) |
 //! | [`history`] | cell histories to CSV |
+//! | [`lab`] | the brick lab tests of protocols.md §1.3–1.4 (`tt`, `tt2`, `ucs2`, `triax`), their files and reports |
 //! | [`scene`] | scenes in TOML (genesis parameters and steps) and their runner |
 //! | [`geometry`] | rigid-block geometry: convex polyhedra, tet mesh, Laguerre cells, cylinder trim, face contacts, polyhedral VTU |
 //! | [`blocks`] | rigid-block dynamics: quaternion bodies, face contacts for any model, block stress, density scaling, cylinder squeeze, patch test |
@@ -89,5 +90,6 @@ pub use genesis::{
 pub mod bench;
 pub mod bonding;
 pub mod history;
+pub mod lab;
 pub mod scene;
 pub use measure::{Servo, ServoStatus};

@@ -5,3 +5,4 @@ pub mod models;
 pub mod protocol;
 pub mod run;
 pub mod verify;
+pub mod verify_brick;

@@ -1,9 +1,11 @@
 //! `bondlab run SCENE.toml`: runs a scene ([`specimens::scene`]) with a progress bar on
 //! stderr (hidden when stderr is not a terminal or `CI` is set) and one line per saved state
-//! on stdout.
+//! on stdout; lab steps add one line per run, the summary table and the consistency checks
+//! (exit status 1 when one fails).
 
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
+use specimens::lab::LabSummary;
 use specimens::scene::{self, Observer, RunOptions, StateReport};
 use std::io::IsTerminal;
 use std::path::Path;
@@ -75,6 +77,24 @@ impl Observer for Bars {
     fn state(&mut self, r: &StateReport) {
         self.say(&state_line(r));
     }
+
+    fn lab(&mut self, r: &LabSummary) {
+        self.say(&format!(
+            "{:<12} {} balls, peak szz {:.4e} Pa at e_zz {:.3e}, E {:.4e} Pa, nu {:.3}, bonds broken {} tension / {} shear of {}, cycles {}, wall {:.2} s ({})",
+            r.name,
+            r.balls,
+            r.peak_stress_pa,
+            r.strain_at_peak,
+            r.youngs_modulus_pa,
+            r.poisson_ratio,
+            r.bonds_broken_tension,
+            r.bonds_broken_shear,
+            r.bonds_total,
+            r.cycles,
+            r.wall_seconds,
+            r.stop_reason
+        ));
+    }
 }
 
 /// The per-state report line.
@@ -145,9 +165,20 @@ pub fn run(
         run.vtk_files,
         run.wall
     );
-    Ok(if run.states.iter().any(|s| s.stress_ok == Some(false)) {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    if !run.lab.is_empty() {
+        println!("\n{}", specimens::lab::report::text_table(&run.lab));
+        for c in &run.lab_checks {
+            let verdict = if c.passed { "pass" } else { "FAIL" };
+            println!("{verdict}  {}: {}", c.name, c.detail);
+        }
+        println!("lab report {}", out.join("lab-report.md").display());
+    }
+    let lab_failed = run.lab_checks.iter().any(|c| !c.passed);
+    Ok(
+        if lab_failed || run.states.iter().any(|s| s.stress_ok == Some(false)) {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        },
+    )
 }

@@ -15,8 +15,9 @@ struct Row {
     check: Check,
 }
 
-/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`.
-pub fn run(out: &Path) -> Result<ExitCode> {
+/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
+/// brick lab set ([`super::verify_brick`]; resolution 6 with `quick`).
+pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
     let start = Instant::now();
     let mut rows = Vec::new();
     let mut markdown = String::from("# bondlab verify\n\n");
@@ -57,8 +58,12 @@ pub fn run(out: &Path) -> Result<ExitCode> {
         failed += suite.failures().len();
         let _ = writeln!(markdown, "{suite}");
     }
+    // Specimen decks: each adds its Markdown section and its failed-check count.
+    let (brick_md, brick_failed) = super::verify_brick::run(out, quick)?;
+    markdown.push_str(&brick_md);
+    failed += brick_failed;
     println!(
-        "\n{} closed-form checks and the conformance suites: {} failed in {:.2} s",
+        "\n{} closed-form checks, the conformance suites and the specimen decks: {} failed in {:.2} s",
         rows.len(),
         failed,
         start.elapsed().as_secs_f64()

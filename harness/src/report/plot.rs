@@ -1,4 +1,5 @@
-//! SVG line plots of recorded histories: one line per contact, columns chosen by name.
+//! SVG line plots of recorded histories: one line per contact, columns chosen by name
+//! ([`svg`]); any labelled `(x, y)` lines ([`lines_svg`], e.g. the specimens' lab curves).
 //!
 //! Uses plotters' SVG backend without font features: text is emitted as SVG `<text>` elements
 //! with the `sans-serif` family, rendered by the viewer.
@@ -81,16 +82,53 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
                 .records
                 .iter()
                 .filter_map(|r| Some((xc.value(r)?, yc.value(r)?)))
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
             (h.label.clone(), pts)
         })
         .collect();
+    let axes = Axes {
+        title: &spec.title,
+        x_label: &xc.axis_label(),
+        y_label: &yc.axis_label(),
+        size: spec.size,
+    };
+    lines_svg(&lines, &axes).map_err(|e| match e {
+        HarnessError::Empty(_) => {
+            HarnessError::Empty(format!("no finite ({}, {}) values to plot", spec.x, spec.y))
+        }
+        other => other,
+    })
+}
+
+/// Title, axis labels and size of a [`lines_svg`] plot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes<'a> {
+    /// Title above the plot.
+    pub title: &'a str,
+    /// x-axis label (with its unit).
+    pub x_label: &'a str,
+    /// y-axis label (with its unit).
+    pub y_label: &'a str,
+    /// Picture size in pixels (width, height).
+    pub size: (u32, u32),
+}
+
+/// Renders labelled `(x, y)` lines as SVG text, one colour and legend entry per line;
+/// non-finite points are skipped. [`HarnessError::Empty`] when no line has a finite point.
+pub fn lines_svg(lines: &[(String, Vec<(f64, f64)>)], axes: &Axes) -> Result<String, HarnessError> {
+    let lines: Vec<(&str, Vec<(f64, f64)>)> = lines
+        .iter()
+        .map(|(label, pts)| {
+            let pts = pts
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect();
+            (label.as_str(), pts)
+        })
+        .collect();
     if lines.iter().all(|(_, p)| p.is_empty()) {
-        return Err(HarnessError::Empty(format!(
-            "no finite ({}, {}) values to plot",
-            spec.x, spec.y
-        )));
+        return Err(HarnessError::Empty("no finite values to plot".to_string()));
     }
     let all = || lines.iter().flat_map(|(_, p)| p.iter());
     let (x0, x1) = range(all().map(|p| p.0));
@@ -98,10 +136,10 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
     let (xs, ys) = (x1 - x0, y1 - y0);
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, spec.size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, axes.size).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&spec.title, ("sans-serif", 26))
+            .caption(axes.title, ("sans-serif", 26))
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
@@ -113,8 +151,8 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             .configure_mesh()
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 18))
-            .x_desc(xc.axis_label())
-            .y_desc(yc.axis_label())
+            .x_desc(axes.x_label)
+            .y_desc(axes.y_label)
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
             .draw()
@@ -124,7 +162,7 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
                 .map_err(plot_err)?
-                .label(label.as_str())
+                .label(*label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });

@@ -48,7 +48,21 @@
 //! [[steps]]
 //! kind = "cycle"                # also "solve" (ratio, max_cycles), "save" (state), "vtk" (name)
 //! cycles = 1000
+//!
+//! [[steps]]
+//! kind = "lab"                  # a lab test of protocols.md §1.3–1.4 (crate::lab)
+//! test = "triax"                # tt, tt2, ucs2, triax
+//! from = "bonded-S0"            # saved state it starts from (default: a copy of the current)
+//! rate = 1.0                    # 1/s, axial strain rate magnitude (default 1.0)
+//! confinement = -1e5            # Pa, triax only (required there), < 0
+//! name = "triax-S0-p100kPa"     # output folder DIR/<name>/ (default: LabSpec::default_name)
+//! max_cycles = 5000000          # safety cap of the loading stage (default LabParams)
+//! servo_tolerance = 1e-3        # triax only: confinement tolerance (relative) and
+//! servo_ratio = 1e-4            #   average ratio (defaults LabParams)
 //! ```
+//!
+//! Every `lab` step leaves the current state as it was. A scene with `lab` steps also writes
+//! `lab-report.md` and the group figures ([`crate::lab::report`]) into the output folder.
 //!
 //! Unknown keys, wrong types and out-of-range values are errors naming the file, the line and
 //! the key ([`SceneError`]).
@@ -61,6 +75,7 @@ pub use run::{
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;
+use crate::lab::{LabParams, LabSpec, LabTest};
 use contact_api::textspan;
 use serde::Deserialize;
 use std::ops::Range;
@@ -144,6 +159,15 @@ pub enum Step {
         /// Snapshot name.
         name: String,
     },
+    /// A lab test ([`crate::lab`]) on a copy of a saved or the current state.
+    Lab {
+        /// The state it starts from (`DIR/<from>.ckpt`); `None`: the current state.
+        from: Option<String>,
+        /// Test, rate, confinement, run name, variant tag (the `from` name without `bonded-`).
+        spec: LabSpec,
+        /// Settings (caps and triax tolerances from the step's keys, else the defaults).
+        params: LabParams,
+    },
 }
 
 impl Step {
@@ -157,6 +181,7 @@ impl Step {
             Step::Cycle { .. } => "cycle",
             Step::Solve { .. } => "solve",
             Step::Vtk { .. } => "vtk",
+            Step::Lab { .. } => "lab",
         }
     }
 }
@@ -246,6 +271,7 @@ enum Kind {
     Cycle,
     Solve,
     Vtk,
+    Lab,
 }
 
 #[derive(Debug, Deserialize)]
@@ -260,6 +286,11 @@ struct RawStep {
     ratio: Option<f64>,
     max_cycles: Option<u64>,
     variants: Option<Vec<Spanned<BondVariant>>>,
+    test: Option<String>,
+    rate: Option<f64>,
+    confinement: Option<f64>,
+    servo_tolerance: Option<f64>,
+    servo_ratio: Option<f64>,
 }
 
 /// Reads and validates a scene file.
@@ -344,10 +375,26 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
     if raw.steps.is_empty() {
         return Err(cx.at(None, "steps", "a scene needs at least one step"));
     }
-    let mut steps = Vec::new();
+    let mut steps: Vec<Step> = Vec::new();
     for s in raw.steps {
         let span = s.span();
-        steps.push(check_step(&cx, s.into_inner(), span)?);
+        let step = check_step(&cx, s.into_inner(), span.clone())?;
+        if let Step::Lab { spec, .. } = &step {
+            let taken = steps
+                .iter()
+                .any(|o| matches!(o, Step::Lab { spec: t, .. } if t.name == spec.name));
+            if taken {
+                return Err(cx.at(
+                    Some(span),
+                    "kind",
+                    format!(
+                        "a second lab run named {:?} (give one a different `name`)",
+                        spec.name
+                    ),
+                ));
+            }
+        }
+        steps.push(step);
     }
     let name = raw.name.unwrap_or_else(|| {
         path.file_stem()
@@ -432,6 +479,11 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("ratio", s.ratio.is_some()),
         ("max_cycles", s.max_cycles.is_some()),
         ("variants", s.variants.is_some()),
+        ("test", s.test.is_some()),
+        ("rate", s.rate.is_some()),
+        ("confinement", s.confinement.is_some()),
+        ("servo_tolerance", s.servo_tolerance.is_some()),
+        ("servo_ratio", s.servo_ratio.is_some()),
     ];
     let allowed: &[&str] = match s.kind {
         Kind::Genesis => &["state"],
@@ -441,6 +493,16 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         Kind::Cycle => &["cycles"],
         Kind::Solve => &["ratio", "max_cycles"],
         Kind::Vtk => &["name"],
+        Kind::Lab => &[
+            "test",
+            "from",
+            "rate",
+            "confinement",
+            "name",
+            "max_cycles",
+            "servo_tolerance",
+            "servo_ratio",
+        ],
     };
     for (key, set) in given {
         if set && !allowed.contains(&key) {
@@ -517,6 +579,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
                 max_cycles: m,
             }
         }
+        Kind::Lab => check_lab(cx, &s, sp.clone())?,
         Kind::Bond => {
             let from = s.from.as_deref().map(|v| name_ok("from", v)).transpose()?;
             let raw = s.variants.ok_or_else(|| required("variants"))?;
@@ -545,5 +608,116 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             }
             Step::Bond { from, variants }
         }
+    })
+}
+
+fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
+    let test_name = s
+        .test
+        .as_deref()
+        .ok_or_else(|| cx.at(sp.clone(), "kind", "a `lab` step needs `test`"))?;
+    let test = LabTest::parse(test_name).map_err(|_| {
+        cx.at(
+            sp.clone(),
+            "test",
+            format!("{test_name:?} is not a lab test (allowed: tt, tt2, ucs2, triax)"),
+        )
+    })?;
+    let from = match s.from.as_deref() {
+        Some(v) if !valid_name(v) => {
+            return Err(cx.at(
+                sp,
+                "from",
+                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
+            ));
+        }
+        other => other.map(str::to_string),
+    };
+    let rate = s.rate.unwrap_or(1.0);
+    if !(rate.is_finite() && (1e-9..=1e3).contains(&rate)) {
+        return Err(cx.at(sp, "rate", range_msg(rate, "[1e-9, 1e3] 1/s")));
+    }
+    match (test, s.confinement) {
+        (LabTest::Triax, None) => {
+            return Err(cx.at(
+                sp,
+                "kind",
+                "a `triax` lab step needs `confinement` (Pa, < 0)",
+            ));
+        }
+        (LabTest::Triax, Some(p)) if !(p.is_finite() && p < 0.0) => {
+            return Err(cx.at(sp, "confinement", range_msg(p, "< 0 Pa (compression)")));
+        }
+        (LabTest::Triax, Some(_)) => {}
+        (t, Some(_)) => {
+            return Err(cx.at(
+                sp,
+                "confinement",
+                format!("only `triax` takes a confinement, not `{}`", t.name()),
+            ));
+        }
+        (_, None) => {}
+    }
+    if test != LabTest::Triax {
+        for (key, set) in [
+            ("servo_tolerance", s.servo_tolerance.is_some()),
+            ("servo_ratio", s.servo_ratio.is_some()),
+        ] {
+            if set {
+                return Err(cx.at(
+                    sp,
+                    key,
+                    format!("only `triax` has a servo, not `{}`", test.name()),
+                ));
+            }
+        }
+    }
+    let mut params = LabParams::default();
+    if let Some(m) = s.max_cycles {
+        if m == 0 {
+            return Err(cx.at(sp, "max_cycles", range_msg(0, ">= 1")));
+        }
+        params.max_cycles = m;
+    }
+    for (key, v, slot) in [
+        (
+            "servo_tolerance",
+            s.servo_tolerance,
+            &mut params.servo_tolerance,
+        ),
+        ("servo_ratio", s.servo_ratio, &mut params.servo_ratio),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && (1e-12..=1.0).contains(&v)) {
+                return Err(cx.at(sp, key, range_msg(v, "[1e-12, 1]")));
+            }
+            *slot = v;
+        }
+    }
+    let variant = from
+        .as_deref()
+        .map(|f| f.strip_prefix("bonded-").unwrap_or(f).to_string())
+        .unwrap_or_else(|| "current".to_string());
+    let name = match s.name.as_deref() {
+        Some(n) if !valid_name(n) => {
+            return Err(cx.at(
+                sp,
+                "name",
+                format!("{n:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
+            ));
+        }
+        Some(n) => n.to_string(),
+        None => LabSpec::default_name(test, rate, s.confinement, &variant),
+    };
+    Ok(Step::Lab {
+        from,
+        spec: LabSpec {
+            test,
+            rate,
+            confinement: s.confinement,
+            name,
+            variant,
+        },
+        params,
     })
 }

@@ -2,7 +2,8 @@
 //!
 //! Outputs in the output folder: `<state>.ckpt` for every saved state (atomic writes),
 //! `history.csv` ([`crate::history`]), `vtk/NNNN-<label>-{balls,contacts}.vtu` and the
-//! ParaView collection `scene.pvd` (balls are part 0, contacts part 1).
+//! ParaView collection `scene.pvd` (balls are part 0, contacts part 1); for `lab` steps
+//! `<run name>/` ([`crate::lab::output`]), `lab-report.md` and the group figures.
 
 use super::{OutputSettings, Scene, Step};
 use crate::bonding::bond_variant;
@@ -10,6 +11,8 @@ use crate::checkpoint::{Header, MAGIC};
 use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{GenesisPhase, brick_genesis_observed};
 use crate::history::{History, Sample};
+use crate::lab::report::{Consistency, write_report};
+use crate::lab::{LabOutcome, LabSpec, LabSummary, run_test};
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
 use contact_api::ContactModel;
@@ -29,6 +32,8 @@ pub trait Observer: Send {
     fn phase_done(&mut self) {}
     /// A state was saved (or found, when resuming).
     fn state(&mut self, _report: &StateReport) {}
+    /// A lab run finished.
+    fn lab(&mut self, _summary: &LabSummary) {}
 }
 
 /// An observer that says nothing.
@@ -104,6 +109,10 @@ pub struct SceneRun {
     pub vtk_files: usize,
     /// Wall time (s).
     pub wall: f64,
+    /// Every lab run, in order.
+    pub lab: Vec<LabSummary>,
+    /// The consistency checks between the lab runs ([`crate::lab::report::consistency`]).
+    pub lab_checks: Vec<Consistency>,
 }
 
 /// A saved state of either model a scene uses.
@@ -333,6 +342,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let ckpt = |name: &str| out.join(format!("{name}.ckpt"));
     let mut cur: Current = None;
     let mut states: Vec<StateReport> = Vec::new();
+    let mut lab: Vec<(LabSpec, LabOutcome)> = Vec::new();
     let no_state = |kind: &str| {
         invalid(
             &format!("`{kind}` step"),
@@ -456,6 +466,35 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 };
                 cur = Some(load_state(&path)?);
             }
+            Step::Lab { from, spec, params } => {
+                let src = match from {
+                    Some(name) => {
+                        let p = ckpt(name);
+                        if !p.exists() {
+                            return Err(invalid(
+                                &format!("step {} (lab) `from`", i + 1),
+                                name,
+                                "a state saved in the output folder (run the genesis and bond steps, or restore)",
+                            ));
+                        }
+                        load_state(&p)?
+                    }
+                    None => cur.clone().ok_or_else(|| no_state("lab"))?,
+                };
+                let AnyState::SoftBond(s) = src else {
+                    return Err(invalid(
+                        &format!("step {} (lab) state", i + 1),
+                        "linear contacts",
+                        "a bonded (softbond) state",
+                    ));
+                };
+                io.obs.phase(&spec.name, None);
+                let r = run_test(s.as_ref(), spec, params, Some(&out));
+                io.obs.phase_done();
+                let outcome = r?;
+                io.obs.lab(&outcome.summary);
+                lab.push((spec.clone(), outcome));
+            }
             Step::Vtk { name } => {
                 with_current!(&cur, s => io.snapshot(s.as_ref(), name)?, none => return Err(no_state("vtk")));
             }
@@ -489,10 +528,17 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
         }
     }
     io.history.flush()?;
+    let lab_checks = if lab.is_empty() {
+        Vec::new()
+    } else {
+        write_report(&out, &lab)?
+    };
     Ok(SceneRun {
         states,
         history_rows: io.history.rows(),
         vtk_files: io.vtk_files,
         wall: t0.elapsed().as_secs_f64(),
+        lab: lab.into_iter().map(|(_, o)| o.summary).collect(),
+        lab_checks,
     })
 }

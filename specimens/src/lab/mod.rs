@@ -1,0 +1,311 @@
+//! The brick lab tests of protocols.md §1.3–1.4 on a bonded state: `tt` (direct tension by
+//! grips), `tt2` (direct tension by domain strain), `ucs2` (unconfined compression by domain
+//! strain) and `triax` (confined compression of the periodic cell).
+//!
+//! Sign convention: **tension positive** for stresses and strains (compression negative, as
+//! PFC's output), SI units.
+//!
+//! * [`setup`]: the §1.3 common set-up (boundary balls, gauge balls, measurement sphere, free
+//!   brick, re-bonding) for `tt`, `tt2`, `ucs2`.
+//! * [`record`]: the histories (gauge strains, stresses, secant modulus, Poisson's ratio, broken
+//!   bonds against cycles) and the summary computed from them.
+//! * [`run`]: the loading loop, the stop conditions and the start/peak/end snapshots.
+//! * [`triax`]: the confinement servo and the axial stage of `triax`.
+//! * [`output`]: `history.csv`, `stress_strain.svg`, `summary.json`, VTK snapshots.
+//! * [`report`]: the combined Markdown report and group figures of a list of runs.
+//!
+//! ## Stop conditions (protocols.md §1.4)
+//! | test | stop when |
+//! |---|---|
+//! | `tt` | σ_zz < 0.5 × its maximum |
+//! | `tt2` | σ_zz < 0.8 × its maximum |
+//! | `ucs2` | σ_zz > 0.8 × its minimum (post-peak) |
+//! | `triax` | σ_zz > 0.8 × its minimum, or axial strain beyond 15e-3 |
+//!
+//! The post-peak conditions are tested on every history sample once the axial gauge strain
+//! has passed [`LabParams::arm_strain`] (so start-up noise around zero stress cannot stop a
+//! run). A run that hits [`LabParams::max_strain`] or [`LabParams::max_cycles`] first ends with
+//! [`StopReason::NotReached`]: reported, never a silent success.
+//!
+//! ## Young's modulus and Poisson's ratio in the summary
+//! * `tt`, `tt2`, `ucs2`: **secant at half the peak**: `E = σ_zz/e_zz` at the first sample on
+//!   the loading branch where `|σ_zz| ≥ ½|σ_peak|` (linearly interpolated to exactly half the
+//!   peak between that sample and the previous one); ν = −(e_xx + e_yy)/(2 e_zz) there.
+//! * `triax`: protocols.md's definition, `E = (σ_zz − ½(σ_xx + σ_yy))/e_zz` and
+//!   ν = −(e_xx + e_yy)/(2 e_zz) at axial strain [`LabParams::modulus_strain`] (2e-4),
+//!   interpolated between samples; strains from the periodic cell lengths at the start of the
+//!   axial stage.
+
+pub mod output;
+pub mod record;
+pub mod report;
+pub mod run;
+pub mod setup;
+pub mod triax;
+
+pub use record::{LabRow, LabSummary};
+pub use run::{LabOutcome, run_list, run_test};
+pub use setup::{BrickSetup, prepare};
+
+use crate::error::{Result, check_range, invalid};
+use serde::{Deserialize, Serialize};
+
+/// One of the lab tests of protocols.md §1.4 (`ucs`, with platens, needs walls and is not
+/// here yet).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LabTest {
+    /// Direct tension: boundary balls fixed (velocity and spin), top ones moving +½·ε̇·Lz0,
+    /// bottom ones −½·ε̇·Lz0.
+    Tt,
+    /// Direct tension: boundary balls' z-velocity fixed and following the domain's affine field
+    /// at ε̇_zz = +ε̇.
+    Tt2,
+    /// Unconfined compression as `tt2` with ε̇_zz = −ε̇.
+    Ucs2,
+    /// Confined compression of the periodic cell: servo to isotropic `p`, then σ_xx = σ_yy = p
+    /// by servo while ε̇_zz = −ε̇.
+    Triax,
+}
+
+impl LabTest {
+    /// Every test, in protocols.md order.
+    pub const ALL: [LabTest; 4] = [LabTest::Tt, LabTest::Tt2, LabTest::Ucs2, LabTest::Triax];
+
+    /// The name used in scenes, folders and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            LabTest::Tt => "tt",
+            LabTest::Tt2 => "tt2",
+            LabTest::Ucs2 => "ucs2",
+            LabTest::Triax => "triax",
+        }
+    }
+
+    /// The test named `s`; the error lists the names.
+    pub fn parse(s: &str) -> Result<LabTest> {
+        LabTest::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| invalid("lab test", format!("{s:?}"), "one of tt, tt2, ucs2, triax"))
+    }
+
+    /// True for the tension tests (peak is a maximum); false for compression (a minimum).
+    pub fn is_tension(self) -> bool {
+        matches!(self, LabTest::Tt | LabTest::Tt2)
+    }
+
+    /// The post-peak fraction of §1.4: stop once σ_zz has fallen to this fraction of its
+    /// extreme (0.5 for `tt`, 0.8 otherwise).
+    pub fn stop_fraction(self) -> f64 {
+        match self {
+            LabTest::Tt => 0.5,
+            _ => 0.8,
+        }
+    }
+}
+
+/// What to run: a test, its strain rate and, for `triax`, the confinement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabSpec {
+    /// The test.
+    pub test: LabTest,
+    /// Axial strain rate magnitude ε̇ (1/s), > 0; the sign comes from the test.
+    pub rate: f64,
+    /// Confining stress p (Pa, tension positive: −1e5 is 100 kPa of compression), `triax` only.
+    pub confinement: Option<f64>,
+    /// Run name (folder under the output directory), e.g. `tt-S0`.
+    pub name: String,
+    /// Bonded-variant tag for reports (e.g. `S0`).
+    pub variant: String,
+}
+
+impl LabSpec {
+    /// A spec with the default name [`LabSpec::default_name`].
+    pub fn new(test: LabTest, rate: f64, confinement: Option<f64>, variant: &str) -> LabSpec {
+        LabSpec {
+            test,
+            rate,
+            confinement,
+            name: Self::default_name(test, rate, confinement, variant),
+            variant: variant.to_string(),
+        }
+    }
+
+    /// `<test>-<variant>`, then `-r<rate>` when the rate is not 1, then `-p<kPa>kPa` for
+    /// `triax` (the magnitude of p), e.g. `tt-S0-r0.1`, `triax-S0-p500kPa`.
+    pub fn default_name(
+        test: LabTest,
+        rate: f64,
+        confinement: Option<f64>,
+        variant: &str,
+    ) -> String {
+        let mut s = format!("{}-{variant}", test.name());
+        if rate != 1.0 {
+            s.push_str(&format!("-r{rate}"));
+        }
+        if let Some(p) = confinement {
+            s.push_str(&format!("-p{}kPa", p.abs() / 1e3));
+        }
+        s
+    }
+
+    /// Checks the rate, the confinement (required, finite and < 0 for `triax`; not allowed
+    /// otherwise) and the name.
+    pub fn validate(&self) -> Result<()> {
+        check_range("lab strain rate (1/s)", self.rate, 1e-9, 1e3, "[1e-9, 1e3]")?;
+        match (self.test, self.confinement) {
+            (LabTest::Triax, Some(p)) => {
+                check_range(
+                    "triax confinement (Pa)",
+                    p,
+                    f64::MIN,
+                    -1e-9,
+                    "< 0 (compression)",
+                )?;
+            }
+            (LabTest::Triax, None) => {
+                return Err(invalid(
+                    "triax confinement (Pa)",
+                    "none",
+                    "< 0 (compression)",
+                ));
+            }
+            (t, Some(p)) => {
+                return Err(invalid(
+                    &format!("confinement of `{}`", t.name()),
+                    p,
+                    "only `triax` takes a confinement",
+                ));
+            }
+            (_, None) => {}
+        }
+        if !crate::scene::valid_name(&self.name) {
+            return Err(invalid(
+                "lab run name",
+                format!("{:?}", self.name),
+                "letters, digits, `-`, `_`, `.`",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Settings shared by the tests; `Default` is protocols.md §1.3–1.4 with the documented
+/// relaxations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LabParams {
+    /// Bond every contact with gap ≤ this (m) after the free brick is made (§1.3 step 4).
+    pub gap: f64,
+    /// Strain between history samples (-): samples every `max(1, round(sample_strain/(ε̇·Δt)))`
+    /// cycles.
+    pub sample_strain: f64,
+    /// Post-peak stop conditions are armed once |e_zz| reaches this (-).
+    pub arm_strain: f64,
+    /// Safety cap on |e_zz| (-): beyond it the run has not reached its stop condition.
+    pub max_strain: f64,
+    /// Safety cap on the cycles of the loading stage.
+    pub max_cycles: u64,
+    /// `triax`: servo gain (1/(Pa·s)), protocols.md 1e-5.
+    pub servo_gain: f64,
+    /// `triax`: relative tolerance of the isotropic confinement stage.
+    pub servo_tolerance: f64,
+    /// `triax`: average ratio required at the end of the confinement stage.
+    pub servo_ratio: f64,
+    /// `triax`: cycle cap of the confinement stage.
+    pub servo_max_cycles: u64,
+    /// `triax`: axial strain (magnitude, -) at which E and ν are taken (2e-4).
+    pub modulus_strain: f64,
+    /// `triax`: axial strain (magnitude, -) at which the test stops (15e-3).
+    pub triax_strain: f64,
+    /// VTK snapshots (start, peak, end) when writing outputs.
+    pub vtk: bool,
+}
+
+impl Default for LabParams {
+    fn default() -> Self {
+        LabParams {
+            gap: 0.0,
+            sample_strain: 1e-6,
+            arm_strain: 1e-5,
+            max_strain: 0.05,
+            max_cycles: 5_000_000,
+            servo_gain: 1e-5,
+            servo_tolerance: 1e-3,
+            servo_ratio: 1e-4,
+            servo_max_cycles: 500_000,
+            modulus_strain: 2e-4,
+            triax_strain: 15e-3,
+            vtk: true,
+        }
+    }
+}
+
+impl LabParams {
+    /// Checks every range; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        let big = f64::MAX;
+        check_range("lab gap (m)", self.gap, f64::MIN, big, "finite")?;
+        check_range(
+            "sample_strain",
+            self.sample_strain,
+            1e-12,
+            1e-2,
+            "[1e-12, 1e-2]",
+        )?;
+        check_range("arm_strain", self.arm_strain, 0.0, 0.1, "[0, 0.1]")?;
+        check_range("max_strain", self.max_strain, 1e-9, 1.0, "(0, 1]")?;
+        check_range(
+            "servo_gain",
+            self.servo_gain,
+            f64::MIN_POSITIVE,
+            big,
+            "(0, inf)",
+        )?;
+        check_range(
+            "servo_tolerance",
+            self.servo_tolerance,
+            1e-12,
+            1.0,
+            "[1e-12, 1]",
+        )?;
+        check_range("servo_ratio", self.servo_ratio, 1e-12, 1.0, "[1e-12, 1]")?;
+        check_range("modulus_strain", self.modulus_strain, 1e-9, 0.1, "(0, 0.1]")?;
+        check_range("triax_strain", self.triax_strain, 1e-9, 1.0, "(0, 1]")?;
+        if self.max_cycles == 0 {
+            return Err(invalid("max_cycles", 0, ">= 1"));
+        }
+        if self.servo_max_cycles == 0 {
+            return Err(invalid("servo_max_cycles", 0, ">= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Why a lab run ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum StopReason {
+    /// The post-peak condition of §1.4 was met.
+    PostPeak,
+    /// `triax` only: the axial strain passed [`LabParams::triax_strain`] (a §1.4 stop).
+    AxialStrain,
+    /// A safety cap came first: the run did **not** reach its stop condition (the text says
+    /// which cap).
+    NotReached(String),
+}
+
+impl StopReason {
+    /// True when the run ended on a §1.4 stop condition.
+    pub fn reached(&self) -> bool {
+        !matches!(self, StopReason::NotReached(_))
+    }
+
+    /// Short text for tables and `summary.json`.
+    pub fn text(&self) -> String {
+        match self {
+            StopReason::PostPeak => "post-peak".into(),
+            StopReason::AxialStrain => "axial strain limit".into(),
+            StopReason::NotReached(why) => format!("did not reach its stop condition: {why}"),
+        }
+    }
+}

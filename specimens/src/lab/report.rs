@@ -1,0 +1,368 @@
+//! A list of lab runs together: the summary table, the internal-consistency checks of
+//! protocols.md §1.4, and one figure per group (`lab-tension.svg`, `lab-compression.svg`,
+//! `lab-triax.svg`) with `lab-report.md` linking them.
+
+use super::output::{curve, plot_err};
+use super::{LabOutcome, LabSpec, LabSummary, LabTest};
+use crate::checkpoint::atomic_write;
+use crate::error::Result;
+use harness::report::plot::{Axes, lines_svg};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One internal-consistency check between runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Consistency {
+    /// What is compared, e.g. `tt vs tt2 peak (S0)`.
+    pub name: String,
+    /// The numbers behind it.
+    pub detail: String,
+    /// Whether it holds.
+    pub passed: bool,
+}
+
+/// Relative tolerance of "the two tension (compression) methods agree" on the peak.
+pub const METHOD_AGREEMENT: f64 = 0.10;
+
+fn find<'a>(
+    runs: &'a [LabSummary],
+    test: &str,
+    variant: &str,
+    rate: f64,
+) -> Option<&'a LabSummary> {
+    runs.iter()
+        .find(|r| r.test == test && r.variant == variant && r.strain_rate == rate && r.reached)
+}
+
+/// Compression/tension strength ratio of a variant: |peak of `ucs2`| / |peak of `tt2`| at rate
+/// 1.0 (the same loading method both ways). `None` without both runs.
+pub fn compression_tension_ratio(runs: &[LabSummary], variant: &str) -> Option<f64> {
+    let c = find(runs, "ucs2", variant, 1.0)?;
+    let t = find(runs, "tt2", variant, 1.0)?;
+    Some(c.peak_stress_pa.abs() / t.peak_stress_pa.abs())
+}
+
+fn variants(runs: &[LabSummary]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in runs {
+        if !v.contains(&r.variant) {
+            v.push(r.variant.clone());
+        }
+    }
+    v
+}
+
+/// The §1.4 checks that the given runs allow (each needs its runs, reached their stop):
+/// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
+/// * rate-0.1 peak magnitude ≤ rate-1.0 peak magnitude, per test and variant;
+/// * the compression/tension ratio of S10 and of S20-COH above S0's;
+/// * the `triax` peak deviator magnitude strictly growing with the confinement magnitude.
+///
+/// Every run that did not reach its stop condition is a failed check of its own.
+pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
+    let mut out = Vec::new();
+    for r in runs.iter().filter(|r| !r.reached) {
+        out.push(Consistency {
+            name: format!("{} reached its stop condition", r.name),
+            detail: r.stop_reason.clone(),
+            passed: false,
+        });
+    }
+    for v in variants(runs) {
+        if let (Some(a), Some(b)) = (find(runs, "tt", &v, 1.0), find(runs, "tt2", &v, 1.0)) {
+            let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
+            let dev = (pa - pb).abs() / pa.max(pb);
+            out.push(Consistency {
+                name: format!("tt vs tt2 peak ({v})"),
+                detail: format!(
+                    "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %)",
+                    100.0 * dev,
+                    100.0 * METHOD_AGREEMENT
+                ),
+                passed: dev <= METHOD_AGREEMENT,
+            });
+        }
+        for t in LabTest::ALL {
+            if let (Some(fast), Some(slow)) =
+                (find(runs, t.name(), &v, 1.0), find(runs, t.name(), &v, 0.1))
+            {
+                let (pf, ps) = (fast.peak_stress_pa.abs(), slow.peak_stress_pa.abs());
+                out.push(Consistency {
+                    name: format!("{} rate 0.1 peak <= rate 1.0 peak ({v})", t.name()),
+                    detail: format!("{ps:.4e} vs {pf:.4e} Pa"),
+                    passed: ps <= pf,
+                });
+            }
+        }
+    }
+    if let Some(base) = compression_tension_ratio(runs, "S0") {
+        for v in ["S10", "S20-COH"] {
+            if let Some(r) = compression_tension_ratio(runs, v) {
+                out.push(Consistency {
+                    name: format!("compression/tension ratio {v} > S0"),
+                    detail: format!("{r:.3} vs {base:.3}"),
+                    passed: r > base,
+                });
+            }
+        }
+    }
+    for v in variants(runs) {
+        let mut tri: Vec<(f64, f64)> = runs
+            .iter()
+            .filter(|r| r.test == "triax" && r.variant == v && r.reached)
+            .filter_map(|r| Some((r.confinement_pa?.abs(), r.peak_deviator_pa?.abs())))
+            .collect();
+        if tri.len() < 2 {
+            continue;
+        }
+        tri.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let grows = tri.windows(2).all(|w| w[1].1 > w[0].1);
+        let detail = tri
+            .iter()
+            .map(|(p, q)| format!("{:.0} kPa: {q:.3e}", p / 1e3))
+            .collect::<Vec<_>>()
+            .join(", ");
+        out.push(Consistency {
+            name: format!("triax peak deviator grows with confinement ({v})"),
+            detail,
+            passed: grows,
+        });
+    }
+    out
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4e}")
+    } else {
+        "-".into()
+    }
+}
+
+/// The summary table in Markdown: test, variant, rate, confinement, peak, strain at peak, E,
+/// ν, compression/tension ratio (on `ucs2` rows), bonds broken (tension/shear of total),
+/// cycles, wall time, stop.
+pub fn markdown_table(runs: &[LabSummary]) -> String {
+    let mut s = String::from(
+        "| run | test | variant | rate (1/s) | p (Pa) | peak szz (Pa) | e_zz at peak | E (Pa) | nu | C/T | bonds broken t/s of total | cycles | wall (s) | stop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in runs {
+        let ct = if r.test == "ucs2" {
+            compression_tension_ratio(runs, &r.variant).map_or("-".into(), |x| format!("{x:.2}"))
+        } else {
+            "-".into()
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {ct} | {}/{} of {} | {} | {:.1} | {} |",
+            r.name,
+            r.test,
+            r.variant,
+            r.strain_rate,
+            r.confinement_pa.map_or("-".into(), |p| format!("{p:.3e}")),
+            num(r.peak_stress_pa),
+            num(r.strain_at_peak),
+            num(r.youngs_modulus_pa),
+            if r.poisson_ratio.is_finite() {
+                format!("{:.3}", r.poisson_ratio)
+            } else {
+                "-".into()
+            },
+            r.bonds_broken_tension,
+            r.bonds_broken_shear,
+            r.bonds_total,
+            r.cycles,
+            r.wall_seconds,
+            r.stop_reason
+        );
+    }
+    s
+}
+
+/// The summary table as plain text for a terminal: run, rate, peak σ_zz, e_zz at peak, E,
+/// ν, compression/tension ratio (on `ucs2` rows), bonds broken in tension/shear, cycles, wall
+/// time and a note when the run did not reach its stop condition.
+pub fn text_table(runs: &[LabSummary]) -> String {
+    let w = runs.iter().map(|r| r.name.len()).max().unwrap_or(4).max(4);
+    let mut s = format!(
+        "{:<w$} {:>7} {:>12} {:>11} {:>11} {:>7} {:>6} {:>11} {:>9} {:>9}\n",
+        "run",
+        "rate",
+        "peak (Pa)",
+        "e at peak",
+        "E (Pa)",
+        "nu",
+        "C/T",
+        "broken t/s",
+        "cycles",
+        "wall (s)"
+    );
+    for r in runs {
+        let ct = if r.test == "ucs2" {
+            compression_tension_ratio(runs, &r.variant).map_or("-".into(), |x| format!("{x:.2}"))
+        } else {
+            "-".into()
+        };
+        let _ = writeln!(
+            s,
+            "{:<w$} {:>7} {:>12} {:>11} {:>11} {:>7} {:>6} {:>11} {:>9} {:>9.1}{}",
+            r.name,
+            r.strain_rate,
+            num3(r.peak_stress_pa),
+            num3(r.strain_at_peak),
+            num3(r.youngs_modulus_pa),
+            if r.poisson_ratio.is_finite() {
+                format!("{:.3}", r.poisson_ratio)
+            } else {
+                "-".into()
+            },
+            ct,
+            format!("{}/{}", r.bonds_broken_tension, r.bonds_broken_shear),
+            r.cycles,
+            r.wall_seconds,
+            if r.reached {
+                String::new()
+            } else {
+                format!("  {}", r.stop_reason)
+            }
+        );
+    }
+    s
+}
+
+fn num3(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.3e}")
+    } else {
+        "-".into()
+    }
+}
+
+/// The consistency checks in Markdown.
+pub fn markdown_checks(checks: &[Consistency]) -> String {
+    let mut s = String::from("| check | numbers | result |\n|---|---|---|\n");
+    for c in checks {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            c.name,
+            c.detail,
+            if c.passed { "pass" } else { "FAIL" }
+        );
+    }
+    s
+}
+
+/// Writes `lab-report.md` and the group figures into `dir`; returns the consistency checks.
+pub fn write_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<Vec<Consistency>> {
+    let summaries: Vec<LabSummary> = runs.iter().map(|(_, o)| o.summary.clone()).collect();
+    let checks = consistency(&summaries);
+    let mut md = String::from("# Lab tests (protocols.md §1.3–1.4)\n\n");
+    md.push_str(
+        "Stresses in Pa, tension positive (compression negative); strains extension positive.\n\n",
+    );
+    md.push_str(&markdown_table(&summaries));
+    md.push_str("\n## Consistency checks\n\n");
+    md.push_str(&markdown_checks(&checks));
+    md.push_str("\n## Figures\n\n");
+    let groups: [(&str, &str, &dyn Fn(LabTest) -> bool, &str); 3] = [
+        (
+            "lab-tension.svg",
+            "tension (tt, tt2)",
+            &|t| t.is_tension(),
+            "szz (Pa)",
+        ),
+        (
+            "lab-compression.svg",
+            "unconfined compression",
+            &|t| t == LabTest::Ucs2,
+            "szz (Pa)",
+        ),
+        (
+            "lab-triax.svg",
+            "triaxial compression",
+            &|t| t == LabTest::Triax,
+            "szz - (sxx + syy)/2 (Pa)",
+        ),
+    ];
+    for (file, title, pick, ylabel) in groups {
+        let lines: Vec<(String, Vec<(f64, f64)>)> = runs
+            .iter()
+            .filter(|(sp, o)| pick(sp.test) && !o.rows.is_empty())
+            .map(|(sp, o)| (sp.name.clone(), curve(sp, &o.rows)))
+            .collect();
+        if lines.is_empty() {
+            continue;
+        }
+        let path = dir.join(file);
+        let axes = Axes {
+            title,
+            x_label: "e_zz (-, extension positive)",
+            y_label: ylabel,
+            size: (1000, 650),
+        };
+        let svg = lines_svg(&lines, &axes).map_err(|e| plot_err(&path, e))?;
+        atomic_write(&path, svg.as_bytes())?;
+        let _ = writeln!(md, "![{title}]({file})\n");
+    }
+    atomic_write(&dir.join("lab-report.md"), md.as_bytes())?;
+    Ok(checks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(test: &str, variant: &str, rate: f64, p: Option<f64>, peak: f64) -> LabSummary {
+        LabSummary {
+            name: format!("{test}-{variant}-{rate}-{p:?}"),
+            test: test.into(),
+            variant: variant.into(),
+            strain_rate: rate,
+            confinement_pa: p,
+            peak_stress_pa: peak,
+            strain_at_peak: 0.0,
+            peak_deviator_pa: p.map(|p| peak - p),
+            youngs_modulus_pa: 1e10,
+            poisson_ratio: 0.2,
+            modulus_definition: String::new(),
+            bonds_total: 100,
+            bonds_broken_tension: 1,
+            bonds_broken_shear: 0,
+            cycles: 10,
+            servo_cycles: None,
+            wall_seconds: 0.0,
+            balls: 10,
+            stop_reason: "post-peak".into(),
+            reached: true,
+        }
+    }
+
+    #[test]
+    fn checks_pass_and_fail_on_the_numbers() {
+        let mut runs = vec![
+            summary("tt", "S0", 1.0, None, 5e6),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+            summary("tt", "S0", 0.1, None, 4.9e6),
+            summary("ucs2", "S0", 1.0, None, -30e6),
+            summary("tt2", "S10", 1.0, None, 6e6),
+            summary("ucs2", "S10", 1.0, None, -60e6),
+            summary("triax", "S0", 1.0, Some(-1e5), -40e6),
+            summary("triax", "S0", 1.0, Some(-1e6), -45e6),
+        ];
+        let c = consistency(&runs);
+        assert_eq!(c.len(), 4, "{c:?}");
+        assert!(c.iter().all(|c| c.passed), "{c:?}");
+        assert!((compression_tension_ratio(&runs, "S10").unwrap() - 10.0).abs() < 1e-12);
+        // tt2 12 % off, a slower run stronger, a weaker triax at higher p, a run that never
+        // stopped: four failures.
+        runs[1].peak_stress_pa = 5.7e6;
+        runs[2].peak_stress_pa = 5.1e6;
+        runs[7].peak_stress_pa = -20e6;
+        runs[7].peak_deviator_pa = Some(-19e6);
+        runs.push(summary("ucs2", "S20-COH", 1.0, None, -1e6));
+        runs[8].reached = false;
+        let c = consistency(&runs);
+        assert_eq!(c.iter().filter(|c| !c.passed).count(), 4, "{c:?}");
+    }
+}

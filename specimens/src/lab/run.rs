@@ -1,0 +1,292 @@
+//! The loading stage of a lab test: boundary conditions, cycling with histories, the §1.4
+//! stop conditions and safety caps, and the start/peak/end snapshots.
+
+use super::output::{self, Snapshot};
+use super::record::{LabRow, LabSummary, RunFacts, summarise};
+use super::setup::{BrickSetup, prepare};
+use super::{LabParams, LabSpec, LabTest, StopReason, triax};
+use crate::body::Fixity;
+use crate::error::{Result, SpecimenError};
+use crate::solver::{RunOptions, Solver};
+use contact_api::{ContactModel, Events};
+use nalgebra::Vector3;
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::Instant;
+
+/// The result of a lab run.
+#[derive(Debug, Clone)]
+pub struct LabOutcome {
+    /// The summary (also `summary.json`).
+    pub summary: LabSummary,
+    /// The history samples (also `history.csv`).
+    pub rows: Vec<LabRow>,
+}
+
+/// Runs `spec` on a copy of `bonded` (protocols.md §1.3–1.4). With `out`, writes
+/// `out/<spec.name>/` ([`super::output`]); the outcome is the same with or without it.
+pub fn run_test<M: ContactModel>(
+    bonded: &Solver<M>,
+    spec: &LabSpec,
+    params: &LabParams,
+    out: Option<&Path>,
+) -> Result<LabOutcome> {
+    spec.validate()?;
+    params.validate()?;
+    let t0 = Instant::now();
+    let dir = out.map(|o| o.join(&spec.name));
+    if let Some(d) = &dir {
+        output::ensure_dir(d)?;
+    }
+    let mut s = bonded.clone();
+    let (rows, facts, snaps) = match spec.test {
+        LabTest::Triax => triax::run(&mut s, spec, params, dir.as_deref())?,
+        _ => {
+            let setup = prepare(&mut s, params.gap)?;
+            brick(&mut s, &setup, spec, params, dir.is_some())?
+        }
+    };
+    let mut facts = facts;
+    facts.wall_seconds = t0.elapsed().as_secs_f64();
+    let summary = summarise(spec, &rows, &facts);
+    if let Some(d) = &dir {
+        output::write_run(d, spec, &rows, &summary, &snaps, params.vtk)?;
+    }
+    Ok(LabOutcome { summary, rows })
+}
+
+/// Runs every `(state index, spec)` of `list` on its state of `states`, in parallel over the
+/// list (each run on one rayon task; results are the same for any thread count), heavy runs
+/// first is the caller's choice of order. Results in the order of `list`.
+pub fn run_list<M: ContactModel>(
+    states: &[Solver<M>],
+    list: &[(usize, LabSpec)],
+    params: &LabParams,
+    out: Option<&Path>,
+) -> Vec<Result<LabOutcome>> {
+    use rayon::prelude::*;
+    list.par_iter()
+        .with_max_len(1)
+        .map(|(k, spec)| match states.get(*k) {
+            Some(s) => run_test(s, spec, params, out),
+            None => Err(crate::error::invalid(
+                "lab state index",
+                k,
+                &format!("< {}", states.len()),
+            )),
+        })
+        .collect()
+}
+
+/// Which way the peak goes and when the post-peak condition holds.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PeakWatch {
+    tension: bool,
+    fraction: f64,
+    /// The extreme so far (max for tension, min for compression); 0 at the start.
+    pub(crate) extreme: f64,
+    /// |extreme| at the last peak snapshot.
+    captured: f64,
+}
+
+impl PeakWatch {
+    pub(crate) fn new(test: LabTest) -> Self {
+        PeakWatch {
+            tension: test.is_tension(),
+            fraction: test.stop_fraction(),
+            extreme: 0.0,
+            captured: 0.0,
+        }
+    }
+
+    /// Takes a sample of σ_zz; returns whether it is a new extreme worth a peak snapshot
+    /// (at least 2 % beyond the last one, so a snapshot costs at most ~50 clones per run and
+    /// the kept one is within 2 % of the peak stress).
+    pub(crate) fn sample(&mut self, v: f64) -> bool {
+        let better = if self.tension {
+            v > self.extreme
+        } else {
+            v < self.extreme
+        };
+        if !better {
+            return false;
+        }
+        self.extreme = v;
+        if v.abs() >= 1.02 * self.captured {
+            self.captured = v.abs();
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The §1.4 post-peak condition on the current value `v`.
+    pub(crate) fn past_peak(&self, v: f64) -> bool {
+        if self.tension {
+            self.extreme > 0.0 && v < self.fraction * self.extreme
+        } else {
+            self.extreme < 0.0 && v > self.fraction * self.extreme
+        }
+    }
+}
+
+/// Accumulates bond breakages from the events of the last cycle (broken contacts that
+/// separate are later dropped from the contact list, so statuses would undercount).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct BreakCount {
+    pub(crate) tension: usize,
+    pub(crate) shear: usize,
+}
+
+impl BreakCount {
+    pub(crate) fn add<M: ContactModel>(&mut self, s: &Solver<M>) {
+        for o in s.contacts().outputs() {
+            if o.events.contains(Events::BOND_BROKE_TENSION) {
+                self.tension += 1;
+            }
+            if o.events.contains(Events::BOND_BROKE_SHEAR) {
+                self.shear += 1;
+            }
+        }
+    }
+}
+
+/// Cycles between samples for a strain increment `sample_strain` at rate `rate`.
+pub(crate) fn sample_every(sample_strain: f64, rate: f64, dt: f64) -> u64 {
+    ((sample_strain / (rate * dt)).round() as u64).max(1)
+}
+
+type Staged = (Vec<LabRow>, RunFacts, Vec<Snapshot>);
+
+/// `tt`, `tt2`, `ucs2` on a prepared free brick.
+fn brick<M: ContactModel>(
+    s: &mut Solver<M>,
+    setup: &BrickSetup,
+    spec: &LabSpec,
+    params: &LabParams,
+    snapshots: bool,
+) -> Result<Staged> {
+    let rate = spec.rate;
+    let test = spec.test;
+    match test {
+        LabTest::Tt => {
+            // Grips: velocity and spin fixed; the two ends move apart at ½·ε̇·Lz0 each.
+            let v = 0.5 * rate * setup.gauge_lengths.z;
+            for (list, vz) in [(&setup.top, v), (&setup.bottom, -v)] {
+                for &b in list.iter() {
+                    let f = s.balls().fixity()[b];
+                    s.balls_mut().fixity_mut()[b] = f.union(Fixity::ALL);
+                    s.balls_mut().vel_mut()[b] = Vector3::new(0.0, 0.0, vz);
+                    s.balls_mut().spin_mut()[b] = Vector3::zeros();
+                }
+            }
+        }
+        LabTest::Tt2 | LabTest::Ucs2 => {
+            // z-velocity fixed: it follows the affine field of the domain strain rate.
+            let sign = if test == LabTest::Tt2 { 1.0 } else { -1.0 };
+            for &b in setup.top.iter().chain(&setup.bottom) {
+                let f = s.balls().fixity()[b];
+                s.balls_mut().fixity_mut()[b] = f.union(Fixity::velocity_axis(2));
+            }
+            s.domain_mut()
+                .set_strain_rate(Vector3::new(0.0, 0.0, sign * rate))?;
+            let c = s.domain().centre();
+            for &b in setup.top.iter().chain(&setup.bottom) {
+                let z = s.balls().pos()[b].z;
+                s.balls_mut().vel_mut()[b].z = sign * rate * (z - c.z);
+            }
+        }
+        LabTest::Triax => unreachable!("triax has its own stage"),
+    }
+    let bonds_total = setup.bonds;
+    let every = sample_every(params.sample_strain, rate, s.timestep());
+    let centre = setup.sphere_centre;
+    let radius = setup.sphere_radius;
+    let measure = |s: &Solver<M>, cycle: u64, br: &BreakCount| -> Result<LabRow> {
+        let (st, _) = s.sphere_stress(centre, radius)?;
+        let e = setup.strains(s.balls().pos());
+        Ok(LabRow {
+            cycle,
+            strain: [e.x, e.y, e.z],
+            stress: [st[(0, 0)], st[(1, 1)], st[(2, 2)]],
+            broken_tension: br.tension,
+            broken_shear: br.shear,
+        })
+    };
+    let mut snaps = Vec::new();
+    if snapshots {
+        snaps.push(Snapshot::of("start", s));
+    }
+    let mut rows = Vec::with_capacity(4096);
+    rows.push(measure(s, 0, &BreakCount::default())?);
+    let mut watch = PeakWatch::new(test);
+    let mut peak: Option<Solver<M>> = None;
+    let mut breaks = BreakCount::default();
+    let mut stop: Option<StopReason> = None;
+    let mut err: Option<SpecimenError> = None;
+    let start = s.cycle_count();
+    let report = s.run(
+        &RunOptions {
+            max_cycles: params.max_cycles,
+            ..Default::default()
+        },
+        |s| {
+            breaks.add(s);
+            let c = s.cycle_count() - start;
+            if !c.is_multiple_of(every) {
+                return ControlFlow::Continue(());
+            }
+            let row = match measure(s, c, &breaks) {
+                Ok(r) => r,
+                Err(e) => {
+                    err = Some(e);
+                    return ControlFlow::Break(());
+                }
+            };
+            let v = row.stress[2];
+            let ez = row.strain[2];
+            rows.push(row);
+            if watch.sample(v) && snapshots {
+                peak = Some(s.clone());
+            }
+            if ez.abs() >= params.arm_strain && watch.past_peak(v) {
+                stop = Some(StopReason::PostPeak);
+            } else if ez.abs() > params.max_strain {
+                stop = Some(StopReason::NotReached(format!(
+                    "|e_zz| passed the safety cap {:e}",
+                    params.max_strain
+                )));
+            }
+            if stop.is_some() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        },
+    )?;
+    if let Some(e) = err {
+        return Err(e);
+    }
+    let stop = stop.unwrap_or_else(|| {
+        StopReason::NotReached(format!(
+            "{} cycles (the safety cap) done first",
+            report.cycles
+        ))
+    });
+    if snapshots {
+        if let Some(p) = &peak {
+            snaps.push(Snapshot::of("peak", p));
+        }
+        snaps.push(Snapshot::of("end", s));
+    }
+    let facts = RunFacts {
+        bonds_total,
+        cycles: report.cycles,
+        servo_cycles: None,
+        wall_seconds: 0.0,
+        balls: s.balls().len(),
+        stop,
+        modulus_strain: params.modulus_strain,
+    };
+    Ok((rows, facts, snaps))
+}

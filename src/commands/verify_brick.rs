@@ -1,0 +1,155 @@
+//! The brick part of `bondlab verify`: genesis, bonding and the lab tests of protocols.md
+//! §1.1–1.4 ([`specimens::lab`]), a table and the §1.4 internal-consistency checks.
+//!
+//! * default: resolution 10; S0: `tt` at ε̇ = 1.0 and 0.1, `tt2`, `ucs2`, `triax` at 1.0 with
+//!   p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and S20-COH: `tt2` and `ucs2` (`ucs`, with
+//!   platens, needs walls and is not run yet).
+//! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0 (checks:
+//!   tt vs tt2, S10's compression/tension ratio above S0's, every run reaching its stop).
+//!
+//! Writes `OUT/brick/` (the bonded checkpoints, one folder per run, `lab-report.md` and the
+//! group figures) and returns the Markdown section for `OUT/verify.md`.
+
+use anyhow::Result;
+use specimens::bonding::{BondVariant, bond_variant};
+use specimens::lab::report::{consistency, markdown_checks, markdown_table, text_table};
+use specimens::lab::{LabParams, LabSpec, LabTest, run_list};
+use specimens::{BrickParams, brick_genesis};
+use std::path::Path;
+use std::time::Instant;
+
+/// The §1.2 variants by tag.
+fn variant(tag: &str) -> BondVariant {
+    let mut v = BondVariant {
+        tag: tag.into(),
+        ..Default::default()
+    };
+    match tag {
+        "S10" => {
+            v.soft = 10.0;
+            v.cut = 0.0;
+        }
+        "S20-COH" => {
+            v.soft = 20.0;
+            v.cut = 0.0;
+            v.coh = 1000e6;
+        }
+        _ => {}
+    }
+    v
+}
+
+/// The run list: `(variant index into VARIANTS, spec)`, heaviest first.
+fn plan(quick: bool) -> Vec<(usize, LabSpec)> {
+    let mut list = Vec::new();
+    let mut add = |k: usize, test, rate, p| {
+        list.push((k, LabSpec::new(test, rate, p, VARIANTS[k])));
+    };
+    if quick {
+        add(0, LabTest::Tt, 1.0, None);
+        add(0, LabTest::Tt2, 1.0, None);
+        add(0, LabTest::Ucs2, 1.0, None);
+        add(1, LabTest::Tt2, 1.0, None);
+        add(1, LabTest::Ucs2, 1.0, None);
+        return list;
+    }
+    for p in [-10e6, -1e6, -500e3, -100e3, -10e3] {
+        add(0, LabTest::Triax, 1.0, Some(p));
+    }
+    add(0, LabTest::Tt, 0.1, None);
+    for k in 0..3 {
+        add(k, LabTest::Ucs2, 1.0, None);
+        add(k, LabTest::Tt2, 1.0, None);
+    }
+    add(0, LabTest::Tt, 1.0, None);
+    list
+}
+
+const VARIANTS: [&str; 3] = ["S0", "S10", "S20-COH"];
+
+/// Runs the brick set into `out/brick`; prints the table and the checks; returns the Markdown
+/// section and the number of failed checks.
+pub fn run(out: &Path, quick: bool) -> Result<(String, usize)> {
+    let t0 = Instant::now();
+    let dir = out.join("brick");
+    std::fs::create_dir_all(&dir)?;
+    let params = BrickParams {
+        resolution: if quick { 6.0 } else { 10.0 },
+        ..Default::default()
+    };
+    println!(
+        "\nbrick (protocols.md §1.1-1.4), resolution {}: genesis ...",
+        params.resolution
+    );
+    let (iso, g) = brick_genesis(&params)?;
+    println!(
+        "genesis: {} balls, {} + {} cycles, {:.1} s",
+        g.balls,
+        g.relax_cycles,
+        g.servo_cycles,
+        t0.elapsed().as_secs_f64()
+    );
+    let list = plan(quick);
+    // Bond only the variants the list uses.
+    let mut states = Vec::new();
+    for (k, tag) in VARIANTS.iter().enumerate() {
+        if list.iter().any(|(v, _)| *v == k) {
+            let v = variant(tag);
+            let (s, _) = bond_variant(iso.clone(), &v)?;
+            s.save(&dir.join(format!("{}.ckpt", v.state_name())))?;
+            states.push(s);
+        }
+    }
+    let used: Vec<usize> = (0..VARIANTS.len())
+        .filter(|k| list.iter().any(|(v, _)| v == k))
+        .collect();
+    let list: Vec<(usize, LabSpec)> = list
+        .into_iter()
+        .map(|(k, spec)| {
+            (
+                used.iter().position(|u| *u == k).expect("bonded above"),
+                spec,
+            )
+        })
+        .collect();
+    let t_lab = Instant::now();
+    let lab = LabParams::default();
+    let results = run_list(&states, &list, &lab, Some(&dir));
+    let mut runs = Vec::new();
+    for ((_, spec), r) in list.iter().zip(results) {
+        let o = r.map_err(|e| anyhow::anyhow!("lab run {}: {e}", spec.name))?;
+        runs.push((spec.clone(), o));
+    }
+    let checks = specimens::lab::report::write_report(&dir, &runs)?;
+    let summaries: Vec<_> = runs.iter().map(|(_, o)| o.summary.clone()).collect();
+    debug_assert_eq!(checks, consistency(&summaries));
+    println!("\n{}", text_table(&summaries));
+    println!("{:<60} {:<60} result", "consistency check", "numbers");
+    for c in &checks {
+        println!(
+            "{:<60} {:<60} {}",
+            c.name,
+            c.detail,
+            if c.passed { "pass" } else { "FAIL" }
+        );
+    }
+    let failed = checks.iter().filter(|c| !c.passed).count() + usize::from(checks.is_empty());
+    let lab_wall = t_lab.elapsed().as_secs_f64();
+    println!(
+        "brick: {} runs in {lab_wall:.1} s (sum of run walls {:.1} s), total with genesis {:.1} s; {failed} check(s) failed",
+        runs.len(),
+        summaries.iter().map(|s| s.wall_seconds).sum::<f64>(),
+        t0.elapsed().as_secs_f64()
+    );
+    let md = format!(
+        "## Brick lab tests (resolution {}, {} balls)\n\nGenesis {} + {} cycles; lab runs {lab_wall:.1} s wall; total {:.1} s. Files in `brick/`.\n\n{}\n{}\n",
+        params.resolution,
+        g.balls,
+        g.relax_cycles,
+        g.servo_cycles,
+        t0.elapsed().as_secs_f64(),
+        markdown_table(&summaries),
+        markdown_checks(&checks)
+    );
+    Ok((md, failed))
+}
