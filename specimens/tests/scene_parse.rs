@@ -117,3 +117,105 @@ fn out_of_range_values_name_file_line_and_key() {
     assert!(e.contains("line 2, `history_every`"), "{e}");
     assert!(err("[genesis]\n").contains("steps"));
 }
+
+const BONDED: &str = "[genesis]\nresolution = 5.0\n\n[[steps]]\nkind = \"genesis\"\n\n[[steps]]\nkind = \"bond\"\nvariants = [{ tag = \"S0\" }]\n";
+
+#[test]
+fn lab_steps_parse_with_defaults_and_names() {
+    use specimens::lab::LabTest;
+    let text = format!(
+        "{BONDED}\n[[steps]]\nkind = \"lab\"\ntest = \"tt\"\nfrom = \"bonded-S0\"\nrate = 0.1\n\n[[steps]]\nkind = \"lab\"\ntest = \"triax\"\nconfinement = -5e5\nservo_tolerance = 1e-4\nname = \"tx\"\n"
+    );
+    let sc = scene::parse(Path::new("ok.toml"), &text).expect("lab steps");
+    let Step::Lab { from, spec, params } = &sc.steps[2] else {
+        panic!("a lab step");
+    };
+    assert_eq!(from.as_deref(), Some("bonded-S0"));
+    assert_eq!(
+        (spec.test, spec.rate, spec.confinement),
+        (LabTest::Tt, 0.1, None)
+    );
+    assert_eq!(
+        (spec.name.as_str(), spec.variant.as_str()),
+        ("tt-S0-r0.1", "S0")
+    );
+    assert_eq!(params, &specimens::lab::LabParams::default());
+    let Step::Lab { from, spec, params } = &sc.steps[3] else {
+        panic!("a lab step");
+    };
+    assert_eq!(from, &None);
+    assert_eq!(
+        (spec.name.as_str(), spec.variant.as_str()),
+        ("tx", "current")
+    );
+    assert_eq!(
+        (spec.confinement, params.servo_tolerance),
+        (Some(-5e5), 1e-4)
+    );
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for (file, runs) in [
+        ("doall-A10.toml", 9),
+        ("doall-A10-S10.toml", 2),
+        ("doall-A10-S20-COH.toml", 2),
+    ] {
+        let sc = scene::load(&dir.join(file)).expect(file);
+        let labs = sc.steps.iter().filter(|s| s.kind() == "lab").count();
+        assert_eq!(labs, runs, "{file}");
+        assert_eq!(sc.genesis, specimens::BrickParams::default(), "{file}");
+    }
+}
+
+#[test]
+fn lab_step_errors_name_line_key_and_allowed_values() {
+    let lab = |extra: &str| err(&format!("{BONDED}\n[[steps]]\nkind = \"lab\"\n{extra}"));
+    let e = lab("test = \"ucs3\"\n");
+    assert!(
+        e.contains("line 13, `test`")
+            && e.contains("\"ucs3\"")
+            && e.contains("tt, tt2, ucs2, triax"),
+        "{e}"
+    );
+    let e = lab("");
+    assert!(e.contains("`kind`") && e.contains("needs `test`"), "{e}");
+    let e = lab("test = \"triax\"\n");
+    assert!(e.contains("needs `confinement`"), "{e}");
+    let e = lab("test = \"triax\"\nconfinement = 1e5\n");
+    assert!(
+        e.contains("line 14, `confinement`") && e.contains("100000") && e.contains("< 0"),
+        "{e}"
+    );
+    let e = lab("test = \"tt\"\nconfinement = -1e5\n");
+    assert!(
+        e.contains("`confinement`") && e.contains("only `triax`"),
+        "{e}"
+    );
+    let e = lab("test = \"tt\"\nrate = 0.0\n");
+    assert!(
+        e.contains("line 14, `rate`") && e.contains("out of range"),
+        "{e}"
+    );
+    let e = lab("test = \"tt2\"\nservo_ratio = 1e-3\n");
+    assert!(
+        e.contains("`servo_ratio`") && e.contains("only `triax`"),
+        "{e}"
+    );
+    let e = lab("test = \"triax\"\nconfinement = -1e5\nservo_tolerance = 2.0\n");
+    assert!(
+        e.contains("line 15, `servo_tolerance`") && e.contains("[1e-12, 1]"),
+        "{e}"
+    );
+    let e = lab("test = \"tt\"\nmax_cycles = 0\n");
+    assert!(e.contains("`max_cycles`") && e.contains(">= 1"), "{e}");
+    let e = lab("test = \"tt\"\nfrom = \"a/b\"\n");
+    assert!(
+        e.contains("`from`") && e.contains("not a valid name"),
+        "{e}"
+    );
+    let e = lab("test = \"tt\"\ncycles = 5\n");
+    assert!(
+        e.contains("`cycles`") && e.contains("not a key of a `lab` step"),
+        "{e}"
+    );
+    let e = lab("test = \"tt\"\n\n[[steps]]\nkind = \"lab\"\ntest = \"tt\"\n");
+    assert!(e.contains("a second lab run named \"tt-current\""), "{e}");
+}

@@ -191,8 +191,8 @@ impl LabSpec {
     }
 }
 
-/// Settings shared by the tests; `Default` is protocols.md §1.3–1.4 with the documented
-/// relaxations.
+/// Settings shared by the tests; `Default` is protocols.md §1.3–1.4 (the `triax` servo at
+/// its tight tolerances, 1e-5 and ratio 1e-5: see [`triax`] for what that costs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LabParams {
     /// Bond every contact with gap ≤ this (m) after the free brick is made (§1.3 step 4).
@@ -231,8 +231,8 @@ impl Default for LabParams {
             max_strain: 0.05,
             max_cycles: 5_000_000,
             servo_gain: 1e-5,
-            servo_tolerance: 1e-3,
-            servo_ratio: 1e-4,
+            servo_tolerance: 1e-5,
+            servo_ratio: 1e-5,
             servo_max_cycles: 500_000,
             modulus_strain: 2e-4,
             triax_strain: 15e-3,

@@ -2,11 +2,13 @@
 //! isotropic confinement p, then keeps σ_xx = σ_yy = p while ε̇_zz = −ε̇; strains are the cell's
 //! `(L − L0)/L0` from the start of the axial stage, stresses the cell stress.
 //!
-//! Confinement tolerances: protocols.md asks for 1e-5 (relative) and an average ratio of
-//! 1e-5 with gain 1e-5. [`LabParams`]' defaults relax them to 1e-3 and 1e-4: measured on the
-//! resolution-10 S0 brick, the tight pair was not reached within the stage's cycle cap (see
-//! the lab report of the branch), while 1e-3 of p is far below the deviator any axial strain
-//! of interest makes (E·2e-4 ≈ several MPa), so E, ν and the peaks do not see the difference.
+//! Confinement tolerances: protocols.md's gain 1e-5, tolerance 1e-5 (relative, every axis)
+//! and average ratio 1e-5 are the defaults of [`LabParams`], and they are reachable: from a
+//! bonded (stress-free) brick the servo meets them in about 460 cycles at resolution 5, for
+//! every p from −10 kPa to −10 MPa (the bonded brick is linear elastic before anything breaks,
+//! so the approach does not depend on p). They can be relaxed per run (scene keys
+//! `servo_tolerance`, `servo_ratio`); a servo that does not get there within
+//! [`LabParams::servo_max_cycles`] ends the run as "did not reach its stop condition".
 
 use super::output::Snapshot;
 use super::record::{LabRow, RunFacts};
