@@ -101,11 +101,17 @@ fn verify_passes_and_writes_a_report() {
     assert!(out.status.success(), "{text}");
     assert!(text.contains(": 0 failed"), "{text}");
     assert!(text.contains("energy_balance"));
-    assert!(text.contains("tt vs tt2 peak (S0)") && text.contains("ucs2-S10"), "{text}");
+    assert!(
+        text.contains("tt vs tt2 peak (S0)") && text.contains("ucs2-S10"),
+        "{text}"
+    );
     let md = std::fs::read_to_string(dir.join("verify.md")).unwrap();
     assert!(md.contains("Brick lab tests (resolution 6"), "{md}");
     for run in ["tt-S0", "tt2-S0", "ucs2-S0", "tt2-S10", "ucs2-S10"] {
-        assert!(dir.join("brick").join(run).join("summary.json").exists(), "{run}");
+        assert!(
+            dir.join("brick").join(run).join("summary.json").exists(),
+            "{run}"
+        );
     }
     assert!(dir.join("brick/lab-report.md").exists());
     let _ = std::fs::remove_dir_all(&dir);

@@ -265,7 +265,8 @@ pub fn write_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<Vec<Co
     md.push_str("\n## Consistency checks\n\n");
     md.push_str(&markdown_checks(&checks));
     md.push_str("\n## Figures\n\n");
-    let groups: [(&str, &str, &dyn Fn(LabTest) -> bool, &str); 3] = [
+    type Pick<'a> = &'a dyn Fn(LabTest) -> bool;
+    let groups: [(&str, &str, Pick, &str); 3] = [
         (
             "lab-tension.svg",
             "tension (tt, tt2)",

@@ -115,7 +115,7 @@ pub fn prepare<M: ContactModel>(s: &mut Solver<M>, gap: f64) -> Result<BrickSetu
     let mut gauge_lengths = Vector3::zeros();
     for k in 0..3 {
         let l = pos[gauges[2 * k + 1]][k] - pos[gauges[2 * k]][k];
-        if !(l > 0.0) {
+        if l.is_nan() || l <= 0.0 {
             return Err(invalid(
                 "lab set-up gauge length (m)",
                 format!("axis {k}: {l}"),
