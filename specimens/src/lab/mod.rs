@@ -36,6 +36,20 @@
 //!   interpolated between samples; strains from the periodic cell lengths at the start of the
 //!   axial stage.
 
+//!
+//! ## Measured (resolution 10, seed 10001, 2275 balls, ε̇ = 1.0 1/s)
+//! Timestep ≈ 8.1e-8 s, so a cycle is ≈ 8e-8 of axial strain at ε̇ = 1 (10× more cycles at 0.1).
+//!
+//! | run | peak σ_zz (MPa) | e_zz at peak | E (GPa) | ν | C/T | cycles |
+//! |---|---|---|---|---|---|---|
+//! | tt S0 | 8.45 | 3.02e-4 | 30.2 | 0.162 | | 4 020 |
+//! | tt2 S0 | 8.30 | 3.17e-4 | 28.1 | 0.148 | | 4 068 |
+//! | ucs2 S0 | −31.6 | −1.21e-3 | 28.1 | 0.149 | 3.81 | 16 164 |
+//! | tt2 S10 | 14.7 | 7.79e-4 | 28.1 | 0.149 | | 10 752 |
+//! | ucs2 S10 | −105.8 | −3.94e-3 | 27.8 | 0.157 | 7.19 | 49 944 |
+//! | tt2 S20-COH | 17.9 | 1.32e-3 | 28.0 | 0.148 | | 22 272 |
+//! | ucs2 S20-COH | −186.7 | −7.06e-3 | 27.3 | 0.179 | 10.42 | 93 588 |
+
 pub mod output;
 pub mod record;
 pub mod report;
