@@ -3,7 +3,7 @@
 //!
 //! * default: resolution 10; S0: `tt` at ε̇ = 1.0 and 0.1, `tt2`, `ucs2`, `triax` at 1.0 with
 //!   p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and S20-COH: `tt2` and `ucs2` (`ucs`, with
-//!   platens, needs walls and is not run yet).
+//!   platens, is not implemented yet: see [`specimens::lab::LabTest`]).
 //! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0 (checks:
 //!   tt vs tt2, S10's compression/tension ratio above S0's, every run reaching its stop).
 //!

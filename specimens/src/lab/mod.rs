@@ -64,8 +64,12 @@ pub use setup::{BrickSetup, prepare};
 use crate::error::{Result, check_range, invalid};
 use serde::{Deserialize, Serialize};
 
-/// One of the lab tests of protocols.md §1.4 (`ucs`, with platens, needs walls and is not
-/// here yet).
+/// One of the lab tests of protocols.md §1.4. `ucs` (two platens) is not here yet: tried with
+/// the walls of [`crate::wall`] on the resolution-5 brick, platens at the rough cut ends
+/// (after the periodic contacts are dropped) seat on a few balls, and the run is dominated by
+/// that bedding (peak −2.7 MPa and platen-strain E 4 GPa, against −27 MPa and 24 GPa for
+/// `ucs2`), so it would fail the "two compression methods agree" check; it needs a seating
+/// stage first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LabTest {
