@@ -3,8 +3,9 @@
 //! * `bondlab models [NAME]` lists the built-in models and their properties.
 //! * `bondlab protocol NAME --model M [--set prop=value]... [--out DIR]` drives one model
 //!   through a single-contact protocol and writes CSV, SVG and a summary.
-//! * `bondlab verify [--out DIR]` runs every protocol with closed-form checks and prints the
-//!   table; exits non-zero when a check fails.
+//! * `bondlab verify [--out DIR] [--quick]` runs every protocol with closed-form checks, then
+//!   the brick lab tests (genesis, bonding, tt, tt2, ucs2, triax) with their consistency checks,
+//!   and prints the tables; exits non-zero when a check fails.
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...
@@ -65,7 +66,8 @@ enum Command {
         /// Output directory for the CSV, plots and report.
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
-        /// Small specimens for the assembly rows (rigid blocks: a minute instead of ~10).
+        /// Small specimens for the assembly decks: the brick lab set on a resolution-6 brick
+        /// (S0: tt, tt2, ucs2; S10: tt2, ucs2) and small rigid-block specimens.
         #[arg(long)]
         quick: bool,
     },

@@ -95,7 +95,7 @@ fn bad_input_is_one_line_and_exit_2() {
 #[test]
 fn verify_passes_and_writes_a_report() {
     let dir = scratch("verify");
-    // --quick: small block specimens (the protocol-size block rows take ~10 min on 2 cores).
+    // --quick: small specimens (the full brick set and block rows take many minutes).
     let out = bondlab(&["verify", "--quick", "--out", dir.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
@@ -107,6 +107,19 @@ fn verify_passes_and_writes_a_report() {
         "{text}"
     );
     assert!(dir.join("blocks.md").exists());
+    assert!(
+        text.contains("tt vs tt2 peak (S0)") && text.contains("ucs2-S10"),
+        "{text}"
+    );
+    let md = std::fs::read_to_string(dir.join("verify.md")).unwrap();
+    assert!(md.contains("Brick lab tests (resolution 6"), "{md}");
+    for run in ["tt-S0", "tt2-S0", "ucs2-S0", "tt2-S10", "ucs2-S10"] {
+        assert!(
+            dir.join("brick").join(run).join("summary.json").exists(),
+            "{run}"
+        );
+    }
+    assert!(dir.join("brick/lab-report.md").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

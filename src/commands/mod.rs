@@ -6,3 +6,4 @@ pub mod protocol;
 pub mod run;
 pub mod verify;
 pub mod verify_blocks;
+pub mod verify_brick;

@@ -15,8 +15,9 @@ struct Row {
     check: Check,
 }
 
-/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`; `quick` uses
-/// small specimens for the assembly rows (rigid blocks).
+/// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
+/// brick lab set ([`super::verify_brick`]) and the rigid-block rows
+/// ([`super::verify_blocks`]); `quick` uses small specimens for both.
 pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
     let start = Instant::now();
     let mut rows = Vec::new();
@@ -58,9 +59,13 @@ pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
         failed += suite.failures().len();
         let _ = writeln!(markdown, "{suite}");
     }
+    // Specimen decks: each adds its failed-check count (and its Markdown).
+    let (brick_md, brick_failed) = super::verify_brick::run(out, quick)?;
+    markdown.push_str(&brick_md);
+    failed += brick_failed;
     failed += super::verify_blocks::run(out, quick)?;
     println!(
-        "\n{} closed-form checks, the conformance suites and the block rows: {} failed in {:.2} s",
+        "\n{} closed-form checks, the conformance suites and the specimen decks: {} failed in {:.2} s",
         rows.len(),
         failed,
         start.elapsed().as_secs_f64()

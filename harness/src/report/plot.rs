@@ -1,4 +1,5 @@
-//! SVG line plots of recorded histories: one line per contact, columns chosen by name.
+//! SVG line plots of recorded histories: one line per contact, columns chosen by name
+//! ([`svg`]); any labelled `(x, y)` lines ([`lines_svg`], e.g. the specimens' lab curves).
 //!
 //! Uses plotters' SVG backend without font features: text is emitted as SVG `<text>` elements
 //! with the `sans-serif` family, rendered by the viewer.
@@ -81,24 +82,42 @@ pub fn svg(histories: &[ContactHistory], spec: &PlotSpec) -> Result<String, Harn
                 .records
                 .iter()
                 .filter_map(|r| Some((xc.value(r)?, yc.value(r)?)))
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .collect();
             (h.label.clone(), pts)
         })
         .collect();
-    if lines.iter().all(|(_, p)| p.is_empty()) {
-        return Err(HarnessError::Empty(format!(
-            "no finite ({}, {}) values to plot",
-            spec.x, spec.y
-        )));
-    }
-    svg_xy(
-        &spec.title,
-        &xc.axis_label(),
-        &yc.axis_label(),
-        spec.size,
-        &lines,
-    )
+    let axes = Axes {
+        title: &spec.title,
+        x_label: &xc.axis_label(),
+        y_label: &yc.axis_label(),
+        size: spec.size,
+    };
+    lines_svg(&lines, &axes).map_err(|e| match e {
+        HarnessError::Empty(_) => {
+            HarnessError::Empty(format!("no finite ({}, {}) values to plot", spec.x, spec.y))
+        }
+        other => other,
+    })
+}
+
+/// Title, axis labels and size of a [`lines_svg`] plot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes<'a> {
+    /// Title above the plot.
+    pub title: &'a str,
+    /// x-axis label (with its unit).
+    pub x_label: &'a str,
+    /// y-axis label (with its unit).
+    pub y_label: &'a str,
+    /// Picture size in pixels (width, height).
+    pub size: (u32, u32),
+}
+
+/// Renders labelled `(x, y)` lines as SVG text, one colour and legend entry per line, with
+/// the title, labels and size of `axes` (see [`svg_xy`]: a non-finite point breaks its line).
+/// [`HarnessError::Empty`] when no line has a finite point.
+pub fn lines_svg(lines: &[(String, Vec<(f64, f64)>)], axes: &Axes) -> Result<String, HarnessError> {
+    svg_xy(axes.title, axes.x_label, axes.y_label, axes.size, lines)
 }
 
 /// A run of finite points of one plotted line.
