@@ -91,7 +91,9 @@ pub struct BlockRow {
     pub pass: Option<bool>,
     /// Wall time of the test (s), geometry excluded (for hole rows: the whole two-copy run).
     pub wall_seconds: f64,
-    /// Contact-steps per second of the loading (squeeze rows; 0 otherwise).
+    /// Contact-steps per second: of the loading for squeeze rows; for hole rows, both solves
+    /// of the whole two-copy assembly (contacts before excavation × steps / wall time, so a
+    /// slight overestimate after the hole blocks are gone). 0 when not measured.
     pub contact_steps_per_second: f64,
 }
 
@@ -122,7 +124,7 @@ pub fn rows_table(rows: &[BlockRow]) -> String {
             None => "reported".into(),
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.2e} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
             r.geometry,
             r.model,
             r.blocks,
@@ -131,7 +133,11 @@ pub fn rows_table(rows: &[BlockRow]) -> String {
             m(&r.nu),
             h,
             r.wall_seconds,
-            r.contact_steps_per_second,
+            if r.contact_steps_per_second > 0.0 {
+                format!("{:.2e}", r.contact_steps_per_second)
+            } else {
+                "-".into()
+            },
             res
         ));
     }
@@ -317,6 +323,12 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
         .filter(|c| c.poisson > 0.0)
         .map(|c| c.u_top)
         .fold(f64::NEG_INFINITY, f64::max);
+    let contact_steps = r.contacts as f64 * (r.steps_initial + r.steps_excavated) as f64;
+    let rate = if r.wall_seconds > 0.0 {
+        contact_steps / r.wall_seconds
+    } else {
+        0.0
+    };
     Ok(r.copies
         .iter()
         .map(|c| {
@@ -339,7 +351,7 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
                 tolerance: 0.15,
                 pass: Some(kirsch_ok && trend_ok && r.converged),
                 wall_seconds: r.wall_seconds,
-                contact_steps_per_second: 0.0,
+                contact_steps_per_second: rate,
             }
         })
         .collect())
