@@ -46,6 +46,29 @@ pub fn find_key(text: &str, span: Option<Range<usize>>, key: &str) -> Option<(us
     None
 }
 
+/// "line N, `key`: message" for a value error about `key` inside `span` (or the whole text):
+/// the key's own line when it is written inside the span, else its first line after the span's
+/// start (a `[table]` span may cover only its header), else the line where the span starts;
+/// "`key`: message" when nothing locates it.
+pub fn key_message(
+    text: &str,
+    span: Option<Range<usize>>,
+    key: &str,
+    message: impl std::fmt::Display,
+) -> String {
+    let line = find_key(text, span.clone(), key)
+        .or_else(|| {
+            let start = span.as_ref().map_or(0, |s| s.start);
+            find_key(text, Some(start..text.len()), key)
+        })
+        .map(|(l, _)| l)
+        .or_else(|| span.map(|s| line_of(text, s.start)));
+    match line {
+        Some(l) => format!("line {l}, `{key}`: {message}"),
+        None => format!("`{key}`: {message}"),
+    }
+}
+
 /// "line N, `token`: message" for an error at `span` in `text` (the token is the spanned text
 /// when it is one short line). When the span covers several lines and the message names a key
 /// (`` unknown field `k` `` or `` missing field `k` ``), the line is that of the key inside the
@@ -79,6 +102,28 @@ fn named_key(message: &str) -> Option<&str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn key_message_finds_the_key_inside_or_after_a_header_span() {
+        let t = "[a]\nx = 1\n[b]\ny = 2\n";
+        let b = t.find("[b]").unwrap();
+        // The key written inside the span.
+        assert_eq!(
+            key_message(t, Some(0..t.len()), "y", "bad"),
+            "line 4, `y`: bad"
+        );
+        // A header-only span: the key's line after the span start, not the `x` before it.
+        assert_eq!(
+            key_message(t, Some(b..b + 3), "y", "bad"),
+            "line 4, `y`: bad"
+        );
+        // Not written: the span's line; no span either: the key alone.
+        assert_eq!(
+            key_message(t, Some(b..b + 3), "z", "bad"),
+            "line 3, `z`: bad"
+        );
+        assert_eq!(key_message(t, None, "z", "bad"), "`z`: bad");
+    }
 
     #[test]
     fn lines_tokens_and_keys() {

@@ -275,19 +275,9 @@ impl Ctx<'_> {
         key: &str,
         message: impl std::fmt::Display,
     ) -> BlockSceneError {
-        let line = textspan::find_key(self.text, span.clone(), key)
-            .or_else(|| {
-                let start = span.as_ref().map_or(0, |s| s.start);
-                textspan::find_key(self.text, Some(start..self.text.len()), key)
-            })
-            .map(|(l, _)| l)
-            .or_else(|| span.map(|s| textspan::line_of(self.text, s.start)));
         BlockSceneError {
             path: self.path.to_path_buf(),
-            message: match line {
-                Some(l) => format!("line {l}, `{key}`: {message}"),
-                None => format!("`{key}`: {message}"),
-            },
+            message: textspan::key_message(self.text, span, key, message),
         }
     }
 
