@@ -12,7 +12,7 @@ use specimens::geometry::specimen::{
     CylinderSpecimenOptions, PlateSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
     plate_with_hole_tet,
 };
-use specimens::geometry::tetmesh::{TetMesh, TetMeshOptions};
+use specimens::geometry::tetmesh::{TetLattice, TetMesh, TetMeshOptions};
 use specimens::geometry::trim::SliverRule;
 use specimens::geometry::vtu::PolyhedraVtu;
 
@@ -98,7 +98,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ars[ars.len() - 1]
     );
     let t = Instant::now();
-    let tet = cylinder_tet(&opts, 3.0, 0.2, 1)?;
+    let tet = cylinder_tet(&opts, 3.0, 0.2, TetLattice::Kuhn, 1)?;
     summary(
         "cylinder_tet (edge 3, J 0.2)",
         &tet,
@@ -113,7 +113,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..opts
     };
     let t = Instant::now();
-    let tet_rel = cylinder_tet(&rel, 3.0, 0.2, 1)?;
+    let tet_rel = cylinder_tet(&rel, 3.0, 0.2, TetLattice::Kuhn, 1)?;
     summary(
         "cylinder_tet with pieces < 5% of their tet also deleted",
         &tet_rel,

@@ -7,6 +7,7 @@ use specimens::geometry::packing::PackingOptions;
 use specimens::geometry::specimen::{
     CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
 };
+use specimens::geometry::tetmesh::TetLattice;
 
 fn report(name: &str, r: &SqueezeResult, e_in: f64, nu_in: f64) {
     eprintln!(
@@ -40,7 +41,7 @@ fn protocol_spec(laguerre: bool) -> (Specimen, CylinderSpecimenOptions) {
     let spec = if laguerre {
         cylinder_laguerre(&opts, &PackingOptions::protocol(opts.min, opts.max, 1)).unwrap()
     } else {
-        cylinder_tet(&opts, 3.0, 0.2, 1).unwrap()
+        cylinder_tet(&opts, 3.0, 0.2, TetLattice::Kuhn, 1).unwrap()
     };
     (spec, opts)
 }

@@ -70,3 +70,189 @@ fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
     );
     assert!((r.e_measured / e - 1.0).abs() < 1e-5, "E {}", r.e_measured);
 }
+
+/// The same patch test on tetrahedra: exact on the unjittered BCC lattice (every face a mirror
+/// plane of its two blocks, so node lines are normal to faces), and far from exact on the Kuhn
+/// lattice with the decisions.md centroid rule (neighbour centroid lines oblique to faces).
+mod tetrahedra {
+    use super::*;
+    use specimens::geometry::BlockSet;
+    use specimens::geometry::tetmesh::{TetLattice, TetMesh, TetMeshOptions};
+
+    fn mesh_blocks(lattice: TetLattice) -> BlockSet {
+        let mesh = TetMesh::generate(&TetMeshOptions {
+            jitter: 0.0,
+            lattice,
+            ..TetMeshOptions::new(Point3::origin(), Point3::new(4.0, 4.0, 4.0), 1.0, 3)
+        })
+        .unwrap();
+        let mut set = mesh.blocks().unwrap();
+        if lattice == TetLattice::Kuhn {
+            // The decisions.md rule for seedless blocks is the projected centroid distance:
+            // seeds at the centroids make the patch test use exactly that rule.
+            for b in &mut set.blocks {
+                let c = b
+                    .shape
+                    .vertices()
+                    .iter()
+                    .fold(Point3::origin(), |s, v| s + v.coords / 4.0);
+                b.seed = Some(c);
+            }
+        }
+        set
+    }
+
+    fn run(lattice: TetLattice) -> specimens::blocks::patch::PatchReport {
+        let set = mesh_blocks(lattice);
+        let (list, stats) = face_contacts(
+            &set,
+            &ContactOptions {
+                min_area_fraction: 0.0,
+                length_rule: LengthRule::Seed,
+            },
+        )
+        .unwrap();
+        assert_eq!(stats.non_positive_length, 0);
+        let e = 80e9;
+        let strain = Matrix3::new(1e-4, 2e-5, 0.0, 2e-5, -3e-5, 1e-5, 0.0, 1e-5, 5e-5) * 1e-3;
+        let sn = models::SpringNetwork {
+            ten: 1e100,
+            coh: 1e100,
+            ..Default::default()
+        };
+        patch_test(
+            &set,
+            &list,
+            &sn,
+            &Method::ComputeStiffness {
+                emod: e,
+                poisson: 0.0,
+            },
+            &PatchOptions {
+                e,
+                strain,
+                relax_steps: 40_000,
+                ratio_limit: 1e-10,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_bcc_lattice_passes_the_patch_test_exactly() {
+        let r = run(TetLattice::Bcc);
+        eprintln!("{r:?}");
+        assert!(r.free_blocks >= 200, "interior blocks: {}", r.free_blocks);
+        // Round-off only: the node line of every contact is parallel to its normal.
+        assert!(
+            r.max_traction_error < 1e-9,
+            "traction error {}",
+            r.max_traction_error
+        );
+        assert!(
+            r.max_stress_error < 1e-5,
+            "stress error {}",
+            r.max_stress_error
+        );
+        assert!(
+            (r.e_measured / 80e9 - 1.0).abs() < 1e-5,
+            "E {}",
+            r.e_measured
+        );
+    }
+
+    #[test]
+    fn the_kuhn_lattice_with_centroid_lengths_does_not() {
+        let r = run(TetLattice::Kuhn);
+        eprintln!("{r:?}");
+        // Oblique centroid lines: the imposed strain gives tractions off by tens of percent.
+        assert!(
+            r.max_traction_error > 0.1,
+            "traction error {}",
+            r.max_traction_error
+        );
+        // And the relaxed lattice is much too stiff (measured 1.20 on this 4³ box).
+        assert!(r.e_measured / 80e9 > 1.05, "E {}", r.e_measured);
+    }
+}
+
+/// On the protocol cylinder cut from the unjittered BCC lattice (trimmed blocks, deleted
+/// slivers, free surface and all), a uniform uniaxial strain with ν = 0 is an exact
+/// equilibrium: the tractions are `E·ε·n` at every contact and every block off the caps has
+/// zero unbalanced force and moment. What the squeeze then measures beyond E is the boundary.
+#[test]
+fn a_uniform_uniaxial_strain_balances_every_block_of_the_bcc_cylinder() {
+    use contact_api::ContactEnds;
+    use nalgebra::Vector3;
+    use specimens::blocks::assembly::{BlockAssembly, BlockParams};
+    use specimens::blocks::scaling::BlockTimestep;
+    use specimens::body::Fixity;
+    use specimens::geometry::FaceTag;
+    use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_tet};
+    use specimens::geometry::tetmesh::TetLattice;
+
+    let opts = CylinderSpecimenOptions {
+        replica: None,
+        ..CylinderSpecimenOptions::protocol()
+    };
+    let spec = cylinder_tet(&opts, 3.0, 0.0, TetLattice::Bcc, 1).unwrap();
+    let e = 80e9;
+    let eps_zz = -1e-7;
+    let eps = Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, eps_zz));
+    let sn = models::SpringNetwork {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let method = Method::ComputeStiffness {
+        emod: e,
+        poisson: 0.0,
+    };
+    let params = BlockParams {
+        timestep: BlockTimestep::Fixed(1.0),
+        damping: 0.0,
+        ..BlockParams::default()
+    };
+    let mut a = BlockAssembly::new(
+        &spec.blocks,
+        &spec.contacts,
+        &sn,
+        Some(&method),
+        true,
+        params,
+    )
+    .unwrap();
+    for (k, b) in spec.blocks.blocks.iter().enumerate() {
+        a.blocks
+            .set_velocity(k, eps * b.seed.unwrap().coords, Vector3::zeros());
+        a.blocks.fix(k, Fixity::ALL);
+    }
+    a.cycle(1).unwrap();
+    for k in 0..a.contacts.len() {
+        let ContactEnds::Faces { area, .. } = a.contacts.geometry[k].ends else {
+            panic!("block contacts have faces")
+        };
+        let err = (a.contacts.load[k].force / area - eps * a.contacts.normal0[k] * e).norm();
+        assert!(err < 1e-9 * e * eps_zz.abs(), "contact {k}: {err}");
+    }
+    let nf = opts.cylinder.facets;
+    let mut free = 0;
+    for (k, b) in spec.blocks.blocks.iter().enumerate() {
+        let on_cap = b
+            .shape
+            .faces()
+            .iter()
+            .any(|f| f.tag == FaceTag::Clip(nf) || f.tag == FaceTag::Clip(nf + 1));
+        if on_cap {
+            continue;
+        }
+        free += 1;
+        let scale = e * eps_zz.abs() * a.blocks.volume[k].powf(2.0 / 3.0);
+        assert!(a.blocks.force[k].norm() < 1e-9 * scale, "block {k} force");
+        assert!(
+            a.blocks.moment[k].norm() < 1e-9 * scale * a.blocks.volume[k].cbrt(),
+            "block {k} moment"
+        );
+    }
+    assert!(free > 3000, "{free} free blocks");
+}

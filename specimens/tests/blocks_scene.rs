@@ -89,6 +89,16 @@ fn bad_block_scenes_name_the_file_the_line_and_the_key() {
         "geometry = \"cylinder-voronoi\"\nedge = 2",
     ));
     assert!(e.contains("`edge`") && e.contains("tetrahedral"), "{e}");
+    let e = err(&GOOD.replace(
+        "geometry = \"cylinder-tet\"",
+        "geometry = \"cylinder-voronoi\"\nlattice = \"bcc\"",
+    ));
+    assert!(e.contains("`lattice`") && e.contains("tetrahedral"), "{e}");
+    let e = err(&GOOD.replace("size = \"quick\"", "size = \"quick\"\nlattice = \"fcc\""));
+    assert!(
+        e.contains("line 6") && e.contains("fcc") && e.contains("bcc"),
+        "{e}"
+    );
     let e = err(&GOOD.replace("kind = \"squeeze\"", "kind = \"hole\""));
     assert!(e.contains("`kind`") && e.contains("plate-hole"), "{e}");
     let e = err(&GOOD.replace("steps = 100", "steps = 100\nstress = [1, 2, 3]"));

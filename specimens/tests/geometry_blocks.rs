@@ -10,7 +10,9 @@ use specimens::geometry::laguerre::{
 };
 use specimens::geometry::packing::{PackingOptions, Site, random_packing};
 use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_laguerre, cylinder_tet};
-use specimens::geometry::tetmesh::{TetMesh, TetMeshOptions, edge_ratio_bound, kuhn_volume_bound};
+use specimens::geometry::tetmesh::{
+    TetLattice, TetMesh, TetMeshOptions, edge_ratio_bound, kuhn_volume_bound,
+};
 use specimens::geometry::trim::{Cylinder, SliverRule, ids_with_centroid_inside, trim_to_cylinder};
 use specimens::geometry::{BlockSet, ContactOptions, FaceTag, LengthRule, face_contacts};
 
@@ -547,7 +549,7 @@ fn small_cylinder_specimens() {
             assert!(c.ends().is_valid());
         }
     };
-    let tet = cylinder_tet(&opts, 1.5, 0.2, 1).unwrap();
+    let tet = cylinder_tet(&opts, 1.5, 0.2, TetLattice::Kuhn, 1).unwrap();
     check("tet", &tet);
     let lag = cylinder_laguerre(
         &opts,
@@ -703,4 +705,69 @@ fn saturation_phase_fills_the_box() {
     );
     assert!(full.len() > plain.len());
     assert!(f_full * 10 < f_plain.max(10), "{f_full} vs {f_plain}");
+}
+
+#[test]
+fn a_bcc_mesh_tiles_its_box_with_quality_and_seeds_on_node_lines_normal_to_faces() {
+    let (min, max) = (Point3::new(-1.0, 0.0, 2.0), Point3::new(3.0, 3.0, 7.0));
+    for (jitter, seed) in [(0.0, 1), (0.05, 2), (0.2, 3)] {
+        let m = TetMesh::generate(&TetMeshOptions {
+            jitter,
+            lattice: TetLattice::Bcc,
+            ..TetMeshOptions::new(min, max, 1.0, seed)
+        })
+        .unwrap();
+        let [nx, ny, nz] = m.divisions;
+        assert_eq!([nx, ny, nz], [4, 3, 5]);
+        // 4 tetrahedra per square: interior squares give whole disphenoids, surface squares
+        // halves.
+        let interior = (nx - 1) * ny * nz + nx * (ny - 1) * nz + nx * ny * (nz - 1);
+        let surface = 2 * (ny * nz + nx * nz + nx * ny);
+        assert_eq!(m.tets.len(), 4 * (interior + surface));
+        let vol: f64 = (0..m.tets.len()).map(|t| m.tet_volume(t)).sum();
+        assert!((vol / 60.0 - 1.0).abs() < 1e-12, "volume {vol}");
+        let q = m.quality();
+        assert!(q.min_volume_ratio >= 0.1, "{q:?}");
+        if jitter == 0.0 {
+            assert!((q.min_volume_ratio - 1.0).abs() < 1e-12, "{q:?}");
+            // Edges a (axis) and a√3/2 (centre to corner); halves add a/2 and a/√2.
+            assert!((q.max_edge - 1.0).abs() < 1e-12 && (q.min_edge - 0.5).abs() < 1e-12);
+        }
+        let set = m.blocks().unwrap();
+        assert!(set.blocks.iter().all(|b| b.seed.is_some()));
+        let (list, stats) = face_contacts(
+            &set,
+            &ContactOptions {
+                min_area_fraction: 0.0,
+                length_rule: LengthRule::Seed,
+            },
+        )
+        .unwrap();
+        assert_eq!(stats.non_positive_length, 0);
+        assert_eq!(stats.contacts, 2 * m.tets.len() - surface * 2);
+        let mut worst: f64 = 0.0;
+        for c in &list {
+            let d = set.blocks[c.j].seed.unwrap() - set.blocks[c.i].seed.unwrap();
+            worst = worst.max(d.cross(&c.normal).norm() / d.norm());
+        }
+        if jitter == 0.0 {
+            // Every face a mirror plane of its two blocks: node lines along the normal.
+            assert!(worst < 1e-12, "worst sin(angle) {worst}");
+        } else {
+            // Jitter tilts them (h stays positive: checked above).
+            assert!(worst > 1e-3, "jitter {jitter}: {worst}");
+        }
+    }
+}
+
+#[test]
+fn kuhn_meshes_are_unchanged_by_the_lattice_option() {
+    // The default lattice is Kuhn and its nodes are drawn in the same order as before the BCC
+    // lattice existed: a fixed seed gives the same first node as always.
+    let opts = TetMeshOptions::new(Point3::origin(), Point3::new(2.0, 2.0, 2.0), 1.0, 9);
+    assert_eq!(opts.lattice, TetLattice::Kuhn);
+    let m = TetMesh::generate(&opts).unwrap();
+    assert_eq!(m.tets.len(), 48);
+    assert!(m.node(0).is_none());
+    assert!(m.blocks().unwrap().blocks.iter().all(|b| b.seed.is_none()));
 }

@@ -17,31 +17,44 @@
 //!   radius) is reported as `nu_protocol`: it is biased low by the ratio of the blocks'
 //!   centroid radius to R (about −8 % for edge-3 tetrahedra).
 //!
-//! ## Measured (protocol size, 1600 scaled steps, density scaling s = 0.5, α = 0.7)
-//! E/E_in and ν/ν_in; "bulk" = over `strain_interior`; rough = protocols.md platens.
+//! ## Measures
+//! Besides protocols.md's literal ones (`e_measured`, `nu_protocol`) the result carries the
+//! **bulk** measures judged by `bondlab verify` (see `blocks::scene_run`): axial strain
+//! `strain_interior` and lateral strain `lateral_interior`, least-squares slopes over the free
+//! blocks of the middle half of the height; stress `stress_interior`, the platen force over the
+//! mid-height section `section_area`; `e_interior` and `nu_lateral` from them.
 //!
-//! | geometry, model | blocks / contacts | E protocol | E bulk | ν (u_r/r) | ν protocol | ν bulk |
-//! |---|---|---|---|---|---|---|
-//! | tet, spring network, rough | 2520 / 4594 | 1.159 | 1.066 | 1.149 | 1.068 | 1.057 |
-//! | tet, spring network, smooth | 2520 / 4594 | 1.126 | 1.049 | 1.084 | 1.010 | 1.010 |
-//! | Laguerre, spring network, rough | 4828 / 26717 | 1.044 | 1.001 | 1.086 | 1.045 | 1.041 |
-//! | Laguerre, spring network, smooth | 4828 / 26717 | 1.028 | 1.001 | 1.057 | 1.017 | 1.029 |
-//! | tet, soft-bond, rough | 2520 / 4594 | 0.888 | 0.823 | 0.524 | 0.485 | 0.486 |
-//! | Laguerre, soft-bond, rough | 4828 / 26717 | 0.791 | 0.768 | 0.500 | 0.481 | 0.486 |
+//! ## Measured (protocol size, 1600 scaled steps, density scaling s = 0.5, α = 0.7, ν_in 0.25)
+//! E/E_in and ν/ν_in, bulk measures; rough = protocols.md platens, smooth = lateral motion of
+//! the platen blocks free. The lattices: Kuhn (6 tetrahedra per cube) and BCC (12 disphenoids
+//! per cube, [`crate::geometry::bcc`]), jitter J as a fraction of the spacing.
 //!
-//! ## Where the tetrahedral mismatch comes from (rough platens, protocol size)
-//! * Bare lattice (`ν = 0` input): E bulk 1.064, ν bulk 0.0042. So the +6.5 % in E is the
-//!   lattice's own stiffness with `h` = projected centroid distance, not the Poisson term; the
-//!   bare lattice's ν adds about 0.004 (1.7 % of 0.25) to the corrected one.
-//! * `h = |c_j − c_i|` (`LengthRule::CentroidDistance`): E bulk 0.930, ν bulk 1.064 — it
-//!   under-stiffens by cos θ as expected and leaves ν unchanged, so it is no fix.
-//! * h from each centroid's distance to the shared face plane, `d_i + d_j`, is the projected
-//!   centroid distance itself (`(c_j − c_i)·n` with the face between them), so it is the
-//!   decision's rule, not an alternative; Delaunay circumcentres do not apply to a Kuhn mesh
-//!   (the 6 tetrahedra of a cube share one circumsphere: `h = 0` before jitter).
-//! * Smooth platens: ν bulk 1.010 (the rough-platen excess is end restraint: barrelling adds
-//!   +4 % on the Laguerre cylinder as well), E bulk 1.049.
+//! | specimen | blocks / contacts | E rough | ν rough | E smooth | ν smooth |
+//! |---|---|---|---|---|---|
+//! | tet BCC J = 0 (exact lattice) | 4192 / 7744 | 1.0021 | 1.0352 | 1.0020 | 1.0166 |
+//! | **tet BCC J = 0.05** (cylinder-tet.toml) | 4268 / 7959 | **1.0033** | **1.0176** | 1.0032 | 0.9995 |
+//! | tet BCC J = 0.1 | | 1.0065 | 1.0341 | 1.0057 | 1.0169 |
+//! | tet BCC J = 0.2 | 4543 / 8423 | 1.0221 | 1.0580 | 1.0194 | 1.0538 |
+//! | tet Kuhn J = 0.2 (last session's) | 2520 / 4594 | 1.0659 | 1.1031 | 1.0496 | 1.0440 |
+//! | **Laguerre** (cylinder-voronoi.toml) | 4828 / 26717 | **0.9918** | **1.0231** | 0.9911 | 1.0065 |
+//! | tet BCC J = 0.05, soft-bond κ* = 2 | 4268 / 7959 | 0.670 | 0.681 | | |
+//! | Laguerre, soft-bond κ* = 2 | 4828 / 26717 | 0.761 | 0.481 | | |
 //!
+//! With ν = 0 the unjittered BCC cylinder gives E 1.0005: the uniform strain is an exact
+//! equilibrium of every block (unbalanced force and moment at round-off, checked), so what is
+//! left at ν = 0.25 with rough platens (+3.5 % in ν) is end restraint (barrelling), which
+//! smooth platens halve. The protocol's literal measures on the same BCC J = 0.05 run: E 1.146
+//! (cap faces miss the sections of the slivers deleted at the cut ends, and the rigid platen
+//! layer), ν 1.014.
+//!
+//! ## Why the Kuhn lattice misses (decisions.md's centroid rule)
+//! * Its neighbour centroid lines are oblique to their faces: the patch test's imposed strain
+//!   gives tractions off by 60 % and the relaxed box is 20 % too stiff
+//!   (`tests/blocks_patch.rs`); jittered, `h = (c_j − c_i)·n` gets as small as 0.02 m for edge 3.
+//! * `h = |c_j − c_i|` (`LengthRule::CentroidDistance`) under-stiffens by cos θ instead (E bulk
+//!   0.930 last session), so no length rule on those nodes is exact. The BCC lattice keeps
+//!   decisions.md's rule (its interior nodes are the centroids) and makes it exact.
+
 //! ## Speed (tests/blocks_lab.rs `squeeze_speed_and_poisson_cost`, 2 shared cores, load ~10)
 //! Protocol tet cylinder, 2520 blocks / 4594 contacts, 3 × 800 steps interleaved in one run:
 //! spring network ν = 0.25 7.0e5 contact-steps/s, ν = 0 8.8e5 (the Poisson force costs
@@ -61,6 +74,7 @@ use super::assembly::{BlockAssembly, BlockParams};
 use super::context::BlockModel;
 use super::error::{BlockResult, invalid};
 use crate::body::Fixity;
+use crate::geometry::plane::Plane;
 use crate::geometry::specimen::Specimen;
 use crate::geometry::trim::Cylinder;
 use crate::geometry::{BlockContact, BlockSet, FaceTag};
@@ -146,13 +160,29 @@ pub struct SqueezeResult {
     /// Bulk axial strain: the least-squares slope of `Δz` against `z` over the free blocks in
     /// the middle half of the height (`|z − z_0| < H/4`), free of the rigid platen layers.
     pub strain_interior: f64,
-    /// `stress / strain_interior` (Pa): the modulus of the bulk, without the end effect of the
-    /// rigid platen blocks (their centroid-to-cap layer does not deform, so the protocol's
-    /// platen strain over-counts the deforming length by about one block layer).
+    /// Cross-section area (m²) of the blocks at mid-height `z_0`: the sum of the sections of
+    /// every block the plane `z = z_0` cuts. Unlike [`Self::area`] it does not miss the slivers
+    /// deleted at the cut ends.
+    pub section_area: f64,
+    /// Bulk axial stress (Pa, tension positive): the mean platen force over
+    /// [`Self::section_area`] (in equilibrium every section carries the same force).
+    pub stress_interior: f64,
+    /// `stress_interior / strain_interior` (Pa): the modulus of the bulk, without the end
+    /// effects of the cut ends: the rigid platen layers (their centroid-to-cap layer does not
+    /// deform, so the protocol's platen strain over-counts the deforming length by about one
+    /// block layer) and the cap area lost to deleted slivers (the protocol's stress over-counts
+    /// by the missing fraction: 26 % on an unjittered BCC mesh).
     pub e_interior: f64,
     /// Poisson's ratio from the outer blocks' radial strain over `strain_interior` (both
     /// strains of the bulk): `−mean(u_r/r_b)/strain_interior`.
     pub nu_interior: f64,
+    /// Bulk lateral strain: the mean of the least-squares slopes of `Δx` against `x` and `Δy`
+    /// against `y` over the free blocks of the middle half of the height.
+    pub lateral_interior: f64,
+    /// Poisson's ratio of the bulk, `−lateral_interior / strain_interior`: from every block of
+    /// the middle half, not only the outer surface (where the trimmed blocks and the holes left
+    /// by deleted slivers perturb the field).
+    pub nu_lateral: f64,
     /// `stress` over the platen displacement divided by the distance between the platens'
     /// mean centroids (the length the springs span) instead of H (Pa).
     pub e_platen_centroids: f64,
@@ -225,18 +255,42 @@ struct Probe {
     area_bottom: f64,
     area_top: f64,
     z0: f64,
+    centre: Vector3<f64>,
+}
+
+/// Area (m²) of the section of `set` by the plane `z = z0` (each cut block's new face).
+fn section_at(set: &BlockSet, z0: f64) -> f64 {
+    let plane = Plane::new(Vector3::z(), z0).expect("unit normal");
+    let tag = FaceTag::Clip(usize::MAX);
+    set.blocks
+        .iter()
+        .filter_map(|b| b.shape.clipped(&plane, tag))
+        .map(|p| {
+            (0..p.faces().len())
+                .filter(|&k| p.faces()[k].tag == tag)
+                .map(|k| p.face_area(k))
+                .sum::<f64>()
+        })
+        .sum()
 }
 
 impl Probe {
-    fn bulk_strain<M: BlockModel>(&self, a: &BlockAssembly<M>, half: f64) -> f64 {
+    /// Mean of the bottom and top cap areas (m²): the area the platen stress is taken over.
+    fn mean_cap_area(&self) -> f64 {
+        0.5 * (self.area_bottom + self.area_top)
+    }
+
+    /// Least-squares slope of `Δx_axis` against `x_axis − centre` over the free blocks of the
+    /// middle half of the height (`|z − z_0| < H/4`): the bulk strain along `axis`.
+    fn bulk_slope<M: BlockModel>(&self, a: &BlockAssembly<M>, half: f64, axis: usize) -> f64 {
         let b = &a.blocks;
         let (mut n, mut sz, mut su, mut szz, mut szu) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for k in 0..b.len() {
-            let z = b.pos0[k].z - self.z0;
-            if b.fixity[k].0 != 0 || z.abs() >= 0.5 * half {
+            if b.fixity[k].0 != 0 || (b.pos0[k].z - self.z0).abs() >= 0.5 * half {
                 continue;
             }
-            let u = b.displacement(k).z;
+            let z = b.pos0[k][axis] - self.centre[axis];
+            let u = b.displacement(k)[axis];
             n += 1.0;
             sz += z;
             su += u;
@@ -249,6 +303,10 @@ impl Probe {
         } else {
             0.0
         }
+    }
+
+    fn bulk_strain<M: BlockModel>(&self, a: &BlockAssembly<M>, half: f64) -> f64 {
+        self.bulk_slope(a, half, 2)
     }
 
     fn sample<M: BlockModel>(
@@ -353,6 +411,7 @@ pub fn cylinder_squeeze<M: BlockModel>(
         top,
         outer,
         z0,
+        centre,
     };
     let s = if opts.tension { -1.0 } else { 1.0 };
     let vp = opts.platen_velocity;
@@ -398,6 +457,9 @@ pub fn cylinder_squeeze<M: BlockModel>(
     let (strain, stress, nu, nu_p) = probe.sample(&a, opts);
     let e = stress / strain;
     let strain_interior = probe.bulk_strain(&a, half);
+    let section_area = section_at(&set, z0);
+    let lateral_interior = 0.5 * (probe.bulk_slope(&a, half, 0) + probe.bulk_slope(&a, half, 1));
+    let stress_interior = stress * probe.mean_cap_area() / section_area;
     let back = history
         .iter()
         .rev()
@@ -415,8 +477,12 @@ pub fn cylinder_squeeze<M: BlockModel>(
         nu_protocol: nu_p,
         e_drift: (e - back) / e,
         strain_interior,
-        e_interior: stress / strain_interior,
+        section_area,
+        stress_interior,
+        e_interior: stress_interior / strain_interior,
         nu_interior: nu * strain / strain_interior,
+        lateral_interior,
+        nu_lateral: -lateral_interior / strain_interior,
         e_platen_centroids: e * platen_span / opts.cylinder.height,
         strain,
         stress,

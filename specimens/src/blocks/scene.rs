@@ -10,6 +10,7 @@
 //! size = "protocol"             # "protocol" (protocols.md) or "quick" (small, for tests)
 //! edge = 3.0                    # optional: tetrahedral edge (m), cylinder-tet and plate-hole
 //! jitter = 0.2                  # optional: tet node jitter, [0, 0.25)
+//! lattice = "bcc"               # optional: tet lattice, "kuhn" (default) or "bcc"
 //! seed = 1                      # optional: RNG seed of the mesh or the ball packing
 //!
 //! [[models]]                    # one per copy: group 0 the original, group 1 the replica
@@ -46,6 +47,8 @@ use std::path::{Path, PathBuf};
 use contact_api::textspan;
 use serde::Deserialize;
 use toml::Spanned;
+
+use crate::geometry::tetmesh::TetLattice;
 
 /// A block scene that cannot be used: the file, and the line and key where known.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -102,6 +105,8 @@ pub struct SpecimenSpec {
     pub edge: Option<f64>,
     /// Tet node jitter (fraction of the spacing).
     pub jitter: f64,
+    /// Tetrahedral lattice (`"kuhn"`, the default, or `"bcc"`).
+    pub lattice: TetLattice,
     /// RNG seed.
     pub seed: u64,
 }
@@ -199,6 +204,7 @@ struct RawSpecimen {
     size: SpecimenSize,
     edge: Option<f64>,
     jitter: Option<f64>,
+    lattice: Option<TetLattice>,
     seed: Option<u64>,
 }
 
@@ -347,11 +353,19 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
         |j| (0.0..0.25).contains(&j),
         "[0, 0.25)",
     )?;
+    if s.lattice.is_some() && !is_tet {
+        return Err(cx.at(
+            Some(span),
+            "lattice",
+            "only tetrahedral geometries have a lattice",
+        ));
+    }
     let specimen = SpecimenSpec {
         geometry: s.geometry,
         size: s.size,
         edge: s.edge,
         jitter,
+        lattice: s.lattice.unwrap_or_default(),
         seed: s.seed.unwrap_or(1),
     };
 

@@ -9,14 +9,24 @@
 //!
 //! ## Measures of a squeeze row
 //! "The" modulus and Poisson's ratio are the **middle-half** ones (`e_interior`,
-//! `nu_interior` of [`SqueezeResult`]): the axial strain is the least-squares slope of `Δz`
-//! over the free blocks with `|z − z_0| < H/4`. protocols.md's literal rule (platen strain
-//! `2·Δz_platen/H`, ν from `u_r/R`) is reported beside them. Reason: the platen blocks are
-//! rigid and fixed, so the layer between their centroids and the caps does not deform and the
-//! platen strain under-counts the deforming length (E comes out high by about one block layer
-//! over H: +16 % for edge-3 tetrahedra), and `u_r/R` takes the outer blocks' centroids for the
-//! surface (ν low by their inset); neither is a property of the lattice. Both bulk measures
-//! use only quantities inside the specimen.
+//! `nu_lateral` of [`SqueezeResult`]): the axial strain is the least-squares slope of `Δz`
+//! against `z` over the free blocks with `|z − z_0| < H/4`, the lateral strain the mean slope
+//! of `Δx` against `x` and `Δy` against `y` over the same blocks, and the axial stress the
+//! platen force over the cross-section of the blocks at mid-height. protocols.md's literal rule
+//! (platen force over the cap faces, platen strain `2·Δz_platen/H`, ν from `u_r/R` of the
+//! outer blocks) is reported beside them. Reasons, each measured on the exact (patch-test)
+//! BCC lattice, where the bulk rule gives E 1.000–1.002:
+//! * the platen blocks are rigid and fixed, so the layer between their centroids and the caps
+//!   does not deform and the platen strain under-counts the deforming length (E high by about
+//!   one block layer over H);
+//! * the sliver rule deletes thin pieces at the cut ends, so the cap faces miss part of the
+//!   section that carries the load (26 % on an unjittered BCC mesh, 4 % jittered: E high by as
+//!   much);
+//! * the outer-surface blocks are the trimmed ones, next to the holes the deleted slivers
+//!   leave, and `u_r/R` takes their centroids for the surface (ν biased both ways).
+//!
+//! Neither is a property of the lattice; the bulk measures use only quantities inside the
+//! specimen.
 //!
 //! Pass rule: spring-network rows pass when both bulk ratios are within 3 % of the inputs
 //! (10 % for `quick` specimens, which are surface dominated); soft-bond rows are reported, not
@@ -180,7 +190,7 @@ fn squeeze_row(
     };
     let nu = Measured {
         input: nu_in,
-        bulk: r.nu_interior,
+        bulk: r.nu_lateral,
         protocol: r.nu_protocol,
     };
     let tolerance = if quick { 0.10 } else { 0.03 };
@@ -231,7 +241,7 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
     let spec: Specimen = match sp.geometry {
         GeometryKind::CylinderTet => {
             let edge = sp.edge.unwrap_or(if quick { 1.5 } else { 3.0 });
-            cylinder_tet(&opts, edge, sp.jitter, sp.seed)?
+            cylinder_tet(&opts, edge, sp.jitter, sp.lattice, sp.seed)?
         }
         GeometryKind::CylinderVoronoi => cylinder_laguerre(
             &opts,
@@ -301,6 +311,7 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
         opts.plate.edge = e;
     }
     opts.plate.jitter = sp.jitter;
+    opts.plate.lattice = sp.lattice;
     opts.plate.seed = sp.seed;
     opts.stress = Matrix3::from_diagonal(&Vector3::from(stress));
     opts.ratio_limit = ratio_limit;

@@ -6,6 +6,7 @@
 //! verify does not depend on the working directory; a test checks that the files parse to
 //! the same scenes. Measures and pass rules: [`super::scene_run`].
 
+use crate::geometry::tetmesh::TetLattice;
 use std::path::{Path, PathBuf};
 
 use super::error::BlockResult;
@@ -38,7 +39,18 @@ pub fn verify_scenes(size: SpecimenSize) -> Vec<BlockScene> {
         // The protocol tet edge is written out in the scene file.
         edge: (geometry == GeometryKind::CylinderTet && size == SpecimenSize::Protocol)
             .then_some(3.0),
-        jitter: 0.2,
+        // cylinder-tet: the BCC lattice jittered by 5 % (specimens/scenes/cylinder-tet.toml);
+        // the hole plate keeps the Kuhn lattice of hole.toml.
+        jitter: if geometry == GeometryKind::CylinderTet {
+            0.05
+        } else {
+            0.2
+        },
+        lattice: if geometry == GeometryKind::CylinderTet {
+            TetLattice::Bcc
+        } else {
+            TetLattice::Kuhn
+        },
         seed: 1,
     };
     let scene = |name: &str, geometry, models, test| BlockScene {

@@ -21,7 +21,8 @@
 //!   aspect ratio);
 //! * [`block`]: [`Block`] (id, group, shape, optional seed) and [`BlockSet`] (replication, tag
 //!   queries);
-//! * [`tetmesh`]: [`tetmesh::TetMesh`], the jittered Kuhn mesh with guaranteed quality;
+//! * [`tetmesh`], [`bcc`]: [`tetmesh::TetMesh`], the jittered Kuhn or BCC mesh with guaranteed
+//!   quality;
 //! * [`packing`], [`laguerre`]: random ball packing ([`packing::random_packing`]) and power
 //!   cells ([`laguerre::Tessellator`], [`laguerre::GridPowerCells`], with
 //!   [`laguerre::BruteForcePowerCells`] as a reference);
@@ -38,6 +39,7 @@
     reason = "`!(x > 0.0)` is deliberate: it also rejects NaN"
 )]
 
+pub mod bcc;
 pub mod block;
 pub mod contacts;
 pub mod error;

@@ -8,7 +8,7 @@ use super::contacts::{BlockContact, ContactOptions, ContactStats, contact_counts
 use super::error::GeoResult;
 use super::laguerre::{GridPowerCells, laguerre_blocks};
 use super::packing::{PackingOptions, random_packing};
-use super::tetmesh::{TetMesh, TetMeshOptions};
+use super::tetmesh::{TetLattice, TetMesh, TetMeshOptions};
 use super::trim::{Cylinder, SliverRule, TrimReport, trim_to_cylinder};
 
 /// Options shared by the cylinder specimens.
@@ -113,17 +113,20 @@ fn finish(
     })
 }
 
-/// The tetrahedral cylinder: a jittered Kuhn mesh of the box with target edge `edge` (m) and
-/// jitter `jitter` (fraction of the spacing, see [`TetMesh`]; minimum `6V/h³` 0.1), trimmed, with contacts
-/// (`h` from projected centroids).
+/// The tetrahedral cylinder: a jittered mesh of the box on `lattice` with target edge `edge` (m)
+/// and jitter `jitter` (fraction of the spacing, see [`TetMesh`]; minimum volume ratio 0.1),
+/// trimmed, with contacts (`h` from projected centroids on a Kuhn mesh, from the lattice
+/// nodes on a BCC mesh).
 pub fn cylinder_tet(
     opts: &CylinderSpecimenOptions,
     edge: f64,
     jitter: f64,
+    lattice: TetLattice,
     seed: u64,
 ) -> GeoResult<Specimen> {
     let mesh = TetMesh::generate(&TetMeshOptions {
         jitter,
+        lattice,
         ..TetMeshOptions::new(opts.min, opts.max, edge, seed)
     })?;
     finish(mesh.blocks()?, opts, SpecimenReport::default())
@@ -161,6 +164,9 @@ pub struct PlateSpecimenOptions {
     pub edge: f64,
     /// Jitter (fraction of the spacing).
     pub jitter: f64,
+    /// Tetrahedral lattice.
+    #[serde(default)]
+    pub lattice: TetLattice,
     /// RNG seed.
     pub seed: u64,
     /// The hole: blocks whose centroid lies inside this (circular) cylinder are the hole blocks.
@@ -183,6 +189,7 @@ impl PlateSpecimenOptions {
             max: Point3::new(50.0 + x0, 5.0, 50.0),
             edge: 10.0 / 3.0,
             jitter: 0.2,
+            lattice: TetLattice::Kuhn,
             seed: 1,
             hole: Cylinder {
                 axis: Vector3::y_axis(),
@@ -208,6 +215,7 @@ pub struct PlateSpecimen {
 pub fn plate_with_hole_tet(opts: &PlateSpecimenOptions) -> GeoResult<PlateSpecimen> {
     let mesh = TetMesh::generate(&TetMeshOptions {
         jitter: opts.jitter,
+        lattice: opts.lattice,
         ..TetMeshOptions::new(opts.min, opts.max, opts.edge, opts.seed)
     })?;
     let mut blocks = mesh.blocks()?;

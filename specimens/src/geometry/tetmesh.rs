@@ -1,26 +1,32 @@
-//! A randomised tetrahedral mesh of a box: Kuhn (Freudenthal) subdivision of a cubic grid into
-//! 6 tetrahedra per cell, with seeded node jitter.
+//! A randomised tetrahedral mesh of a box: a cubic grid cut into tetrahedra, with seeded node
+//! jitter. Two lattices ([`TetLattice`]):
+//! * **Kuhn** (Freudenthal): 6 tetrahedra per cube; the target edge length `h` is the length
+//!   of the axis-parallel edges, face and body diagonals are √2 and √3 times longer; blocks
+//!   have no seed.
+//! * **BCC** ([`super::bcc`]): 12 disphenoids per cube (edges `h` and `(√3/2)·h`), halves on the
+//!   box surface; each block's seed is its lattice node. On the unjittered lattice every node
+//!   line is perpendicular to the face it crosses, so the spring network passes the patch test
+//!   exactly (the Kuhn lattice does not: its neighbour centroid lines are oblique).
 //!
-//! * Grid: `n_a = ceil(L_a/h)` cells per axis, spacing `h_a = L_a/n_a ≤ h` (the target edge
-//!   length `h` is the length of the axis-parallel edges; face and body diagonals are √2 and √3
-//!   times longer before jitter).
+//! * Grid: `n_a = ceil(L_a/h)` cells per axis, spacing `h_a = L_a/n_a ≤ h`.
 //! * Jitter: every coordinate of an interior node moves by a uniform amount in `[−J·h_a, J·h_a]`;
 //!   a node on one box face moves only tangentially; nodes on box edges and corners stay fixed,
 //!   so the box surface is reproduced exactly.
-//! * Repair: the worst case of that jitter is `6V/(h_x h_y h_z) = 1 − 6J` ([`kuhn_volume_bound`]),
-//!   which is ≤ 0 from `J = 1/6`, although such tetrahedra are rare. So after jittering, the
-//!   jitter of the four nodes of every tetrahedron with `6V/(h_x h_y h_z)` below
-//!   [`TetMeshOptions::min_volume_ratio`] is halved, repeatedly (at most 64 rounds), until none
-//!   is left.
-//! * Quality, guaranteed for any seed: `6V/(h_x h_y h_z) ≥ min_volume_ratio` (default 0.1; no
-//!   tetrahedron inverts), and max edge / min edge ≤ [`edge_ratio_bound`] (4.04 for J = 0.2 on a
-//!   cubic grid).
+//! * Repair: on a Kuhn mesh the worst case of that jitter is `6V/(h_x h_y h_z) = 1 − 6J`
+//!   ([`kuhn_volume_bound`]), which is ≤ 0 from `J = 1/6`, although such tetrahedra are rare. So
+//!   after jittering, the jitter of the four nodes of every tetrahedron whose volume over its
+//!   nominal volume is below [`TetMeshOptions::min_volume_ratio`] is halved, repeatedly (at
+//!   most 64 rounds), until none is left.
+//! * Quality, guaranteed for any seed: volume over nominal volume `≥ min_volume_ratio`
+//!   (default 0.1; no tetrahedron inverts); on a Kuhn mesh also max edge / min edge ≤
+//!   [`edge_ratio_bound`] (4.04 for J = 0.2 on a cubic grid).
 
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
+use super::bcc::{BccLattice, TetNode};
 use super::block::{Block, BlockSet};
 use super::error::{GeoResult, GeometryError, check_box, finite, positive};
 use super::polyhedron::{ConvexPolyhedron, FaceTag};
@@ -45,6 +51,23 @@ pub struct TetMeshOptions {
     /// Guaranteed lower bound on `6V/(h_x h_y h_z)` (1 without jitter), in `[0, 0.9]`; nodes of
     /// worse tetrahedra get their jitter halved until none is left. 0.1 by default.
     pub min_volume_ratio: f64,
+    /// The lattice that is jittered: [`TetLattice::Kuhn`] (default) or [`TetLattice::Bcc`].
+    #[serde(default)]
+    pub lattice: TetLattice,
+}
+
+/// The cubic lattice a [`TetMesh`] subdivides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TetLattice {
+    /// Kuhn (Freudenthal): 6 tetrahedra per cube, edges `h`, `√2·h`, `√3·h`; blocks without a
+    /// seed (`h` from trimmed centroids). Neighbour centroid lines are oblique to their faces.
+    #[default]
+    Kuhn,
+    /// Body-centred cubic ([`super::bcc`]): 12 disphenoids per cube with edges `h` and
+    /// `(√3/2)·h`, halves on the box surface; each block's seed is its lattice node, and on the
+    /// unjittered lattice every node line is perpendicular to its face.
+    Bcc,
 }
 
 impl TetMeshOptions {
@@ -57,6 +80,7 @@ impl TetMeshOptions {
             jitter: 0.2,
             seed,
             min_volume_ratio: 0.1,
+            lattice: TetLattice::Kuhn,
         }
     }
 }
@@ -78,12 +102,19 @@ pub struct TetMesh {
     pub max: Point3<f64>,
     /// Number of nodes whose jitter was reduced by the repair.
     pub repaired_nodes: usize,
+    /// Per tetrahedron: cell volume `h_x h_y h_z` over its nominal volume (6 on a Kuhn mesh,
+    /// 12 for a BCC disphenoid, 24 for a half disphenoid), so `volume_scale·V/(h_x h_y h_z)`
+    /// is 1 before jitter.
+    pub volume_scale: Vec<f64>,
+    /// Per tetrahedron, how its node (the block seed) is placed; `None` for a Kuhn mesh, whose
+    /// blocks have no seed (their `h` comes from the centroids, decisions.md).
+    pub node_rule: Option<Vec<TetNode>>,
 }
 
 /// Quality figures of a mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TetQuality {
-    /// Smallest `6V/(h_x h_y h_z)` (1 for an unjittered Kuhn tetrahedron).
+    /// Smallest volume over nominal volume, `volume_scale·V/(h_x h_y h_z)` (1 unjittered).
     pub min_volume_ratio: f64,
     /// Largest `6V/(h_x h_y h_z)`.
     pub max_volume_ratio: f64,
@@ -135,6 +166,50 @@ pub fn edge_ratio_bound(jitter: f64, spacing: &Vector3<f64>) -> f64 {
     (1.0 + 2.0 * jitter) * spacing.norm() / ((1.0 - 2.0 * jitter) * spacing.min())
 }
 
+/// The Kuhn subdivision of a `div` grid: node grid indices (half-spacing units, corners only,
+/// `i + (n_x+1)·(j + (n_y+1)·k)` order) and 6 positively oriented tetrahedra per cube.
+fn kuhn_lattice(div: [usize; 3]) -> (Vec<[usize; 3]>, Vec<[usize; 4]>) {
+    let (nx, ny, nz) = (div[0] + 1, div[1] + 1, div[2] + 1);
+    let node = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+    let mut index = Vec::with_capacity(nx * ny * nz);
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                index.push([2 * i, 2 * j, 2 * k]);
+            }
+        }
+    }
+    let perms: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [0, 2, 1],
+        [2, 1, 0],
+        [1, 0, 2],
+    ];
+    let mut tets = Vec::with_capacity(div[0] * div[1] * div[2] * 6);
+    for k in 0..div[2] {
+        for j in 0..div[1] {
+            for i in 0..div[0] {
+                for (pi, perm) in perms.iter().enumerate() {
+                    let mut c = [i, j, k];
+                    let mut t = [node(c[0], c[1], c[2]); 4];
+                    for (step, &a) in perm.iter().enumerate() {
+                        c[a] += 1;
+                        t[step + 1] = node(c[0], c[1], c[2]);
+                    }
+                    if pi >= 3 {
+                        // Odd permutation: negative orientation before the swap.
+                        t.swap(2, 3);
+                    }
+                    tets.push(t);
+                }
+            }
+        }
+    }
+    (index, tets)
+}
+
 impl TetMesh {
     /// Builds the jittered Kuhn mesh (see the module docs). Deterministic given `opts.seed`.
     pub fn generate(opts: &TetMeshOptions) -> GeoResult<TetMesh> {
@@ -160,74 +235,88 @@ impl TetMesh {
             spacing[a] = len / n;
         }
         let cells = div[0] * div[1] * div[2];
-        if cells.saturating_mul(6) > MAX_TETS {
+        let per_cell = match opts.lattice {
+            TetLattice::Kuhn => 6,
+            TetLattice::Bcc => 12,
+        };
+        if cells.saturating_mul(per_cell) > MAX_TETS {
             return Err(GeometryError::InvalidInput(format!(
                 "{} tetrahedra exceed the limit {MAX_TETS}",
-                cells * 6
+                cells.saturating_mul(per_cell)
             )));
         }
-        let (nx, ny, nz) = (div[0] + 1, div[1] + 1, div[2] + 1);
-        let node = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
         let q_min = finite(opts.min_volume_ratio, "min_volume_ratio")?;
         if !(0.0..=0.9).contains(&q_min) {
             return Err(GeometryError::InvalidInput(format!(
                 "min_volume_ratio = {q_min} must be in [0, 0.9]"
             )));
         }
-        let mut rng = SplitMix64::new(opts.seed);
-        let mut nodes = Vec::with_capacity(nx * ny * nz);
-        let mut disp = Vec::with_capacity(nx * ny * nz);
-        for k in 0..nz {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let idx = [i, j, k];
-                    let on: [bool; 3] = [0, 1, 2].map(|a| idx[a] == 0 || idx[a] == div[a]);
-                    let n_on = on.iter().filter(|&&b| b).count();
-                    let mut p = Point3::origin();
-                    let mut u = Vector3::zeros();
-                    for a in 0..3 {
-                        // Exact box coordinates on the boundary; draws in a fixed order.
-                        p[a] = if idx[a] == div[a] {
-                            opts.max[a]
-                        } else {
-                            opts.min[a] + idx[a] as f64 * spacing[a]
-                        };
-                        let r = rng.range(-jitter, jitter);
-                        if n_on <= 1 && !on[a] {
-                            u[a] = r * spacing[a];
+        // Node grid in half-spacing units, tetrahedra, their volume scale and node rule.
+        let (index, mut tets, volume_scale, node_rule) = match opts.lattice {
+            TetLattice::Kuhn => {
+                let (index, tets) = kuhn_lattice(div);
+                let n = tets.len();
+                (index, tets, vec![6.0; n], None)
+            }
+            TetLattice::Bcc => {
+                let lat = BccLattice::new(div);
+                let rules = lat
+                    .node_rule
+                    .iter()
+                    .zip(&lat.face)
+                    .map(|(r, f)| match (*r, *f) {
+                        (TetNode::Mirrored { centre, edge, .. }, Some((axis, side))) => {
+                            TetNode::Mirrored {
+                                centre,
+                                edge,
+                                axis,
+                                at: if side == 0 {
+                                    opts.min[axis]
+                                } else {
+                                    opts.max[axis]
+                                },
+                            }
                         }
-                    }
-                    nodes.push(p);
-                    disp.push(u);
+                        (r, _) => r,
+                    })
+                    .collect();
+                (lat.index, lat.tets, lat.volume_scale, Some(rules))
+            }
+        };
+        if tets.len() > MAX_TETS {
+            return Err(GeometryError::InvalidInput(format!(
+                "{} tetrahedra exceed the limit {MAX_TETS}",
+                tets.len()
+            )));
+        }
+        let mut rng = SplitMix64::new(opts.seed);
+        let mut nodes = Vec::with_capacity(index.len());
+        let mut disp = Vec::with_capacity(index.len());
+        for idx in &index {
+            let on: [bool; 3] = [0, 1, 2].map(|a| idx[a] == 0 || idx[a] == 2 * div[a]);
+            let n_on = on.iter().filter(|&&b| b).count();
+            let mut p = Point3::origin();
+            let mut u = Vector3::zeros();
+            for a in 0..3 {
+                // Exact box coordinates on the boundary; draws in a fixed order.
+                p[a] = if idx[a] == 2 * div[a] {
+                    opts.max[a]
+                } else {
+                    opts.min[a] + idx[a] as f64 * (0.5 * spacing[a])
+                };
+                let r = rng.range(-jitter, jitter);
+                if n_on <= 1 && !on[a] {
+                    u[a] = r * spacing[a];
                 }
             }
+            nodes.push(p);
+            disp.push(u);
         }
-        let perms: [[usize; 3]; 6] = [
-            [0, 1, 2],
-            [1, 2, 0],
-            [2, 0, 1],
-            [0, 2, 1],
-            [2, 1, 0],
-            [1, 0, 2],
-        ];
-        let mut tets = Vec::with_capacity(cells * 6);
-        for k in 0..div[2] {
-            for j in 0..div[1] {
-                for i in 0..div[0] {
-                    for (pi, perm) in perms.iter().enumerate() {
-                        let mut c = [i, j, k];
-                        let mut t = [node(c[0], c[1], c[2]); 4];
-                        for (step, &a) in perm.iter().enumerate() {
-                            c[a] += 1;
-                            t[step + 1] = node(c[0], c[1], c[2]);
-                        }
-                        if pi >= 3 {
-                            // Odd permutation: negative orientation before the swap.
-                            t.swap(2, 3);
-                        }
-                        tets.push(t);
-                    }
-                }
+        // Positive orientation, decided on the unjittered lattice.
+        for t in tets.iter_mut() {
+            let [a, b, c, d] = t.map(|i| nodes[i]);
+            if (b - a).dot(&(c - a).cross(&(d - a))) < 0.0 {
+                t.swap(2, 3);
             }
         }
         let grid = nodes;
@@ -242,12 +331,14 @@ impl TetMesh {
             min: opts.min,
             max: opts.max,
             repaired_nodes: 0,
+            volume_scale,
+            node_rule,
         };
         let cell = spacing.x * spacing.y * spacing.z;
         let mut repaired = vec![false; disp.len()];
         for round in 0..=64 {
             let bad: Vec<usize> = (0..mesh.tets.len())
-                .filter(|&t| !(6.0 * mesh.tet_volume(t) / cell >= q_min))
+                .filter(|&t| !(mesh.volume_scale[t] * mesh.tet_volume(t) / cell >= q_min))
                 .collect();
             if bad.is_empty() {
                 break;
@@ -276,6 +367,14 @@ impl TetMesh {
         Ok(mesh)
     }
 
+    /// The lattice node (m) of tetrahedron `t`, its block seed: see [`TetNode`]; `None` on a
+    /// Kuhn mesh.
+    pub fn node(&self, t: usize) -> Option<Point3<f64>> {
+        self.node_rule
+            .as_ref()
+            .map(|r| r[t].position(&self.nodes, &self.tets[t]))
+    }
+
     /// Signed volume (m³) of tetrahedron `t`.
     pub fn tet_volume(&self, t: usize) -> f64 {
         let [a, b, c, d] = self.tets[t].map(|i| self.nodes[i]);
@@ -293,7 +392,7 @@ impl TetMesh {
             max_tet_edge_ratio: 0.0,
         };
         for t in 0..self.tets.len() {
-            let r = 6.0 * self.tet_volume(t) / cell;
+            let r = self.volume_scale[t] * self.tet_volume(t) / cell;
             q.min_volume_ratio = q.min_volume_ratio.min(r);
             q.max_volume_ratio = q.max_volume_ratio.max(r);
             let v = self.tets[t].map(|i| self.nodes[i]);
@@ -370,8 +469,8 @@ impl TetMesh {
             .collect())
     }
 
-    /// The tetrahedra as blocks (id = tetrahedron index, group 0, no seed), faces tagged as in
-    /// [`Self::face_tags`].
+    /// The tetrahedra as blocks (id = tetrahedron index, group 0), faces tagged as in
+    /// [`Self::face_tags`]; seeds from [`Self::node`] on a BCC mesh, none on a Kuhn mesh.
     pub fn blocks(&self) -> GeoResult<BlockSet> {
         let tags = self.face_tags()?;
         let blocks = self
@@ -384,7 +483,7 @@ impl TetMesh {
                     id: t,
                     group: 0,
                     shape: ConvexPolyhedron::tetrahedron(tet.map(|i| self.nodes[i]), tg)?,
-                    seed: None,
+                    seed: self.node(t),
                     seed_radius: None,
                 })
             })
