@@ -95,6 +95,22 @@ impl Observer for Bars {
             r.stop_reason
         ));
     }
+
+    fn sweep_sample(&mut self, x: &specimens::scene::sweep::SweepSample) {
+        self.say(&format!(
+            "sweep resolution {} seed {}: {} balls, E {:.4e} Pa, tension peak {:.4e} Pa, compression peak {:.4e} Pa{}, genesis {} cycles {:.1} s, total {:.1} s",
+            x.resolution,
+            x.seed,
+            x.balls,
+            x.youngs_modulus_pa,
+            x.tension_peak_pa,
+            x.compression_peak_pa,
+            if x.reached { "" } else { " (a test hit its cycle cap)" },
+            x.genesis_cycles,
+            x.genesis_seconds,
+            x.total_seconds
+        ));
+    }
 }
 
 /// The per-state report line.
@@ -178,6 +194,10 @@ pub fn run(
             println!("{verdict}  {}: {}", c.name, c.detail);
         }
         println!("lab report {}", out.join("lab-report.md").display());
+    }
+    for (spec, rows) in &run.sweeps {
+        println!("\n{}", specimens::scene::sweep::markdown(spec, rows));
+        println!("sweep files {}", out.join(&spec.name).display());
     }
     let lab_failed = run.lab_checks.iter().any(|c| !c.passed);
     Ok(

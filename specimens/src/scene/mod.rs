@@ -68,6 +68,7 @@
 //! the key ([`SceneError`]).
 
 mod run;
+pub mod sweep;
 
 pub use run::{
     AnyState, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state, run_scene,
@@ -168,6 +169,12 @@ pub enum Step {
         /// Settings (caps and triax tolerances from the step's keys, else the defaults).
         params: LabParams,
     },
+    /// The resolution sweep ([`sweep`]): for every resolution and seed, genesis with the
+    /// scene's `[genesis]` table, bonding and two lab tests; a table of mean and spread.
+    Sweep {
+        /// What to run.
+        spec: sweep::SweepSpec,
+    },
 }
 
 impl Step {
@@ -182,6 +189,7 @@ impl Step {
             Step::Solve { .. } => "solve",
             Step::Vtk { .. } => "vtk",
             Step::Lab { .. } => "lab",
+            Step::Sweep { .. } => "sweep",
         }
     }
 }
@@ -272,6 +280,7 @@ enum Kind {
     Solve,
     Vtk,
     Lab,
+    Sweep,
 }
 
 #[derive(Debug, Deserialize)]
@@ -291,6 +300,9 @@ struct RawStep {
     confinement: Option<f64>,
     servo_tolerance: Option<f64>,
     servo_ratio: Option<f64>,
+    resolutions: Option<Vec<f64>>,
+    seeds: Option<Vec<u64>>,
+    tests: Option<Vec<String>>,
 }
 
 /// Reads and validates a scene file.
@@ -473,6 +485,9 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("confinement", s.confinement.is_some()),
         ("servo_tolerance", s.servo_tolerance.is_some()),
         ("servo_ratio", s.servo_ratio.is_some()),
+        ("resolutions", s.resolutions.is_some()),
+        ("seeds", s.seeds.is_some()),
+        ("tests", s.tests.is_some()),
     ];
     let allowed: &[&str] = match s.kind {
         Kind::Genesis => &["state"],
@@ -492,6 +507,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             "servo_tolerance",
             "servo_ratio",
         ],
+        Kind::Sweep => &["name", "resolutions", "seeds", "variants", "tests", "rate"],
     };
     for (key, set) in given {
         if set && !allowed.contains(&key) {
@@ -569,6 +585,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             }
         }
         Kind::Lab => check_lab(cx, &s, sp.clone())?,
+        Kind::Sweep => check_sweep(cx, s, sp.clone())?,
         Kind::Bond => {
             let from = s.from.as_deref().map(|v| name_ok("from", v)).transpose()?;
             let raw = s.variants.ok_or_else(|| required("variants"))?;
@@ -598,6 +615,78 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             Step::Bond { from, variants }
         }
     })
+}
+
+fn check_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
+    let required = |key: &str| cx.at(sp.clone(), "kind", format!("a `sweep` step needs `{key}`"));
+    let name = s.name.unwrap_or_else(|| "resolution".to_string());
+    if !valid_name(&name) {
+        return Err(cx.at(sp, "name", format!("{name:?} is not a valid name")));
+    }
+    let variant = match s.variants {
+        Some(v) if v.len() == 1 => {
+            let vspan = Some(v[0].span());
+            let v = v.into_iter().next().expect("one").into_inner();
+            if let Err(e) = v.validate() {
+                return Err(cx.at(vspan, "variants", e.to_string()));
+            }
+            v
+        }
+        Some(v) => {
+            return Err(cx.at(
+                sp,
+                "variants",
+                format!("{} variants: a sweep bonds with exactly one", v.len()),
+            ));
+        }
+        None => BondVariant {
+            tag: "S0".to_string(),
+            ..BondVariant::default()
+        },
+    };
+    let tests = match &s.tests {
+        None => [LabTest::Tt2, LabTest::Ucs2],
+        Some(t) if t.len() == 2 => {
+            let parse = |x: &str| {
+                LabTest::parse(x)
+                    .map_err(|_| cx.at(sp.clone(), "tests", format!("{x:?} is not a lab test")))
+            };
+            [parse(&t[0])?, parse(&t[1])?]
+        }
+        Some(t) => {
+            return Err(cx.at(
+                sp,
+                "tests",
+                format!("{} tests: give a tension and a compression test", t.len()),
+            ));
+        }
+    };
+    let spec = sweep::SweepSpec {
+        name,
+        resolutions: s.resolutions.ok_or_else(|| required("resolutions"))?,
+        seeds: s.seeds.unwrap_or_else(|| vec![10001]),
+        variant,
+        tests,
+        rate: s.rate.unwrap_or(1.0),
+        jobs: 0,
+    };
+    if let Err(e) = spec.validate() {
+        let (key, msg) = match e {
+            crate::SpecimenError::InvalidInput {
+                what,
+                value,
+                allowed,
+            } => (
+                what.trim_start_matches("sweep `")
+                    .trim_end_matches('`')
+                    .to_string(),
+                range_msg(value, &allowed),
+            ),
+            other => ("kind".to_string(), other.to_string()),
+        };
+        return Err(cx.at(sp, &key, msg));
+    }
+    Ok(Step::Sweep { spec })
 }
 
 fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {

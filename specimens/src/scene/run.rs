@@ -34,6 +34,8 @@ pub trait Observer: Send {
     fn state(&mut self, _report: &StateReport) {}
     /// A lab run finished.
     fn lab(&mut self, _summary: &LabSummary) {}
+    /// A sample of a sweep step finished (in completion order).
+    fn sweep_sample(&mut self, _sample: &super::sweep::SweepSample) {}
 }
 
 /// An observer that says nothing.
@@ -113,6 +115,8 @@ pub struct SceneRun {
     pub lab: Vec<LabSummary>,
     /// The consistency checks between the lab runs ([`crate::lab::report::consistency`]).
     pub lab_checks: Vec<Consistency>,
+    /// Every sweep step's table ([`super::sweep`]), in order.
+    pub sweeps: Vec<(super::sweep::SweepSpec, Vec<super::sweep::SweepRow>)>,
 }
 
 /// A saved state of either model a scene uses.
@@ -343,6 +347,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let mut cur: Current = None;
     let mut states: Vec<StateReport> = Vec::new();
     let mut lab: Vec<(LabSpec, LabOutcome)> = Vec::new();
+    let mut sweeps = Vec::new();
     let no_state = |kind: &str| {
         invalid(
             &format!("`{kind}` step"),
@@ -506,6 +511,34 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     io.snapshot(s.as_ref(), &format!("{label}-end"))?;
                 }, none => return Err(no_state("cycle")));
             }
+            Step::Sweep { spec } => {
+                io.obs.phase(&format!("sweep {}", spec.name), None);
+                // Samples finish on worker threads; the observer (not `Send`) hears of them
+                // here, as they arrive.
+                let (tx, rx) = std::sync::mpsc::channel();
+                let genesis = scene.genesis;
+                let result = std::thread::scope(|sc| {
+                    let worker = sc.spawn(|| {
+                        let tx = tx;
+                        super::sweep::run_sweep(&genesis, spec, &out, &|x| {
+                            let _ = tx.send(x.clone());
+                        })
+                    });
+                    for x in rx.iter() {
+                        io.obs.sweep_sample(&x);
+                    }
+                    worker.join()
+                });
+                io.obs.phase_done();
+                let (_, rows) = result.map_err(|_| {
+                    invalid(
+                        &format!("step {} (sweep)", i + 1),
+                        "a worker panicked",
+                        "no panic",
+                    )
+                })??;
+                sweeps.push((spec.clone(), rows));
+            }
             Step::Solve { ratio, max_cycles } => {
                 let label = format!("solve-{}", i + 1);
                 with_current!(&mut cur, s => {
@@ -540,5 +573,6 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
         wall: t0.elapsed().as_secs_f64(),
         lab: lab.into_iter().map(|(_, o)| o.summary).collect(),
         lab_checks,
+        sweeps,
     })
 }
