@@ -361,7 +361,7 @@ impl ContactModel for Linear {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&self, s: &mut LinearState, input: &StepInput, _: &()) -> ContactResponse {
         let overlap = self.rgap - input.geometry.gap;
         let du = &input.du;
