@@ -181,6 +181,7 @@ impl<M: ContactModel> Solver<M> {
             candidates: Vec::new(),
             walls: st.walls,
             wall_contacts,
+            dt_next: None,
         })
     }
 

@@ -22,7 +22,7 @@ use crate::body::{Balls, Fixity};
 use crate::contact::wall::WallContactSet;
 use crate::contact::{ContactSet, MIN_BALLS_PER_TASK, isa};
 use crate::domain::Domain;
-use contact_api::ContactModel;
+use contact_api::{ContactModel, EffectiveStiffness};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -243,8 +243,11 @@ pub(crate) fn apply_boundaries(balls: &mut Balls, domain: &Domain) {
 
 /// The per-contact terms of the timestep sums of the module docs, computed once per contact
 /// (not once per end) with the same operations, so the per-ball sums are unchanged bit for bit.
+/// The contact kernel writes them too, right after a contact's step, when the next cycle
+/// needs a timestep ([`crate::contact::ContactSet::compute_forces`]); the gather then sums them
+/// per ball ([`add_terms`], [`ball_timestep`]) in the same order as pass 2 below.
 #[derive(Debug, Clone, Copy, Default)]
-struct StiffnessTerms {
+pub(crate) struct StiffnessTerms {
     /// `kn·n_i² + ks·(1 − n_i²)`.
     kt: [f64; 3],
     /// `k_twist·n_i²`.
@@ -259,6 +262,79 @@ struct StiffnessTerms {
     half_gap: f64,
     /// Whether the contact counts (active at the last step, or all contacts asked for).
     used: bool,
+}
+
+impl StiffnessTerms {
+    /// The terms of a contact that does not count.
+    pub(crate) const UNUSED: StiffnessTerms = StiffnessTerms {
+        kt: [0.0; 3],
+        twist: [0.0; 3],
+        perp: [0.0; 3],
+        bend: 0.0,
+        shear: 0.0,
+        half_gap: 0.0,
+        used: false,
+    };
+
+    /// Marks the contact as not counted (the other fields are then ignored).
+    #[inline(always)]
+    pub(crate) fn set_unused(&mut self) {
+        self.used = false;
+    }
+
+    /// The terms of a counted contact with effective stiffness `st`, unit normal `n` and gap
+    /// `gap` (m).
+    #[inline(always)]
+    pub(crate) fn of(st: &EffectiveStiffness, n: &Vector3<f64>, gap: f64) -> StiffnessTerms {
+        let mut t = StiffnessTerms::UNUSED;
+        for i in 0..3 {
+            let n2 = n[i] * n[i];
+            t.kt[i] = st.normal * n2 + st.shear * (1.0 - n2);
+            t.twist[i] = st.twist * n2;
+            t.perp[i] = 1.0 - n2;
+        }
+        t.bend = st.bend;
+        t.shear = st.shear;
+        t.half_gap = 0.5 * gap;
+        t.used = true;
+        t
+    }
+}
+
+/// Adds contact terms `t` to the translational and rotational sums `kt`, `kr` of a ball of
+/// radius `r` (m); a contact that does not count adds nothing.
+#[inline(always)]
+pub(crate) fn add_terms(kt: &mut Vector3<f64>, kr: &mut Vector3<f64>, t: &StiffnessTerms, r: f64) {
+    if !t.used {
+        return;
+    }
+    let arm = r + t.half_gap;
+    for i in 0..3 {
+        kt[i] += t.kt[i];
+        kr[i] += t.twist[i] + (t.bend + t.shear * arm * arm) * t.perp[i];
+    }
+}
+
+/// The ball's stable step `min_i (√(m/K_t,i), √(I/K_r,i))` from its sums (s; `+inf` when it
+/// has no stiffness). `min_i √(m/K_i) = √(m/max_i K_i)` exactly (division and √ are monotonic
+/// and correctly rounded): two square roots per ball instead of six.
+#[inline(always)]
+pub(crate) fn ball_timestep(kt: &Vector3<f64>, kr: &Vector3<f64>, mass: f64, inertia: f64) -> f64 {
+    let (kt, kr) = (kt.max(), kr.max());
+    let mut t = f64::INFINITY;
+    if kt > 0.0 {
+        t = (mass / kt).sqrt();
+    }
+    if kr > 0.0 {
+        t = t.min((inertia / kr).sqrt());
+    }
+    t
+}
+
+/// The estimate of [`stable_timestep`] from a per-ball minimum (`None` unless finite and > 0).
+#[inline]
+pub(crate) fn timestep_estimate(min_ball_dt: f64) -> Option<f64> {
+    (min_ball_dt.is_finite() && min_ball_dt > 0.0).then_some(min_ball_dt)
 }
 
 thread_local! {
@@ -294,21 +370,11 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                 let c = base + k;
                 let o = &outputs[c];
                 if !(o.active || all_contacts) {
-                    t.used = false;
+                    t.set_unused();
                     continue;
                 }
                 let st = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
-                let n = frames[c].normal;
-                for i in 0..3 {
-                    let n2 = n[i] * n[i];
-                    t.kt[i] = st.normal * n2 + st.shear * (1.0 - n2);
-                    t.twist[i] = st.twist * n2;
-                    t.perp[i] = 1.0 - n2;
-                }
-                t.bend = st.bend;
-                t.shear = st.shear;
-                t.half_gap = 0.5 * o.gap;
-                t.used = true;
+                *t = StiffnessTerms::of(&st, &frames[c].normal, o.gap);
             }
         });
     // Pass 2, per ball, its contacts in the fixed order of the adjacency.
@@ -321,15 +387,7 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                 let mut kt = Vector3::<f64>::zeros();
                 let mut kr = Vector3::<f64>::zeros();
                 for &e in contacts.ball_contacts(b) {
-                    let t = &terms[(e >> 1) as usize];
-                    if !t.used {
-                        continue;
-                    }
-                    let arm = radius[b] + t.half_gap;
-                    for i in 0..3 {
-                        kt[i] += t.kt[i];
-                        kr[i] += t.twist[i] + (t.bend + t.shear * arm * arm) * t.perp[i];
-                    }
+                    add_terms(&mut kt, &mut kr, &terms[(e >> 1) as usize], radius[b]);
                 }
                 for c in walls.ball_range(b) {
                     let o = &walls.outputs()[c];
@@ -346,20 +404,102 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                         kr[i] += k.twist * n2 + (k.bend + k.shear * arm * arm) * (1.0 - n2);
                     }
                 }
-                // min_i √(m/K_i) = √(m/max_i K_i) exactly (division and √ are monotonic and
-                // correctly rounded): two square roots per ball instead of six.
-                let (kt, kr) = (kt.max(), kr.max());
-                let mut t = f64::INFINITY;
-                if kt > 0.0 {
-                    t = (mass[b] / kt).sqrt();
-                }
-                if kr > 0.0 {
-                    t = t.min((inertia[b] / kr).sqrt());
-                }
-                t
+                ball_timestep(&kt, &kr, mass[b], inertia[b])
             })
             .reduce(|| f64::INFINITY, f64::min)
     };
     TERMS.with(|t| *t.borrow_mut() = terms);
-    (dt.is_finite() && dt > 0.0).then_some(dt)
+    timestep_estimate(dt)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::body::Balls;
+    use crate::contact::ContactTemplate;
+    use crate::domain::Domain;
+    use crate::solver::{Solver, SolverParams, Timestep};
+    use models::Linear;
+    use nalgebra::Vector3;
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// A dense, moving, spinning periodic packing with the automatic timestep.
+    fn solver(interval: u32) -> Solver<Linear> {
+        let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(1e-2)).unwrap();
+        let mut rng = Pcg64::seed_from_u64(21);
+        let mut balls = Balls::new();
+        for _ in 0..300 {
+            let x = Vector3::new(rng.random(), rng.random(), rng.random()) * 1e-2;
+            let i = balls.add(x, rng.random_range(6e-4..9e-4), 2000.0).unwrap();
+            balls.vel_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 0.1;
+            balls.spin_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 50.0;
+        }
+        let law = Linear {
+            kn: 1e5,
+            ks: 4e4,
+            fric: 0.5,
+            ..Default::default()
+        };
+        let params = SolverParams {
+            timestep: Timestep::Auto {
+                safety: 0.8,
+                interval,
+            },
+            ..Default::default()
+        };
+        Solver::new(balls, domain, ContactTemplate::new(law), params).unwrap()
+    }
+
+    /// The timestep estimated in the force and gather passes is bit for bit the one of the
+    /// separate computation (the reference clears the estimate before every cycle), with
+    /// contacts opening and closing, every and every third cycle, and after the balls' masses
+    /// and the contacts' stiffnesses are changed between cycles (which must discard it).
+    #[test]
+    fn fused_timestep_is_the_separate_one() {
+        for interval in [1, 3] {
+            let mut fused = solver(interval);
+            let mut reference = fused.clone();
+            let mut used = 0;
+            let mut dts = std::collections::BTreeSet::new();
+            for cycle in 0..120 {
+                if cycle == 40 {
+                    for s in [&mut fused, &mut reference] {
+                        s.balls_mut().mass_mut()[7] *= 0.25;
+                    }
+                }
+                if cycle == 80 {
+                    for s in [&mut fused, &mut reference] {
+                        for m in s.contacts_mut().models_mut() {
+                            m.kn *= 4.0;
+                        }
+                    }
+                }
+                used += usize::from(fused.dt_next.is_some());
+                reference.dt_next = None;
+                fused.step().unwrap();
+                reference.step().unwrap();
+                assert_eq!(
+                    fused.timestep().to_bits(),
+                    reference.timestep().to_bits(),
+                    "interval {interval}, cycle {cycle}"
+                );
+                dts.insert(fused.timestep().to_bits());
+            }
+            // The fused estimate was used (all but the discarded cycles), the step changed
+            // (activity, mass, stiffness), and the motion is the same.
+            let due = 120 / interval as usize;
+            assert!(used + 3 >= due && used <= due, "{used} of {due}");
+            assert!(dts.len() >= 3, "{}", dts.len());
+            let bits = |s: &Solver<Linear>| {
+                let b = s.balls();
+                b.pos()
+                    .iter()
+                    .chain(b.vel())
+                    .chain(b.spin())
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
+            };
+            assert!(bits(&fused) == bits(&reference));
+        }
+    }
 }

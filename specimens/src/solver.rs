@@ -160,6 +160,10 @@ pub struct Solver<M: ContactModel> {
     pub(crate) candidates: Vec<Pair>,
     pub(crate) walls: Vec<Wall>,
     pub(crate) wall_contacts: WallContactSet<M>,
+    /// The stable-timestep estimate made in the last cycle's force and gather passes for the
+    /// next cycle (the contacts' change counter at that time, the smallest per-ball step
+    /// before the safety factor); see [`Solver::fused_timestep_due`].
+    pub(crate) dt_next: Option<(u64, f64)>,
 }
 
 impl<M: ContactModel> Solver<M> {
@@ -228,6 +232,7 @@ impl<M: ContactModel> Solver<M> {
             candidates: Vec::new(),
             walls: Vec::new(),
             wall_contacts: WallContactSet::default(),
+            dt_next: None,
         };
         cycle::apply_boundaries(&mut s.balls, &s.domain);
         s.rebuild()?;
@@ -244,6 +249,8 @@ impl<M: ContactModel> Solver<M> {
     /// The balls, mutable (velocities, fixity, applied loads, …). Changing positions by more
     /// than the skin between cycles should be followed by [`Solver::rebuild`].
     pub fn balls_mut(&mut self) -> &mut Balls {
+        // Radii, masses and inertias enter the timestep.
+        self.dt_next = None;
         &mut self.balls
     }
 
@@ -350,7 +357,7 @@ impl<M: ContactModel> Solver<M> {
     pub fn refresh_forces(&mut self, prime: bool) {
         let dt = if self.dt > 0.0 { self.dt } else { 1.0 };
         self.contacts
-            .compute_forces(&self.balls, &self.domain, dt, prime);
+            .compute_forces(&self.balls, &self.domain, dt, prime, false);
         self.wall_contacts
             .compute_forces(&self.walls, &self.balls, dt, prime, None);
         self.gather_loads();
@@ -358,9 +365,35 @@ impl<M: ContactModel> Solver<M> {
 
     /// Ball–ball gather (which resets every ball's load), then the ball–facet loads on top.
     pub(crate) fn gather_loads(&mut self) {
-        self.contacts.gather(&mut self.balls, self.params.gravity);
+        self.gather_loads_with(false);
+    }
+
+    /// [`Solver::gather_loads`]; with `timestep` (the force pass wrote the timestep terms),
+    /// keeps the ball–ball stable-step estimate for the next cycle in `dt_next`.
+    fn gather_loads_with(&mut self, timestep: bool) {
+        let est = self
+            .contacts
+            .gather(&mut self.balls, self.params.gravity, timestep);
+        self.dt_next = est.map(|dt| (self.contacts.version(), dt));
         if !self.wall_contacts.is_empty() {
             self.wall_contacts.gather(&mut self.balls);
+        }
+    }
+
+    /// Whether this cycle's force pass should prepare the next cycle's automatic timestep:
+    /// the next cycle recomputes it (`interval`) and there are no ball–facet contacts (their
+    /// terms are not fused). The estimate is then exactly [`cycle::stable_timestep`] of the
+    /// state after this cycle: the kernel computes each contact's terms from its new state,
+    /// gap and normal, the gather sums them per ball in the same order, and
+    /// [`Solver::update_timestep`] uses it only if nothing changed the contacts (their change
+    /// counter) or the balls ([`Solver::balls_mut`]) in between. It saves the two extra passes
+    /// over contacts and balls (and their fork-joins) of a separate timestep computation.
+    fn fused_timestep_due(&self) -> bool {
+        match self.params.timestep {
+            Timestep::Auto { interval, .. } => {
+                self.wall_contacts.is_empty() && (self.cycles + 1).is_multiple_of(interval as u64)
+            }
+            Timestep::Fixed(_) => false,
         }
     }
 
@@ -368,7 +401,19 @@ impl<M: ContactModel> Solver<M> {
         match self.params.timestep {
             Timestep::Fixed(dt) => self.dt = dt,
             Timestep::Auto { safety, interval } => {
+                let fused = self.dt_next.take();
                 if force || self.cycles.is_multiple_of(interval as u64) {
+                    // The estimate of the last force pass, if still current (see
+                    // `fused_timestep_due`); a `None` estimate takes the general path below.
+                    if !force
+                        && self.wall_contacts.is_empty()
+                        && let Some((version, t)) = fused
+                        && version == self.contacts.version()
+                        && let Some(t) = cycle::timestep_estimate(t)
+                    {
+                        self.dt = safety * t;
+                        return Ok(());
+                    }
                     let est = cycle::stable_timestep(
                         &self.balls,
                         &self.contacts,
@@ -459,14 +504,15 @@ impl<M: ContactModel> Solver<M> {
             self.rebuild()?;
             lap(&mut times.rebuild);
         }
+        let fused = self.fused_timestep_due();
         self.contacts
-            .compute_forces(&self.balls, &self.domain, dt, false);
+            .compute_forces(&self.balls, &self.domain, dt, false, fused);
         if !self.wall_contacts.is_empty() {
             self.wall_contacts
                 .compute_forces(&self.walls, &self.balls, dt, false, None);
         }
         lap(&mut times.forces);
-        self.gather_loads();
+        self.gather_loads_with(fused);
         lap(&mut times.gather);
         self.time += dt;
         self.cycles += 1;
@@ -633,6 +679,7 @@ impl<M: ContactModel> Solver<M> {
             candidates: self.candidates,
             walls: self.walls,
             wall_contacts,
+            dt_next: None,
         };
         s.reset_motion();
         Ok(s)

@@ -61,6 +61,18 @@ impl Fixity {
     }
 }
 
+/// The arrays the gather writes (unbalanced force and moment) and reads, in one borrow
+/// ([`Balls::gather_view`]; radius and inertia for the fused stable-timestep sums).
+pub(crate) struct GatherView<'a> {
+    pub(crate) force: &'a mut [Vector3<f64>],
+    pub(crate) moment: &'a mut [Vector3<f64>],
+    pub(crate) applied_force: &'a [Vector3<f64>],
+    pub(crate) applied_moment: &'a [Vector3<f64>],
+    pub(crate) mass: &'a [f64],
+    pub(crate) radius: &'a [f64],
+    pub(crate) inertia: &'a [f64],
+}
+
 /// Balls in struct-of-arrays storage. SI units: positions (m), velocities (m/s), spins (rad/s),
 /// radii (m), masses (kg), moments of inertia (kg·m²), forces (N), moments (N·m).
 ///
@@ -279,23 +291,16 @@ impl Balls {
     }
 
     /// Mutable force/moment with the read-only data the gather needs.
-    #[allow(clippy::type_complexity)]
-    pub(crate) fn gather_view(
-        &mut self,
-    ) -> (
-        &mut [Vector3<f64>],
-        &mut [Vector3<f64>],
-        &[Vector3<f64>],
-        &[Vector3<f64>],
-        &[f64],
-    ) {
-        (
-            &mut self.force,
-            &mut self.moment,
-            &self.applied_force,
-            &self.applied_moment,
-            &self.mass,
-        )
+    pub(crate) fn gather_view(&mut self) -> GatherView<'_> {
+        GatherView {
+            force: &mut self.force,
+            moment: &mut self.moment,
+            applied_force: &self.applied_force,
+            applied_moment: &self.applied_moment,
+            mass: &self.mass,
+            radius: &self.radius,
+            inertia: &self.inertia,
+        }
     }
 }
 

@@ -33,6 +33,7 @@
 
 use crate::body::Balls;
 use crate::broadphase::Pair;
+use crate::cycle::{StiffnessTerms, add_terms, ball_timestep};
 use crate::domain::{Domain, ImageKernel};
 use crate::error::Result;
 use contact_api::{
@@ -152,6 +153,14 @@ pub struct ContactSet<M: ContactModel> {
     cursor: Vec<u32>,
     #[serde(skip)]
     spare: MergeBuffers<M>,
+    /// Per-contact timestep terms of the last force computation that was asked for them
+    /// (scratch, only grows; see [`ContactSet::compute_forces`]).
+    #[serde(skip)]
+    terms: Vec<StiffnessTerms>,
+    /// Bumped by every change of the contacts' models, states, outputs or list (every `&mut`
+    /// method), so a timestep estimate made in the force pass can tell it is still current.
+    #[serde(skip)]
+    version: u64,
 }
 
 impl<M: ContactModel> Default for ContactSet<M> {
@@ -167,6 +176,8 @@ impl<M: ContactModel> Default for ContactSet<M> {
             adj_split: Vec::new(),
             cursor: Vec::new(),
             spare: MergeBuffers::default(),
+            terms: Vec::new(),
+            version: 0,
         }
     }
 }
@@ -221,6 +232,7 @@ impl<M: ContactModel> ContactSet<M> {
 
     /// Model values, mutable (e.g. to change a property at every contact).
     pub fn models_mut(&mut self) -> &mut [M] {
+        self.version += 1;
         &mut self.models
     }
 
@@ -231,6 +243,7 @@ impl<M: ContactModel> ContactSet<M> {
 
     /// Contact states, mutable.
     pub fn states_mut(&mut self) -> &mut [M::State] {
+        self.version += 1;
         &mut self.states
     }
 
@@ -268,6 +281,7 @@ impl<M: ContactModel> ContactSet<M> {
     /// Model and state of contact `c` together (kernel use; `c` in range).
     #[inline]
     pub(crate) fn model_state_mut(&mut self, c: usize) -> (&mut M, &mut M::State) {
+        self.version += 1;
         (&mut self.models[c], &mut self.states[c])
     }
 
@@ -284,6 +298,7 @@ impl<M: ContactModel> ContactSet<M> {
         radius: &[f64],
         gaps: contact_api::GapInterval,
     ) -> Result<usize> {
+        self.version += 1;
         let mut n = 0;
         for c in 0..self.pairs.len() {
             if gaps.contains(self.outputs[c].gap) {
@@ -442,6 +457,7 @@ impl<M: ContactModel> ContactSet<M> {
     /// every end-2 contact of a ball precedes its end-1 contacts, so the list is also in
     /// increasing contact index overall (the gather order).
     pub(crate) fn rebuild_adjacency(&mut self, n_balls: usize) {
+        self.version += 1;
         // adj_start[b + 1]: entries of ball b; adj_split[b]: its end-2 entries (counts first).
         self.adj_start.clear();
         self.adj_start.resize(n_balls + 1, 0);
@@ -474,9 +490,28 @@ impl<M: ContactModel> ContactSet<M> {
         }
     }
 
+    /// The change counter: equal values mean no model, state, output or contact changed in
+    /// between, except by [`ContactSet::compute_forces`] itself.
+    #[inline]
+    pub(crate) fn version(&self) -> u64 {
+        self.version
+    }
+
     /// One force–displacement step of every contact, in parallel; results in `outputs`.
     /// With `prime`, the increments are zero (initial forces from the geometry alone).
-    pub(crate) fn compute_forces(&mut self, balls: &Balls, domain: &Domain, dt: f64, prime: bool) {
+    /// With `timestep_terms`, each contact also writes its terms of the stable-timestep sums
+    /// ([`crate::cycle`] module docs) from its new state, gap and normal — the same values,
+    /// with the same operations, as [`crate::cycle::stable_timestep`] computes from them
+    /// afterwards — for [`ContactSet::gather`] to sum per ball.
+    pub(crate) fn compute_forces(
+        &mut self,
+        balls: &Balls,
+        domain: &Domain,
+        dt: f64,
+        prime: bool,
+        timestep_terms: bool,
+    ) {
+        self.version += 1;
         let kernel = ForceKernel {
             pos: balls.pos(),
             vel: balls.vel(),
@@ -493,61 +528,85 @@ impl<M: ContactModel> ContactSet<M> {
         let avx2 = isa::has_avx2();
         // Chunks of contacts per rayon task, each a plain sequential loop over zipped slices
         // (no per-item producer overhead); every contact writes only its own slots.
-        (
-            self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-            self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-            self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(chunk, (states, frames, outputs))| {
-                let base = chunk * MIN_CONTACTS_PER_TASK;
-                if avx2 {
-                    // SAFETY: the CPU has AVX2 (checked at run time just above).
-                    #[cfg(target_arch = "x86_64")]
-                    unsafe {
-                        kernel.chunk_avx2(base, states, frames, outputs)
-                    };
-                } else {
-                    kernel.chunk(base, states, frames, outputs);
-                }
-            });
+        if timestep_terms {
+            // Every entry is rewritten by the kernel: growing is the only allocation.
+            self.terms.resize(self.pairs.len(), StiffnessTerms::UNUSED);
+            (
+                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.terms.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(chunk, (states, frames, outputs, terms))| {
+                    let base = chunk * MIN_CONTACTS_PER_TASK;
+                    kernel.run::<true>(avx2, base, states, frames, outputs, terms);
+                });
+        } else {
+            (
+                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(chunk, (states, frames, outputs))| {
+                    let base = chunk * MIN_CONTACTS_PER_TASK;
+                    kernel.run::<false>(avx2, base, states, frames, outputs, &mut []);
+                });
+        }
     }
 
     /// Sums the contact loads on every ball (fixed order: increasing contact index, see
     /// [`ContactSet::rebuild_adjacency`]), adds applied forces and gravity, and writes the
     /// balls' unbalanced force and moment.
-    pub(crate) fn gather(&self, balls: &mut Balls, gravity: Vector3<f64>) {
-        let (force, moment, applied_f, applied_m, mass) = balls.gather_view();
+    ///
+    /// With `timestep`, the last [`ContactSet::compute_forces`] must have been asked for the
+    /// timestep terms: the same loop also sums them per ball (in the order of pass 2 of
+    /// [`crate::cycle::stable_timestep`], so the same bits) and this returns the smallest
+    /// per-ball stable step (s, before the safety factor, `+inf` when no ball has stiffness;
+    /// ball–ball contacts only). Without, it returns `None`.
+    pub(crate) fn gather(
+        &self,
+        balls: &mut Balls,
+        gravity: Vector3<f64>,
+        timestep: bool,
+    ) -> Option<f64> {
+        let view = balls.gather_view();
         let g = Gather {
             outputs: &self.outputs,
             adj: &self.adj,
             adj_start: &self.adj_start,
             adj_split: &self.adj_split,
-            applied_f,
-            applied_m,
-            mass,
+            applied_f: view.applied_force,
+            applied_m: view.applied_moment,
+            mass: view.mass,
             gravity,
+            terms: if timestep { &self.terms } else { &[] },
+            radius: view.radius,
+            inertia: view.inertia,
         };
+        debug_assert!(!timestep || self.terms.len() >= self.pairs.len());
         let avx2 = isa::has_avx2();
-        (
-            force.par_chunks_mut(MIN_BALLS_PER_TASK),
-            moment.par_chunks_mut(MIN_BALLS_PER_TASK),
+        let chunks = (
+            view.force.par_chunks_mut(MIN_BALLS_PER_TASK),
+            view.moment.par_chunks_mut(MIN_BALLS_PER_TASK),
         )
             .into_par_iter()
-            .enumerate()
-            .for_each(|(chunk, (f, t))| {
-                let base = chunk * MIN_BALLS_PER_TASK;
-                if avx2 {
-                    // SAFETY: the CPU has AVX2 (checked at run time just above).
-                    #[cfg(target_arch = "x86_64")]
-                    unsafe {
-                        g.chunk_avx2(base, f, t)
-                    };
-                } else {
-                    g.chunk(base, f, t);
-                }
+            .enumerate();
+        if timestep {
+            // `min` is exact in any order: thread-count independent.
+            let dt = chunks
+                .map(|(chunk, (f, t))| g.run::<true>(avx2, chunk * MIN_BALLS_PER_TASK, f, t))
+                .reduce(|| f64::INFINITY, f64::min);
+            Some(dt)
+        } else {
+            chunks.for_each(|(chunk, (f, t))| {
+                g.run::<false>(avx2, chunk * MIN_BALLS_PER_TASK, f, t);
             });
+            None
+        }
     }
 }
 
@@ -567,30 +626,52 @@ struct ForceKernel<'a, M: ContactModel> {
 }
 
 impl<M: ContactModel> ForceKernel<'_, M> {
+    /// [`ForceKernel::chunk`], in its AVX2 build when `avx2` (the caller checked the CPU).
+    #[inline(always)]
+    fn run<const TS: bool>(
+        &self,
+        avx2: bool,
+        base: usize,
+        states: &mut [M::State],
+        frames: &mut [ContactFrame],
+        outputs: &mut [ContactOutput],
+        terms: &mut [StiffnessTerms],
+    ) {
+        if avx2 {
+            // SAFETY: `avx2` is `isa::has_avx2()`, true only when the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            return unsafe { self.chunk_avx2::<TS>(base, states, frames, outputs, terms) };
+        }
+        self.chunk::<TS>(base, states, frames, outputs, terms)
+    }
+
     /// [`ForceKernel::chunk`] compiled for AVX2 (same operations, so the same bits).
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn chunk_avx2(
+    unsafe fn chunk_avx2<const TS: bool>(
         &self,
         base: usize,
         states: &mut [M::State],
         frames: &mut [ContactFrame],
         outputs: &mut [ContactOutput],
+        terms: &mut [StiffnessTerms],
     ) {
-        self.chunk(base, states, frames, outputs)
+        self.chunk::<TS>(base, states, frames, outputs, terms)
     }
 
-    /// One step of contacts `base..base + outputs.len()` (see the module docs).
+    /// One step of contacts `base..base + outputs.len()` (see the module docs); with `TS`,
+    /// also their timestep terms into `terms` (same length as `outputs`).
     #[inline(always)]
-    fn chunk(
+    fn chunk<const TS: bool>(
         &self,
         base: usize,
         states: &mut [M::State],
         frames: &mut [ContactFrame],
         outputs: &mut [ContactOutput],
+        terms: &mut [StiffnessTerms],
     ) {
         let (pos, vel, spin, radius, mass) =
             (self.pos, self.vel, self.spin, self.radius, self.mass);
@@ -602,8 +683,9 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             .zip(&self.models[base..end])
             .zip(states.iter_mut())
             .zip(frames.iter_mut())
-            .zip(outputs.iter_mut());
-        for ((((&p, model), state), frame), out) in items {
+            .zip(outputs.iter_mut())
+            .enumerate();
+        for (k, ((((&p, model), state), frame), out)) in items {
             let (i, j) = (p[0] as usize, p[1] as usize);
             let (xi, xj) = (pos[i], pos[j]);
             let (r1, r2) = (radius[i], radius[j]);
@@ -628,6 +710,9 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                     gap,
                     ..Default::default()
                 };
+                if TS {
+                    terms[k].set_unused();
+                }
                 continue;
             }
             let a1 = r1 + 0.5 * gap; // xc − x1 = a1·n
@@ -655,6 +740,15 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                 elastic_only: false,
             };
             let r = model.step(state, &input, &self.ctx);
+            if TS {
+                // As pass 1 of `stable_timestep`: the new state, gap and transported normal.
+                terms[k] = if r.active {
+                    let st = model.effective_stiffness(state, &input.geometry);
+                    StiffnessTerms::of(&st, &frame.normal, gap)
+                } else {
+                    StiffnessTerms::UNUSED
+                };
+            }
             let f = frame.to_global(&r.force);
             let m = frame.to_global(&r.moment);
             // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
@@ -682,25 +776,59 @@ struct Gather<'a> {
     applied_m: &'a [Vector3<f64>],
     mass: &'a [f64],
     gravity: Vector3<f64>,
+    /// Per-contact timestep terms (read only with `TS`).
+    terms: &'a [StiffnessTerms],
+    radius: &'a [f64],
+    inertia: &'a [f64],
 }
 
 impl Gather<'_> {
+    /// [`Gather::chunk`], in its AVX2 build when `avx2` (the caller checked the CPU).
+    #[inline(always)]
+    fn run<const TS: bool>(
+        &self,
+        avx2: bool,
+        base: usize,
+        f: &mut [Vector3<f64>],
+        t: &mut [Vector3<f64>],
+    ) -> f64 {
+        if avx2 {
+            // SAFETY: `avx2` is `isa::has_avx2()`, true only when the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            return unsafe { self.chunk_avx2::<TS>(base, f, t) };
+        }
+        self.chunk::<TS>(base, f, t)
+    }
+
     /// [`Gather::chunk`] compiled for AVX2 (same operations, so the same bits).
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn chunk_avx2(&self, base: usize, f: &mut [Vector3<f64>], t: &mut [Vector3<f64>]) {
-        self.chunk(base, f, t)
+    unsafe fn chunk_avx2<const TS: bool>(
+        &self,
+        base: usize,
+        f: &mut [Vector3<f64>],
+        t: &mut [Vector3<f64>],
+    ) -> f64 {
+        self.chunk::<TS>(base, f, t)
     }
 
     /// Loads of balls `base..base + f.len()`. A ball's entries are its end-2 contacts, then
     /// its end-1 contacts (`adj_split` between them), so the two loops need no per-entry
-    /// select; `fs − f` is exactly `fs + (−f)`.
+    /// select; `fs − f` is exactly `fs + (−f)`. With `TS`, returns the smallest stable step
+    /// of these balls from the contacts' timestep terms (the adjacency order, as pass 2 of
+    /// `stable_timestep`); `+inf` otherwise.
     #[inline(always)]
-    fn chunk(&self, base: usize, f: &mut [Vector3<f64>], t: &mut [Vector3<f64>]) {
+    fn chunk<const TS: bool>(
+        &self,
+        base: usize,
+        f: &mut [Vector3<f64>],
+        t: &mut [Vector3<f64>],
+    ) -> f64 {
         let outputs = self.outputs;
+        let mut dt_min = f64::INFINITY;
         for (k, (f, t)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
             let b = base + k;
             let mut fs = self.applied_f[b] + self.gravity * self.mass[b];
@@ -710,19 +838,31 @@ impl Gather<'_> {
                 self.adj_split[b] as usize,
                 self.adj_start[b + 1] as usize,
             );
+            let (mut kt, mut kr) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
+            let r = if TS { self.radius[b] } else { 0.0 };
             for &e in &self.adj[lo..mid] {
                 let o = &outputs[(e >> 1) as usize];
                 fs -= o.force;
                 ts += o.torque2;
+                if TS {
+                    add_terms(&mut kt, &mut kr, &self.terms[(e >> 1) as usize], r);
+                }
             }
             for &e in &self.adj[mid..hi] {
                 let o = &outputs[(e >> 1) as usize];
                 fs += o.force;
                 ts += o.torque1;
+                if TS {
+                    add_terms(&mut kt, &mut kr, &self.terms[(e >> 1) as usize], r);
+                }
             }
             *f = fs;
             *t = ts;
+            if TS {
+                dt_min = dt_min.min(ball_timestep(&kt, &kr, self.mass[b], self.inertia[b]));
+            }
         }
+        dt_min
     }
 }
 
@@ -806,9 +946,11 @@ mod tests {
             };
             if avx2 {
                 // SAFETY: checked above.
-                unsafe { k.chunk_avx2(0, &mut set.states, &mut set.frames, &mut set.outputs) };
+                unsafe {
+                    k.chunk_avx2::<false>(0, &mut set.states, &mut set.frames, &mut set.outputs, &mut [])
+                };
             } else {
-                k.chunk(0, &mut set.states, &mut set.frames, &mut set.outputs);
+                k.chunk::<false>(0, &mut set.states, &mut set.frames, &mut set.outputs, &mut []);
             }
         }
         let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
@@ -836,10 +978,13 @@ mod tests {
             applied_m: balls.applied_moment(),
             mass: balls.mass(),
             gravity: Vector3::new(0.0, 0.0, -9.81),
+            terms: &[],
+            radius: balls.radius(),
+            inertia: balls.inertia(),
         };
-        g.chunk(0, &mut f1, &mut t1);
+        g.chunk::<false>(0, &mut f1, &mut t1);
         // SAFETY: checked above.
-        unsafe { g.chunk_avx2(0, &mut f2, &mut t2) };
+        unsafe { g.chunk_avx2::<false>(0, &mut f2, &mut t2) };
         assert!(f1.iter().any(|f| f.norm() > 1e-3));
         for k in 0..n {
             assert_eq!(bits(&f1[k]), bits(&f2[k]));
