@@ -55,7 +55,7 @@ impl SoftBond {
     }
 
     /// One step; see the module docs for the law.
-    #[inline]
+    #[inline(always)]
     pub(super) fn law(&self, s: &mut SoftBondState, input: &StepInput) -> ContactResponse {
         let sec = self.section(&input.geometry);
         let q = self.section_quantities(sec);

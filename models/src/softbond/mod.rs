@@ -187,7 +187,7 @@ impl ContactModel for SoftBond {
         self.method(state, geometry, method)
     }
 
-    #[inline]
+    #[inline(always)]
     fn step(&self, state: &mut SoftBondState, input: &StepInput, _: &()) -> ContactResponse {
         self.law(state, input)
     }
