@@ -947,10 +947,22 @@ mod tests {
             if avx2 {
                 // SAFETY: checked above.
                 unsafe {
-                    k.chunk_avx2::<false>(0, &mut set.states, &mut set.frames, &mut set.outputs, &mut [])
+                    k.chunk_avx2::<false>(
+                        0,
+                        &mut set.states,
+                        &mut set.frames,
+                        &mut set.outputs,
+                        &mut [],
+                    )
                 };
             } else {
-                k.chunk::<false>(0, &mut set.states, &mut set.frames, &mut set.outputs, &mut []);
+                k.chunk::<false>(
+                    0,
+                    &mut set.states,
+                    &mut set.frames,
+                    &mut set.outputs,
+                    &mut [],
+                );
             }
         }
         let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
