@@ -67,9 +67,12 @@ enum Command {
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
         /// Small specimens for the assembly decks: the brick lab set on a resolution-6 brick
-        /// (S0: tt, tt2, ucs2; S10: tt2, ucs2) and small rigid-block specimens.
+        /// (S0: tt, tt2, ucs, ucs2; S10: tt2, ucs2) and small rigid-block specimens.
         #[arg(long)]
         quick: bool,
+        /// Brick lab runs at a time, >= 1 [default: the number of cores].
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -140,7 +143,7 @@ fn main() -> ExitCode {
                 commands::protocol::run(name, model, &sets, &out)
             }
         }
-        Command::Verify { out, quick } => commands::verify::run(&out, quick),
+        Command::Verify { out, quick, jobs } => commands::verify::run(&out, quick, jobs),
         Command::Run {
             scene,
             out,

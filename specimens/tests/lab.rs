@@ -1,10 +1,12 @@
 //! The brick lab tests on a small bonded brick (resolution 5, ~280 balls; genesis ~25k cycles,
 //! each test a few thousand): the set-up, `tt` end to end with its files and reproducibility,
-//! `ucs2` against `tt`, and the `triax` servo with the safety cap.
+//! `ucs2` against `tt`, the `ucs` platens (seating, reactions, a whole run against `ucs2`),
+//! run lists on 1 and 2 jobs, and the `triax` servo with the safety cap.
 
 use specimens::bonding::{BondVariant, bond_variant};
 use specimens::domain::Boundary;
-use specimens::lab::{LabParams, LabSpec, LabTest, prepare, run_test};
+use specimens::lab::platens::{self, Seating};
+use specimens::lab::{LabJob, LabParams, LabSpec, LabTest, prepare, run_list, run_test};
 use specimens::{BrickParams, Solver, brick_genesis};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -229,4 +231,178 @@ fn triax_servo_reaches_confinement_and_the_cycle_cap_is_reported() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("confinement") && e.contains("100000"), "{e}");
+}
+
+#[test]
+fn ucs_platens_sit_at_the_former_faces_start_stress_free_and_carry_the_sphere_stress() {
+    let mut s = bonded().clone();
+    let st = prepare(&mut s, 0.0).expect("set-up");
+    let (c, l) = (st.sphere_centre, st.cell_lengths);
+    let rate = 1.0;
+    let p = platens::install(&mut s, &st, rate, Seating::GroundFlat).expect("platens");
+    // Ends ground flat: the planes are the former periodic z faces, Lz0 the cell height.
+    let w = s.walls();
+    assert_eq!(w[p.top].facet_vertices(0)[0].z, c.z + 0.5 * l.z);
+    assert_eq!(w[p.bottom].facet_vertices(0)[0].z, c.z - 0.5 * l.z);
+    assert!((p.lz0 - l.z).abs() <= 1e-15 * l.z);
+    assert!((w[p.top].area() - 1.25f64.powi(2) * l.x * l.y).abs() < 1e-12 * l.x * l.y);
+    assert_eq!(w[p.top].velocity().z, -0.5 * rate * l.z);
+    assert_eq!(w[p.bottom].velocity().z, 0.5 * rate * l.z);
+    // Balls of the rough ends overlap the planes, yet no contact carries a force: stress-free.
+    let overlapping = s
+        .wall_contacts()
+        .outputs()
+        .iter()
+        .filter(|o| o.gap < 0.0)
+        .count();
+    assert!(
+        overlapping >= 4,
+        "{overlapping} balls overlap the platen planes"
+    );
+    assert_eq!(s.wall_force(p.top).unwrap(), nalgebra::Vector3::zeros());
+    assert_eq!(s.wall_force(p.bottom).unwrap(), nalgebra::Vector3::zeros());
+    assert_eq!(p.stress(&s).unwrap(), 0.0);
+    // The platen strain is −ε̇·t (closed form of two walls at ∓½ε̇·Lz0), t the time cycled.
+    let t0 = s.time();
+    s.cycle(2000).expect("cycles");
+    let t = s.time() - t0;
+    let e = p.strain(&s);
+    assert!(
+        (e + rate * t).abs() < 1e-9 * rate * t,
+        "{e} vs {}",
+        -rate * t
+    );
+    // Elastic loading (|e_zz| ~ 1.7e-4, a sixth of the strain at peak): the platen reaction
+    // is the force through every cross-section, but spread over the whole cell section
+    // A = Lx·Ly, while the cut lateral faces (one loose ball layer each side, of the 5 balls
+    // across at resolution 5) carry less than the core the sphere measures: the platen mean
+    // is below the sphere's σ_zz by about that area fraction, (4.3/5)² ≈ 0.74, and never above.
+    let sp = p.stress(&s).unwrap();
+    let (sphere, _) = s.sphere_stress(st.sphere_centre, st.sphere_radius).unwrap();
+    let sz = sphere[(2, 2)];
+    assert!(sp < 0.0 && sz < 0.0, "platens {sp}, sphere {sz}");
+    let f = sp / sz;
+    assert!(f > 0.6 && f < 1.02, "platens {sp} vs sphere {sz}: {f}");
+    // Compression only: both platens are pushed outward, the lateral reactions are friction
+    // (bounded by fric = 0.5 times the normal reaction).
+    let (ft, fb) = (
+        s.wall_force(p.top).unwrap(),
+        s.wall_force(p.bottom).unwrap(),
+    );
+    assert!(ft.z > 0.0 && fb.z < 0.0);
+    assert!(ft.xy().norm() <= 0.5 * ft.z && fb.xy().norm() <= 0.5 * -fb.z);
+}
+
+#[test]
+fn touching_platens_sit_on_the_outermost_balls_and_non_softbond_is_refused() {
+    let mut s = bonded().clone();
+    let st = prepare(&mut s, 0.0).expect("set-up");
+    let p = platens::install(&mut s, &st, 1.0, Seating::Touching).expect("platens");
+    // Touching: no ball overlaps a platen, the outermost one touches it (to round-off), and
+    // Lz0 is longer than the cell (the cut ends stick out).
+    let gaps: Vec<f64> = s.wall_contacts().outputs().iter().map(|o| o.gap).collect();
+    let min = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(min.abs() < 1e-15, "{min}");
+    assert!(p.lz0 > st.cell_lengths.z);
+    // Only round-off overlaps: well below 1 Pa (the peak is tens of MPa).
+    assert!(
+        p.stress(&s).unwrap().abs() < 1.0,
+        "{}",
+        p.stress(&s).unwrap()
+    );
+    // The platen contacts need soft-bond's `sb_mode`; a linear state gets an error naming it.
+    let mut lin = bonded()
+        .clone()
+        .replace_model(specimens::ContactTemplate::new(models::Linear::default()))
+        .expect("linear copy");
+    let e = platens::install(&mut lin, &st, 1.0, Seating::GroundFlat)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sb_mode") && e.contains("linear"), "{e}");
+    let mut s = bonded().clone();
+    let st = prepare(&mut s, 0.0).expect("set-up");
+    let e = platens::install(&mut s, &st, 0.0, Seating::GroundFlat)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("ucs strain rate") && e.contains('0'), "{e}");
+}
+
+fn list(specs: &[LabSpec]) -> Vec<LabJob> {
+    specs
+        .iter()
+        .map(|spec| LabJob {
+            state: 0,
+            spec: spec.clone(),
+            params: LabParams {
+                vtk: false,
+                ..Default::default()
+            },
+        })
+        .collect()
+}
+
+#[test]
+fn ucs_agrees_with_ucs2_and_run_lists_give_the_same_results_on_one_and_two_jobs() {
+    let states = [bonded().clone()];
+    let specs = [
+        LabSpec::new(LabTest::Ucs, 1.0, None, "S0"),
+        LabSpec::new(LabTest::Ucs2, 1.0, None, "S0"),
+        LabSpec::new(LabTest::Tt, 1.0, None, "S0"),
+    ];
+    let jobs = list(&specs);
+    let mut seen = Vec::new();
+    let two = run_list(&states, &jobs, None, 2, |k, r| {
+        assert!(r.is_ok());
+        seen.push(k);
+    })
+    .expect("list");
+    seen.sort();
+    assert_eq!(seen, [0, 1, 2], "one call per finished run");
+    let two: Vec<_> = two.into_iter().map(|r| r.expect("run")).collect();
+    let (u, u2) = (&two[0].summary, &two[1].summary);
+    assert_eq!((u.test.as_str(), u2.test.as_str()), ("ucs", "ucs2"));
+    assert!(
+        u.reached && u2.reached,
+        "{} / {}",
+        u.stop_reason,
+        u2.stop_reason
+    );
+    // The two compression methods agree: platens within 25 % of the domain-strain peak (the
+    // verify check asks 10 % at resolution 6 and 10; resolution 5 has ~3 balls per end), E
+    // within 30 % (the platen strain includes the end zones).
+    assert!(u.peak_stress_pa < 0.0, "{}", u.peak_stress_pa);
+    let ratio = u.peak_stress_pa / u2.peak_stress_pa;
+    assert!(ratio > 0.75 && ratio < 1.25, "ucs/ucs2 peak {ratio}");
+    let er = u.youngs_modulus_pa / u2.youngs_modulus_pa;
+    assert!(er > 0.7 && er < 1.3, "ucs/ucs2 E {er}");
+    assert!(
+        u.poisson_ratio > 0.0 && u.poisson_ratio < 0.5,
+        "{}",
+        u.poisson_ratio
+    );
+    // Post-peak stop: the last sample has risen above 0.8 × the minimum.
+    let last = two[0].rows.last().unwrap().stress[2];
+    assert!(last > 0.8 * u.peak_stress_pa && u.bonds_broken_tension > 0);
+    // One job: the same rows and summaries bit for bit, wall time aside.
+    let one = run_list(&states, &jobs[..1], None, 1, |_, _| {}).expect("list");
+    let one = one.into_iter().next().unwrap().expect("run");
+    assert_eq!(one.rows, two[0].rows);
+    let strip = |s: &specimens::lab::LabSummary| specimens::lab::LabSummary {
+        wall_seconds: 0.0,
+        ..s.clone()
+    };
+    assert_eq!(strip(&one.summary), strip(&two[0].summary));
+    let solo = run_test(&states[0], &specs[2], &jobs[2].params, None).expect("tt");
+    assert_eq!(solo.rows, two[2].rows);
+    assert_eq!(strip(&solo.summary), strip(&two[2].summary));
+    // Bad input: zero jobs is refused; a bad state index fails that run only.
+    let e = run_list(&states, &jobs, None, 0, |_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("lab jobs") && e.contains("[1, 1024]"), "{e}");
+    let mut bad = jobs[..1].to_vec();
+    bad[0].state = 3;
+    let r = run_list(&states, &bad, None, 2, |_, _| {}).expect("list");
+    let e = r[0].as_ref().unwrap_err().to_string();
+    assert!(e.contains("lab state index") && e.contains("< 1"), "{e}");
 }

@@ -154,7 +154,7 @@ fn lab_steps_parse_with_defaults_and_names() {
     );
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     for (file, runs) in [
-        ("doall-A10.toml", 9),
+        ("doall-A10.toml", 11),
         ("doall-A10-S10.toml", 2),
         ("doall-A10-S20-COH.toml", 2),
     ] {
@@ -172,7 +172,7 @@ fn lab_step_errors_name_line_key_and_allowed_values() {
     assert!(
         e.contains("line 13, `test`")
             && e.contains("\"ucs3\"")
-            && e.contains("tt, tt2, ucs2, triax"),
+            && e.contains("tt, tt2, ucs, ucs2, triax"),
         "{e}"
     );
     let e = lab("");
@@ -218,4 +218,40 @@ fn lab_step_errors_name_line_key_and_allowed_values() {
     );
     let e = lab("test = \"tt\"\n\n[[steps]]\nkind = \"lab\"\ntest = \"tt\"\n");
     assert!(e.contains("a second lab run named \"tt-current\""), "{e}");
+}
+
+#[test]
+fn lab_jobs_and_seating_keys_are_checked() {
+    use specimens::lab::Seating;
+    let ok = scene::parse(
+        Path::new("ok.toml"),
+        &format!("jobs = 3\n{BONDED}\n[[steps]]\nkind = \"lab\"\ntest = \"ucs\"\nseating = \"touching\"\n"),
+    )
+    .expect("jobs and seating");
+    assert_eq!(ok.jobs, Some(3));
+    let Some(Step::Lab { params, .. }) = ok.steps.last() else {
+        panic!("a lab step");
+    };
+    assert_eq!(params.seating, Seating::Touching);
+    let plain = scene::parse(Path::new("ok.toml"), BASE).expect("no jobs key");
+    assert_eq!(plain.jobs, None);
+    for bad in ["0", "1025", "-2"] {
+        let e = err(&format!("jobs = {bad}\n{BASE}"));
+        assert!(
+            e.contains("line 1, `jobs`") && e.contains(bad) && e.contains("[1, 1024]"),
+            "{e}"
+        );
+    }
+    let e = err(&format!("jobs = \"many\"\n{BASE}"));
+    assert!(e.contains("line 1"), "{e}");
+    let lab = |extra: &str| err(&format!("{BONDED}\n[[steps]]\nkind = \"lab\"\n{extra}"));
+    let e = lab("test = \"ucs\"\nseating = \"glued\"\n");
+    assert!(
+        e.contains("line 14, `seating`")
+            && e.contains("\"glued\"")
+            && e.contains("ground-flat, touching"),
+        "{e}"
+    );
+    let e = lab("test = \"ucs2\"\nseating = \"touching\"\n");
+    assert!(e.contains("`seating`") && e.contains("only `ucs`"), "{e}");
 }

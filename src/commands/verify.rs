@@ -17,8 +17,15 @@ struct Row {
 
 /// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
 /// brick lab set ([`super::verify_brick`]) and the rigid-block rows
-/// ([`super::verify_blocks`]); `quick` uses small specimens for both.
-pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
+/// ([`super::verify_blocks`]); `quick` uses small specimens for both; `jobs`: brick lab runs
+/// at a time (`None`: the number of cores).
+pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
+    let max = specimens::lab::run::MAX_JOBS;
+    if let Some(j) = jobs
+        && !(1..=max).contains(&j)
+    {
+        anyhow::bail!("--jobs: {j} (allowed: [1, {max}])");
+    }
     let start = Instant::now();
     let mut rows = Vec::new();
     let mut markdown = String::from("# bondlab verify\n\n");
@@ -60,7 +67,7 @@ pub fn run(out: &Path, quick: bool) -> Result<ExitCode> {
         let _ = writeln!(markdown, "{suite}");
     }
     // Specimen decks: each adds its failed-check count (and its Markdown).
-    let (brick_md, brick_failed) = super::verify_brick::run(out, quick)?;
+    let (brick_md, brick_failed) = super::verify_brick::run(out, quick, jobs)?;
     markdown.push_str(&brick_md);
     failed += brick_failed;
     failed += super::verify_blocks::run(out, quick)?;

@@ -1,11 +1,15 @@
 //! The brick part of `bondlab verify`: genesis, bonding and the lab tests of protocols.md
 //! §1.1–1.4 ([`specimens::lab`]), a table and the §1.4 internal-consistency checks.
 //!
-//! * default: resolution 10; S0: `tt` at ε̇ = 1.0 and 0.1, `tt2`, `ucs2`, `triax` at 1.0 with
-//!   p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and S20-COH: `tt2` and `ucs2` (`ucs`, with
-//!   platens, is not implemented yet: see [`specimens::lab::LabTest`]).
-//! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0 (checks:
-//!   tt vs tt2, S10's compression/tension ratio above S0's, every run reaching its stop).
+//! * default: resolution 10, protocols.md §1.4's list; S0: `tt` and `ucs` at ε̇ = 1.0 and 0.1,
+//!   `tt2`, `ucs2`, `triax` at 1.0 with p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and
+//!   S20-COH: `tt2` and `ucs2`.
+//! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0
+//!   (checks: tt vs tt2, ucs vs ucs2, S10's compression/tension ratio above S0's, every run
+//!   reaching its stop).
+//!
+//! The runs are independent and run `jobs` at a time ([`specimens::lab::run_list`]; `--jobs`,
+//! default the number of cores), one line each as they finish; the table keeps the list order.
 //!
 //! Writes `OUT/brick/` (the bonded checkpoints, one folder per run, `lab-report.md` and the
 //! group figures) and returns the Markdown section for `OUT/verify.md`.
@@ -13,7 +17,7 @@
 use anyhow::Result;
 use specimens::bonding::{BondVariant, bond_variant};
 use specimens::lab::report::{consistency, markdown_checks, markdown_table, text_table};
-use specimens::lab::{LabParams, LabSpec, LabTest, run_list};
+use specimens::lab::{LabJob, LabParams, LabSpec, LabTest, default_jobs, run_list};
 use specimens::{BrickParams, brick_genesis};
 use std::path::Path;
 use std::time::Instant;
@@ -39,29 +43,37 @@ fn variant(tag: &str) -> BondVariant {
     v
 }
 
-/// The run list: `(variant index into VARIANTS, spec)`, heaviest first.
+/// The run list: `(variant index into VARIANTS, spec)`, heaviest first (expected cycles at
+/// resolution 10 in the comments), so the long runs start at once.
 fn plan(quick: bool) -> Vec<(usize, LabSpec)> {
     let mut list = Vec::new();
     let mut add = |k: usize, test, rate, p| {
         list.push((k, LabSpec::new(test, rate, p, VARIANTS[k])));
     };
     if quick {
-        add(0, LabTest::Tt, 1.0, None);
-        add(0, LabTest::Tt2, 1.0, None);
+        add(1, LabTest::Ucs2, 1.0, None);
+        add(0, LabTest::Ucs, 1.0, None);
         add(0, LabTest::Ucs2, 1.0, None);
         add(1, LabTest::Tt2, 1.0, None);
-        add(1, LabTest::Ucs2, 1.0, None);
+        add(0, LabTest::Tt, 1.0, None);
+        add(0, LabTest::Tt2, 1.0, None);
         return list;
     }
-    for p in [-10e6, -1e6, -500e3, -100e3, -10e3] {
+    // triax −10 MPa ~174k cycles; ucs at 0.1 ~10× ucs at 1.0.
+    add(0, LabTest::Triax, 1.0, Some(-10e6));
+    add(0, LabTest::Ucs, 0.1, None);
+    for p in [-1e6, -500e3, -100e3, -10e3] {
         add(0, LabTest::Triax, 1.0, Some(p));
     }
-    add(0, LabTest::Tt, 0.1, None);
-    for k in 0..3 {
-        add(k, LabTest::Ucs2, 1.0, None);
-        add(k, LabTest::Tt2, 1.0, None);
-    }
-    add(0, LabTest::Tt, 1.0, None);
+    add(2, LabTest::Ucs2, 1.0, None); // ~94k
+    add(1, LabTest::Ucs2, 1.0, None); // ~50k
+    add(0, LabTest::Tt, 0.1, None); // ~40k
+    add(2, LabTest::Tt2, 1.0, None); // ~22k
+    add(0, LabTest::Ucs, 1.0, None);
+    add(0, LabTest::Ucs2, 1.0, None); // ~16k
+    add(1, LabTest::Tt2, 1.0, None); // ~11k
+    add(0, LabTest::Tt, 1.0, None); // ~4k
+    add(0, LabTest::Tt2, 1.0, None);
     list
 }
 
@@ -69,7 +81,8 @@ const VARIANTS: [&str; 3] = ["S0", "S10", "S20-COH"];
 
 /// Runs the brick set into `out/brick`; prints the table and the checks; returns the Markdown
 /// section and the number of failed checks.
-pub fn run(out: &Path, quick: bool) -> Result<(String, usize)> {
+/// `jobs`: lab runs at a time (`None`: the number of cores).
+pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usize)> {
     let t0 = Instant::now();
     let dir = out.join("brick");
     std::fs::create_dir_all(&dir)?;
@@ -103,23 +116,52 @@ pub fn run(out: &Path, quick: bool) -> Result<(String, usize)> {
     let used: Vec<usize> = (0..VARIANTS.len())
         .filter(|k| list.iter().any(|(v, _)| v == k))
         .collect();
-    let list: Vec<(usize, LabSpec)> = list
+    let lab = LabParams::default();
+    let list: Vec<LabJob> = list
         .into_iter()
-        .map(|(k, spec)| {
-            (
-                used.iter().position(|u| *u == k).expect("bonded above"),
-                spec,
-            )
+        .map(|(k, spec)| LabJob {
+            state: used.iter().position(|u| *u == k).expect("bonded above"),
+            spec,
+            params: lab,
         })
         .collect();
+    let jobs = jobs.unwrap_or_else(default_jobs);
+    println!(
+        "lab: {} runs, {} at a time",
+        list.len(),
+        jobs.min(list.len())
+    );
     let t_lab = Instant::now();
-    let lab = LabParams::default();
-    let results = run_list(&states, &list, &lab, Some(&dir));
+    let results = run_list(&states, &list, Some(&dir), jobs, |k, r| match r {
+        Ok(o) => {
+            let s = &o.summary;
+            println!(
+                "  {:<22} peak {:.3e} Pa, E {:.3e} Pa, {} cycles, {:.1} s ({})",
+                s.name,
+                s.peak_stress_pa,
+                s.youngs_modulus_pa,
+                s.cycles,
+                s.wall_seconds,
+                s.stop_reason
+            );
+        }
+        Err(e) => println!("  {:<22} failed: {e}", list[k].spec.name),
+    })?;
+    // The table in protocols.md's order whatever the run order: by variant, test, rate 1.0
+    // before 0.1, rising confinement.
     let mut runs = Vec::new();
-    for ((_, spec), r) in list.iter().zip(results) {
-        let o = r.map_err(|e| anyhow::anyhow!("lab run {}: {e}", spec.name))?;
-        runs.push((spec.clone(), o));
+    for (job, r) in list.iter().zip(results) {
+        let o = r.map_err(|e| anyhow::anyhow!("lab run {}: {e}", job.spec.name))?;
+        runs.push((job.spec.clone(), o));
     }
+    runs.sort_by_key(|(sp, _)| {
+        (
+            VARIANTS.iter().position(|v| *v == sp.variant),
+            LabTest::ALL.iter().position(|t| *t == sp.test),
+            sp.rate != 1.0,
+            sp.confinement.map(|p| p.abs() as u64),
+        )
+    });
     let checks = specimens::lab::report::write_report(&dir, &runs)?;
     let summaries: Vec<_> = runs.iter().map(|(_, o)| o.summary.clone()).collect();
     debug_assert_eq!(checks, consistency(&summaries));

@@ -1,12 +1,15 @@
 //! The brick lab tests of protocols.md §1.3–1.4 on a bonded state: `tt` (direct tension by
-//! grips), `tt2` (direct tension by domain strain), `ucs2` (unconfined compression by domain
-//! strain) and `triax` (confined compression of the periodic cell).
+//! grips), `tt2` (direct tension by domain strain), `ucs` (unconfined compression by platens),
+//! `ucs2` (unconfined compression by domain strain) and `triax` (confined compression of the
+//! periodic cell).
 //!
 //! Sign convention: **tension positive** for stresses and strains (compression negative, as
 //! PFC's output), SI units.
 //!
 //! * [`setup`]: the §1.3 common set-up (boundary balls, gauge balls, measurement sphere, free
-//!   brick, re-bonding) for `tt`, `tt2`, `ucs2`.
+//!   brick, re-bonding) for `tt`, `tt2`, `ucs`, `ucs2`.
+//! * [`platens`]: the two `ucs` platens, with the specimen ends ground flat (platens at the
+//!   former periodic z faces, stress-free ball–platen contacts).
 //! * [`record`]: the histories (gauge strains, stresses, secant modulus, Poisson's ratio, broken
 //!   bonds against cycles) and the summary computed from them.
 //! * [`run`]: the loading loop, the stop conditions and the start/peak/end snapshots.
@@ -19,7 +22,7 @@
 //! |---|---|
 //! | `tt` | σ_zz < 0.5 × its maximum |
 //! | `tt2` | σ_zz < 0.8 × its maximum |
-//! | `ucs2` | σ_zz > 0.8 × its minimum (post-peak) |
+//! | `ucs`, `ucs2` | σ_zz > 0.8 × its minimum (post-peak) |
 //! | `triax` | σ_zz > 0.8 × its minimum, or axial strain beyond 15e-3 |
 //!
 //! The post-peak conditions are tested on every history sample once the axial gauge strain
@@ -28,7 +31,7 @@
 //! [`StopReason::NotReached`]: reported, never a silent success.
 //!
 //! ## Young's modulus and Poisson's ratio in the summary
-//! * `tt`, `tt2`, `ucs2`: **secant at half the peak**: `E = σ_zz/e_zz` at the first sample on
+//! * `tt`, `tt2`, `ucs`, `ucs2`: **secant at half the peak**: `E = σ_zz/e_zz` at the first sample on
 //!   the loading branch where `|σ_zz| ≥ ½|σ_peak|` (linearly interpolated to exactly half the
 //!   peak between that sample and the previous one); ν = −(e_xx + e_yy)/(2 e_zz) there.
 //! * `triax`: protocols.md's definition, `E = (σ_zz − ½(σ_xx + σ_yy))/e_zz` and
@@ -36,6 +39,10 @@
 //!   interpolated between samples; strains from the periodic cell lengths at the start of the
 //!   axial stage.
 
+//!
+//! ## Strains
+//! Gauge strains (§1.3) for every test but `triax` (the periodic cell's); for `ucs` e_zz comes
+//! from the platens ([`platens::Platens::strain`], Lz0 = the periodic cell height).
 //!
 //! ## Measured (resolution 10, seed 10001, 2275 balls, ε̇ = 1.0 1/s)
 //! Timestep ≈ 8.1e-8 s, so a cycle is ≈ 8e-8 of axial strain at ε̇ = 1 (10× more cycles at 0.1).
@@ -52,25 +59,22 @@
 //! | triax S0, p = −10 MPa | −91.5 (deviator −81.4) | −3.64e-3 | 27.8 | 0.156 | | 173 535 (servo 483), to 15e-3 |
 
 pub mod output;
+pub mod platens;
 pub mod record;
 pub mod report;
 pub mod run;
 pub mod setup;
 pub mod triax;
 
+pub use platens::Seating;
 pub use record::{LabRow, LabSummary};
-pub use run::{LabOutcome, run_list, run_test};
+pub use run::{LabJob, LabOutcome, default_jobs, run_list, run_test};
 pub use setup::{BrickSetup, prepare};
 
 use crate::error::{Result, check_range, invalid};
 use serde::{Deserialize, Serialize};
 
-/// One of the lab tests of protocols.md §1.4. `ucs` (two platens) is not here yet: tried with
-/// the walls of [`crate::wall`] on the resolution-5 brick, platens at the rough cut ends
-/// (after the periodic contacts are dropped) seat on a few balls, and the run is dominated by
-/// that bedding (peak −2.7 MPa and platen-strain E 4 GPa, against −27 MPa and 24 GPa for
-/// `ucs2`), so it would fail the "two compression methods agree" check; it needs a seating
-/// stage first.
+/// One of the lab tests of protocols.md §1.4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LabTest {
@@ -80,6 +84,12 @@ pub enum LabTest {
     /// Direct tension: boundary balls' z-velocity fixed and following the domain's affine field
     /// at ε̇_zz = +ε̇.
     Tt2,
+    /// Unconfined compression by two platens 1.25× the specimen's cross-section moving toward
+    /// each other at ½·ε̇·Lz0 each; ball–platen contacts soft-bond, unbonded, the same E*, κ*,
+    /// fric. **Specimen ends ground flat** ([`platens`]): the platens start at the former
+    /// periodic z faces (Lz0 = the periodic cell height) and their contacts start stress-free
+    /// (incremental normal mode), so the rough cut ends do not seat the platen on a few balls.
+    Ucs,
     /// Unconfined compression as `tt2` with ε̇_zz = −ε̇.
     Ucs2,
     /// Confined compression of the periodic cell: servo to isotropic `p`, then σ_xx = σ_yy = p
@@ -89,13 +99,20 @@ pub enum LabTest {
 
 impl LabTest {
     /// Every test, in protocols.md order.
-    pub const ALL: [LabTest; 4] = [LabTest::Tt, LabTest::Tt2, LabTest::Ucs2, LabTest::Triax];
+    pub const ALL: [LabTest; 5] = [
+        LabTest::Tt,
+        LabTest::Tt2,
+        LabTest::Ucs,
+        LabTest::Ucs2,
+        LabTest::Triax,
+    ];
 
     /// The name used in scenes, folders and reports.
     pub fn name(self) -> &'static str {
         match self {
             LabTest::Tt => "tt",
             LabTest::Tt2 => "tt2",
+            LabTest::Ucs => "ucs",
             LabTest::Ucs2 => "ucs2",
             LabTest::Triax => "triax",
         }
@@ -106,7 +123,13 @@ impl LabTest {
         LabTest::ALL
             .into_iter()
             .find(|t| t.name() == s)
-            .ok_or_else(|| invalid("lab test", format!("{s:?}"), "one of tt, tt2, ucs2, triax"))
+            .ok_or_else(|| {
+                invalid(
+                    "lab test",
+                    format!("{s:?}"),
+                    "one of tt, tt2, ucs, ucs2, triax",
+                )
+            })
     }
 
     /// True for the tension tests (peak is a maximum); false for compression (a minimum).
@@ -239,6 +262,8 @@ pub struct LabParams {
     pub triax_strain: f64,
     /// VTK snapshots (start, peak, end) when writing outputs.
     pub vtk: bool,
+    /// `ucs`: how the platens meet the specimen ends (default: ground flat).
+    pub seating: Seating,
 }
 
 impl Default for LabParams {
@@ -256,6 +281,7 @@ impl Default for LabParams {
             modulus_strain: 2e-4,
             triax_strain: 15e-3,
             vtk: true,
+            seating: Seating::GroundFlat,
         }
     }
 }

@@ -54,6 +54,7 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
 
 /// The §1.4 checks that the given runs allow (each needs its runs, reached their stop):
 /// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
+/// * `ucs` vs `ucs2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
 /// * rate-0.1 peak magnitude ≤ rate-1.0 peak magnitude, per test and variant;
 /// * the compression/tension ratio of S10 and of S20-COH above S0's;
 /// * the `triax` peak deviator magnitude strictly growing with the confinement magnitude.
@@ -69,18 +70,21 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
         });
     }
     for v in variants(runs) {
-        if let (Some(a), Some(b)) = (find(runs, "tt", &v, 1.0), find(runs, "tt2", &v, 1.0)) {
-            let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
-            let dev = (pa - pb).abs() / pa.max(pb);
-            out.push(Consistency {
-                name: format!("tt vs tt2 peak ({v})"),
-                detail: format!(
-                    "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %)",
-                    100.0 * dev,
-                    100.0 * METHOD_AGREEMENT
-                ),
-                passed: dev <= METHOD_AGREEMENT,
-            });
+        for (ta, tb) in [("tt", "tt2"), ("ucs", "ucs2")] {
+            if let (Some(a), Some(b)) = (find(runs, ta, &v, 1.0), find(runs, tb, &v, 1.0)) {
+                let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
+                // Relative to the larger magnitude, so the check is symmetric in a and b.
+                let dev = (pa - pb).abs() / pa.max(pb);
+                out.push(Consistency {
+                    name: format!("{ta} vs {tb} peak ({v})"),
+                    detail: format!(
+                        "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %)",
+                        100.0 * dev,
+                        100.0 * METHOD_AGREEMENT
+                    ),
+                    passed: dev <= METHOD_AGREEMENT,
+                });
+            }
         }
         for t in LabTest::ALL {
             if let (Some(fast), Some(slow)) =
@@ -276,7 +280,7 @@ pub fn write_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<Vec<Co
         (
             "lab-compression.svg",
             "unconfined compression",
-            &|t| t == LabTest::Ucs2,
+            &|t| matches!(t, LabTest::Ucs | LabTest::Ucs2),
             "szz (Pa)",
         ),
         (
@@ -365,5 +369,46 @@ mod tests {
         runs[8].reached = false;
         let c = consistency(&runs);
         assert_eq!(c.iter().filter(|c| !c.passed).count(), 4, "{c:?}");
+    }
+
+    #[test]
+    fn ucs_checks_against_ucs2_and_its_slower_run() {
+        let ok =
+            |name: &str, c: &[Consistency]| c.iter().find(|c| c.name == name).map(|c| c.passed);
+        let mut runs = vec![
+            summary("ucs2", "S0", 1.0, None, -30e6),
+            summary("ucs", "S0", 1.0, None, -32e6),
+            summary("ucs", "S0", 0.1, None, -31.9e6),
+        ];
+        let c = consistency(&runs);
+        assert_eq!(c.len(), 2, "{c:?}");
+        // 2e6 of 32e6 = 6.25 % apart: within 10 %; the slower run is weaker.
+        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        assert_eq!(
+            ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
+            Some(true)
+        );
+        // 34e6 vs 30e6: 11.8 % of the larger, a failure; the rate check compares magnitudes
+        // (−34.1 MPa is the stronger compression although the larger number).
+        runs[1].peak_stress_pa = -34e6;
+        runs[2].peak_stress_pa = -34.1e6;
+        let c = consistency(&runs);
+        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(false), "{c:?}");
+        assert_eq!(
+            ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
+            Some(false)
+        );
+        // 9.9 % apart passes; a ucs that did not reach its stop takes no part in the
+        // comparison and is a failure of its own.
+        runs[1].peak_stress_pa = -30e6 / 0.901;
+        let c = consistency(&runs);
+        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        runs[1].reached = false;
+        let c = consistency(&runs);
+        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), None, "{c:?}");
+        assert_eq!(
+            ok(&format!("{} reached its stop condition", runs[1].name), &c),
+            Some(false)
+        );
     }
 }

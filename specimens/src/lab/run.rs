@@ -2,6 +2,7 @@
 //! stop conditions and safety caps, and the start/peak/end snapshots.
 
 use super::output::{self, Snapshot};
+use super::platens::{self, Platens};
 use super::record::{LabRow, LabSummary, RunFacts, summarise};
 use super::setup::{BrickSetup, prepare};
 use super::{LabParams, LabSpec, LabTest, StopReason, triax};
@@ -12,6 +13,8 @@ use contact_api::{ContactModel, Events};
 use nalgebra::Vector3;
 use std::ops::ControlFlow;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
 use std::time::Instant;
 
 /// The result of a lab run.
@@ -55,27 +58,105 @@ pub fn run_test<M: ContactModel>(
     Ok(LabOutcome { summary, rows })
 }
 
-/// Runs every `(state index, spec)` of `list` on its state of `states`, in parallel over the
-/// list (each run on one rayon task; results are the same for any thread count), heavy runs
-/// first is the caller's choice of order. Results in the order of `list`.
-pub fn run_list<M: ContactModel>(
+/// One run of a list: the state it starts from, the test, and its settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabJob {
+    /// Index of the starting state in the `states` given to [`run_list`].
+    pub state: usize,
+    /// What to run.
+    pub spec: LabSpec,
+    /// Its settings.
+    pub params: LabParams,
+}
+
+/// Most concurrent runs [`run_list`] accepts.
+pub const MAX_JOBS: usize = 1024;
+
+/// The default number of concurrent runs: the thread count of the current rayon pool (the
+/// number of cores, unless called inside `ThreadPool::install`).
+pub fn default_jobs() -> usize {
+    rayon::current_num_threads()
+}
+
+/// Runs every job of `list` on a copy of its state, up to `jobs` at a time (`jobs` in
+/// [1, [`MAX_JOBS`]], an error otherwise). The runs are independent (each starts from its own
+/// copy of a restored state), so they run concurrently: `min(jobs, list.len())` worker threads
+/// take the jobs in list order (put the heavy ones first), each running its solver in its own
+/// rayon pool of `max(1, T / workers)` threads, T the thread count of the calling pool. Every
+/// run's rows and summary (wall time aside) are bit-identical to running it alone on any
+/// thread count (the solver's sums are in a fixed order).
+///
+/// `done(index, result)` is called on the calling thread as each run finishes (in finishing
+/// order, e.g. for one progress line per run). The results come back in the order of `list`.
+pub fn run_list<M, F>(
     states: &[Solver<M>],
-    list: &[(usize, LabSpec)],
-    params: &LabParams,
+    list: &[LabJob],
     out: Option<&Path>,
-) -> Vec<Result<LabOutcome>> {
-    use rayon::prelude::*;
-    list.par_iter()
-        .with_max_len(1)
-        .map(|(k, spec)| match states.get(*k) {
-            Some(s) => run_test(s, spec, params, out),
-            None => Err(crate::error::invalid(
-                "lab state index",
-                k,
-                &format!("< {}", states.len()),
-            )),
-        })
-        .collect()
+    jobs: usize,
+    mut done: F,
+) -> Result<Vec<Result<LabOutcome>>>
+where
+    M: ContactModel,
+    F: FnMut(usize, &Result<LabOutcome>),
+{
+    if !(1..=MAX_JOBS).contains(&jobs) {
+        return Err(crate::error::invalid(
+            "lab jobs",
+            jobs,
+            &format!("[1, {MAX_JOBS}]"),
+        ));
+    }
+    let workers = jobs.min(list.len()).max(1);
+    let per_run = (rayon::current_num_threads() / workers).max(1);
+    let next = AtomicUsize::new(0);
+    let mut slots: Vec<Option<Result<LabOutcome>>> = (0..list.len()).map(|_| None).collect();
+    let (tx, rx) = mpsc::channel::<(usize, Result<LabOutcome>)>();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            let (tx, next) = (tx.clone(), &next);
+            scope.spawn(move || {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(per_run)
+                    .build()
+                    .map_err(|e| e.to_string());
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = list.get(k) else { break };
+                    let r = match &pool {
+                        Ok(p) => p.install(|| run_job(states, job, out)),
+                        Err(e) => Err(SpecimenError::ThreadPool(e.clone())),
+                    };
+                    if tx.send((k, r)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for (k, r) in rx {
+            done(k, &r);
+            slots[k] = Some(r);
+        }
+    });
+    Ok(slots
+        .into_iter()
+        .map(|r| r.expect("every job sends its result before its worker ends"))
+        .collect())
+}
+
+fn run_job<M: ContactModel>(
+    states: &[Solver<M>],
+    job: &LabJob,
+    out: Option<&Path>,
+) -> Result<LabOutcome> {
+    match states.get(job.state) {
+        Some(s) => run_test(s, &job.spec, &job.params, out),
+        None => Err(crate::error::invalid(
+            "lab state index",
+            job.state,
+            &format!("< {}", states.len()),
+        )),
+    }
 }
 
 /// Which way the peak goes and when the post-peak condition holds.
@@ -158,7 +239,7 @@ pub(crate) fn sample_every(sample_strain: f64, rate: f64, dt: f64) -> u64 {
 
 type Staged = (Vec<LabRow>, RunFacts, Vec<Snapshot>);
 
-/// `tt`, `tt2`, `ucs2` on a prepared free brick.
+/// `tt`, `tt2`, `ucs`, `ucs2` on a prepared free brick.
 fn brick<M: ContactModel>(
     s: &mut Solver<M>,
     setup: &BrickSetup,
@@ -168,6 +249,7 @@ fn brick<M: ContactModel>(
 ) -> Result<Staged> {
     let rate = spec.rate;
     let test = spec.test;
+    let mut plates: Option<Platens> = None;
     match test {
         LabTest::Tt => {
             // Grips: velocity and spin fixed; the two ends move apart at ½·ε̇·Lz0 each.
@@ -196,6 +278,10 @@ fn brick<M: ContactModel>(
                 s.balls_mut().vel_mut()[b].z = sign * rate * (z - c.z);
             }
         }
+        LabTest::Ucs => {
+            // The boundary balls stay free: the platens load the ends.
+            plates = Some(platens::install(s, setup, rate, params.seating)?);
+        }
         LabTest::Triax => unreachable!("triax has its own stage"),
     }
     let bonds_total = setup.bonds;
@@ -204,7 +290,10 @@ fn brick<M: ContactModel>(
     let radius = setup.sphere_radius;
     let measure = |s: &Solver<M>, cycle: u64, br: &BreakCount| -> Result<LabRow> {
         let (st, _) = s.sphere_stress(centre, radius)?;
-        let e = setup.strains(s.balls().pos());
+        let mut e = setup.strains(s.balls().pos());
+        if let Some(p) = &plates {
+            e.z = p.strain(s);
+        }
         Ok(LabRow {
             cycle,
             strain: [e.x, e.y, e.z],

@@ -25,6 +25,9 @@ pub struct BrickSetup {
     pub sphere_centre: Vector3<f64>,
     /// Measurement sphere radius (m): 0.9 × half the smallest cell dimension.
     pub sphere_radius: f64,
+    /// Edge lengths `(Lx, Ly, Lz)` of the periodic cell at the switch to a free brick (m):
+    /// the `ucs` platens sit at its former z faces, `centre.z ± Lz/2`.
+    pub cell_lengths: Vector3<f64>,
     /// Contacts removed by the switch to a free brick (they crossed a periodic face).
     pub removed: usize,
     /// Contacts bonded again by the re-bonding (gap ≤ g, not bonded before).
@@ -154,6 +157,7 @@ pub fn prepare<M: ContactModel>(s: &mut Solver<M>, gap: f64) -> Result<BrickSetu
         gauge_lengths,
         sphere_centre: centre,
         sphere_radius,
+        cell_lengths: len,
         removed,
         rebonded,
         bonds: b[1] + b[2],

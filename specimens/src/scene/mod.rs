@@ -2,6 +2,7 @@
 //!
 //! ```toml
 //! name = "brick-A10"            # optional, default the file stem
+//! jobs = 2                      # lab runs at a time (default: the thread count); [1, 1024]
 //!
 //! [genesis]                     # every key optional; defaults protocols.md §1.1
 //! resolution = 10.0             # balls across the lateral width
@@ -51,7 +52,7 @@
 //!
 //! [[steps]]
 //! kind = "lab"                  # a lab test of protocols.md §1.3–1.4 (crate::lab)
-//! test = "triax"                # tt, tt2, ucs2, triax
+//! test = "triax"                # tt, tt2, ucs, ucs2, triax
 //! from = "bonded-S0"            # saved state it starts from (default: a copy of the current)
 //! rate = 1.0                    # 1/s, axial strain rate magnitude (default 1.0)
 //! confinement = -1e5            # Pa, triax only (required there), < 0
@@ -59,9 +60,12 @@
 //! max_cycles = 5000000          # safety cap of the loading stage (default LabParams)
 //! servo_tolerance = 1e-3        # triax only: confinement tolerance (relative) and
 //! servo_ratio = 1e-4            #   average ratio (defaults LabParams)
+//! seating = "ground-flat"       # ucs only: "ground-flat" (default) or "touching" (lab::platens)
 //! ```
 //!
-//! Every `lab` step leaves the current state as it was. A scene with `lab` steps also writes
+//! Every `lab` step leaves the current state as it was, so consecutive `lab` steps are
+//! independent: they run as one list, `jobs` at a time ([`crate::lab::run_list`]; results
+//! identical to running them one by one). A scene with `lab` steps also writes
 //! `lab-report.md` and the group figures ([`crate::lab::report`]) into the output folder.
 //!
 //! Unknown keys, wrong types and out-of-range values are errors naming the file, the line and
@@ -75,7 +79,7 @@ pub use run::{
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;
-use crate::lab::{LabParams, LabSpec, LabTest};
+use crate::lab::{LabParams, LabSpec, LabTest, Seating};
 use contact_api::textspan;
 use serde::Deserialize;
 use std::ops::Range;
@@ -199,12 +203,15 @@ pub struct Scene {
     pub output: OutputSettings,
     /// Steps, in order.
     pub steps: Vec<Step>,
+    /// Lab runs at a time (the `jobs` key); `None`: [`crate::lab::default_jobs`].
+    pub jobs: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
     name: Option<String>,
+    jobs: Option<Spanned<i64>>,
     genesis: Option<Spanned<RawGenesis>>,
     output: Option<Spanned<OutputSettings>>,
     steps: Vec<Spanned<RawStep>>,
@@ -291,6 +298,7 @@ struct RawStep {
     confinement: Option<f64>,
     servo_tolerance: Option<f64>,
     servo_ratio: Option<f64>,
+    seating: Option<String>,
 }
 
 /// Reads and validates a scene file.
@@ -364,6 +372,21 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
     if raw.steps.is_empty() {
         return Err(cx.at(None, "steps", "a scene needs at least one step"));
     }
+    let max_jobs = crate::lab::run::MAX_JOBS;
+    let jobs = match raw.jobs {
+        Some(j) => {
+            let (span, v) = (j.span(), *j.get_ref());
+            if !(1..=max_jobs as i64).contains(&v) {
+                return Err(cx.at(
+                    Some(span),
+                    "jobs",
+                    range_msg(v, &format!("[1, {max_jobs}]")),
+                ));
+            }
+            Some(v as usize)
+        }
+        None => None,
+    };
     let mut steps: Vec<Step> = Vec::new();
     for s in raw.steps {
         let span = s.span();
@@ -396,6 +419,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         genesis,
         output,
         steps,
+        jobs,
     })
 }
 
@@ -473,6 +497,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("confinement", s.confinement.is_some()),
         ("servo_tolerance", s.servo_tolerance.is_some()),
         ("servo_ratio", s.servo_ratio.is_some()),
+        ("seating", s.seating.is_some()),
     ];
     let allowed: &[&str] = match s.kind {
         Kind::Genesis => &["state"],
@@ -491,6 +516,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             "max_cycles",
             "servo_tolerance",
             "servo_ratio",
+            "seating",
         ],
     };
     for (key, set) in given {
@@ -609,7 +635,7 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         cx.at(
             sp.clone(),
             "test",
-            format!("{test_name:?} is not a lab test (allowed: tt, tt2, ucs2, triax)"),
+            format!("{test_name:?} is not a lab test (allowed: tt, tt2, ucs, ucs2, triax)"),
         )
     })?;
     let from = match s.from.as_deref() {
@@ -662,6 +688,26 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         }
     }
     let mut params = LabParams::default();
+    if let Some(v) = s.seating.as_deref() {
+        params.seating = match (test, v) {
+            (LabTest::Ucs, "ground-flat") => Seating::GroundFlat,
+            (LabTest::Ucs, "touching") => Seating::Touching,
+            (LabTest::Ucs, _) => {
+                return Err(cx.at(
+                    sp,
+                    "seating",
+                    format!("{v:?} is not a seating (allowed: ground-flat, touching)"),
+                ));
+            }
+            (t, _) => {
+                return Err(cx.at(
+                    sp,
+                    "seating",
+                    format!("only `ucs` has platens, not `{}`", t.name()),
+                ));
+            }
+        };
+    }
     if let Some(m) = s.max_cycles {
         if m == 0 {
             return Err(cx.at(sp, "max_cycles", range_msg(0, ">= 1")));

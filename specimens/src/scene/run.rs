@@ -12,7 +12,7 @@ use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{GenesisPhase, brick_genesis_observed};
 use crate::history::{History, Sample};
 use crate::lab::report::{Consistency, write_report};
-use crate::lab::{LabOutcome, LabSpec, LabSummary, run_test};
+use crate::lab::{LabJob, LabOutcome, LabSpec, LabSummary, default_jobs, run_list};
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
 use contact_api::ContactModel;
@@ -343,6 +343,9 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let mut cur: Current = None;
     let mut states: Vec<StateReport> = Vec::new();
     let mut lab: Vec<(LabSpec, LabOutcome)> = Vec::new();
+    // Lab steps waiting to run as one list, and the distinct states they start from.
+    let mut batch: Vec<LabJob> = Vec::new();
+    let mut batch_states: Vec<(Option<String>, Solver<SoftBond>)> = Vec::new();
     let no_state = |kind: &str| {
         invalid(
             &format!("`{kind}` step"),
@@ -467,33 +470,65 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 cur = Some(load_state(&path)?);
             }
             Step::Lab { from, spec, params } => {
-                let src = match from {
-                    Some(name) => {
-                        let p = ckpt(name);
-                        if !p.exists() {
+                // Consecutive lab steps leave the current state alone, so they are one list
+                // of independent runs: gather them, then run the list at the last one.
+                let k = match batch_states.iter().position(|(f, _)| f == from) {
+                    Some(k) => k,
+                    None => {
+                        let src = match from {
+                            Some(name) => {
+                                let p = ckpt(name);
+                                if !p.exists() {
+                                    return Err(invalid(
+                                        &format!("step {} (lab) `from`", i + 1),
+                                        name,
+                                        "a state saved in the output folder (run the genesis and bond steps, or restore)",
+                                    ));
+                                }
+                                load_state(&p)?
+                            }
+                            None => cur.clone().ok_or_else(|| no_state("lab"))?,
+                        };
+                        let AnyState::SoftBond(s) = src else {
                             return Err(invalid(
-                                &format!("step {} (lab) `from`", i + 1),
-                                name,
-                                "a state saved in the output folder (run the genesis and bond steps, or restore)",
+                                &format!("step {} (lab) state", i + 1),
+                                "linear contacts",
+                                "a bonded (softbond) state",
                             ));
-                        }
-                        load_state(&p)?
+                        };
+                        batch_states.push((from.clone(), *s));
+                        batch_states.len() - 1
                     }
-                    None => cur.clone().ok_or_else(|| no_state("lab"))?,
                 };
-                let AnyState::SoftBond(s) = src else {
-                    return Err(invalid(
-                        &format!("step {} (lab) state", i + 1),
-                        "linear contacts",
-                        "a bonded (softbond) state",
-                    ));
-                };
-                io.obs.phase(&spec.name, None);
-                let r = run_test(s.as_ref(), spec, params, Some(&out));
-                io.obs.phase_done();
-                let outcome = r?;
-                io.obs.lab(&outcome.summary);
-                lab.push((spec.clone(), outcome));
+                batch.push(LabJob {
+                    state: k,
+                    spec: spec.clone(),
+                    params: *params,
+                });
+                if !matches!(scene.steps.get(i + 1), Some(Step::Lab { .. })) {
+                    let states: Vec<Solver<SoftBond>> =
+                        batch_states.drain(..).map(|(_, s)| s).collect();
+                    let list = std::mem::take(&mut batch);
+                    let jobs = scene.jobs.unwrap_or_else(default_jobs);
+                    io.obs.phase(
+                        &format!(
+                            "lab: {} run(s), {} at a time",
+                            list.len(),
+                            jobs.min(list.len())
+                        ),
+                        None,
+                    );
+                    let obs = &mut io.obs;
+                    let results = run_list(&states, &list, Some(&out), jobs, |_, r| {
+                        if let Ok(o) = r {
+                            obs.lab(&o.summary);
+                        }
+                    });
+                    io.obs.phase_done();
+                    for (job, r) in list.into_iter().zip(results?) {
+                        lab.push((job.spec, r?));
+                    }
+                }
             }
             Step::Vtk { name } => {
                 with_current!(&cur, s => io.snapshot(s.as_ref(), name)?, none => return Err(no_state("vtk")));
