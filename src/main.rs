@@ -3,9 +3,10 @@
 //! * `bondlab models [NAME]` lists the built-in models and their properties.
 //! * `bondlab protocol NAME --model M [--set prop=value]... [--out DIR]` drives one model
 //!   through a single-contact protocol and writes CSV, SVG and a summary.
-//! * `bondlab verify [--out DIR] [--quick]` runs every protocol with closed-form checks, then
-//!   the brick lab tests (genesis, bonding, tt, tt2, ucs2, triax) with their consistency checks,
-//!   and prints the tables; exits non-zero when a check fails.
+//! * `bondlab verify [--out DIR] [--quick] [--jobs N]` runs every protocol with closed-form
+//!   checks, then the brick lab tests (genesis, bonding, tt, tt2, ucs, ucs2, triax; `--jobs`
+//!   runs at a time) with their consistency checks, and prints the tables; exits non-zero when
+//!   a check fails.
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...

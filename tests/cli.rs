@@ -80,6 +80,10 @@ fn bad_input_is_one_line_and_exit_2() {
         (vec!["protocol", "nope"], "unknown protocol"),
         (vec!["protocol", "pull", "--model", "nope"], "unknown model"),
         (vec!["models", "nope"], "unknown model"),
+        (
+            vec!["verify", "--quick", "--jobs", "0"],
+            "--jobs: 0 (allowed: [1, 1024])",
+        ),
     ] {
         let out = bondlab(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -108,12 +112,16 @@ fn verify_passes_and_writes_a_report() {
     );
     assert!(dir.join("blocks.md").exists());
     assert!(
-        text.contains("tt vs tt2 peak (S0)") && text.contains("ucs2-S10"),
+        text.contains("tt vs tt2 peak (S0)")
+            && text.contains("ucs vs ucs2 peak (S0)")
+            && text.contains("ucs2-S10"),
         "{text}"
     );
     let md = std::fs::read_to_string(dir.join("verify.md")).unwrap();
     assert!(md.contains("Brick lab tests (resolution 6"), "{md}");
-    for run in ["tt-S0", "tt2-S0", "ucs2-S0", "tt2-S10", "ucs2-S10"] {
+    for run in [
+        "tt-S0", "tt2-S0", "ucs-S0", "ucs2-S0", "tt2-S10", "ucs2-S10",
+    ] {
         assert!(
             dir.join("brick").join(run).join("summary.json").exists(),
             "{run}"

@@ -51,12 +51,20 @@
 //! |---|---|---|---|---|---|---|
 //! | tt S0 | 8.45 | 3.02e-4 | 30.2 | 0.162 | | 4 020 |
 //! | tt2 S0 | 8.30 | 3.17e-4 | 28.1 | 0.148 | | 4 068 |
+//! | ucs S0 (platens) | −38.3 | −1.50e-3 | 26.5 | 0.140 | | 20 820 |
 //! | ucs2 S0 | −31.6 | −1.21e-3 | 28.1 | 0.149 | 3.81 | 16 164 |
 //! | tt2 S10 | 14.7 | 7.79e-4 | 28.1 | 0.149 | | 10 752 |
 //! | ucs2 S10 | −105.8 | −3.94e-3 | 27.8 | 0.157 | 7.19 | 49 944 |
 //! | tt2 S20-COH | 17.9 | 1.32e-3 | 28.0 | 0.148 | | 22 272 |
 //! | ucs2 S20-COH | −186.7 | −7.06e-3 | 27.3 | 0.179 | 10.42 | 93 588 |
 //! | triax S0, p = −10 MPa | −91.5 (deviator −81.4) | −3.64e-3 | 27.8 | 0.156 | | 173 535 (servo 483), to 15e-3 |
+//!
+//! `ucs` vs `ucs2`: E agrees (−5.5 %), the platen peak is 21 % stronger (17.4 % of the larger,
+//! outside [`report::METHOD_AGREEMENT`]): the platens' friction (fric 0.5) holds the ends
+//! laterally, while the `ucs2` boundary balls are free in x and y. At resolution 6 (491
+//! balls): `ucs` −25.6 MPa, E 20.6 GPa, ν 0.131, 16 731 cycles; `ucs2` −23.5 MPa, 22.7 GPa,
+//! 0.138, 12 474 cycles (8.2 % apart); with frictionless platens `ucs` drops to −17.8 MPa, and
+//! with platens touching the rough ends ([`Seating::Touching`]) to −5.6 MPa, E 3.5 GPa, ν −0.02.
 
 pub mod output;
 pub mod platens;

@@ -24,7 +24,10 @@
 //! Axial strain from the platens, `e_zz = (s − Lz0)/Lz0` with `s` the current platen
 //! separation (negative in compression). The mean platen stress
 //! `σ_p = ½(F_bottom,z − F_top,z)/A` (tension positive) with `A = Lx·Ly` of the periodic cell is
-//! the reaction the sphere's σ_zz must match in quasi-static loading.
+//! the force through every cross-section spread over the whole cell section; the sphere's
+//! σ_zz (the core) is higher by about the area fraction the loose cut lateral faces do not
+//! carry (resolution 5: σ_p ≈ 0.74 σ_sphere in the elastic stage, tested). `ucs` reports the
+//! sphere's σ_zz, as every other test.
 
 use super::setup::BrickSetup;
 use crate::error::{Result, invalid};

@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// What a run tells its caller while it goes (progress bars, logs). Every method has an empty
-/// default. Calls come from the thread running the solver.
+/// default. Calls come from the thread running the solver; [`Observer::lab`] from the one
+/// running the scene (the runs of a lab batch report back to it as they finish).
 pub trait Observer: Send {
     /// A phase starts (`total`: its cycle count when known in advance).
     fn phase(&mut self, _label: &str, _total: Option<u64>) {}
