@@ -406,3 +406,41 @@ fn ucs_agrees_with_ucs2_and_run_lists_give_the_same_results_on_one_and_two_jobs(
     let e = r[0].as_ref().unwrap_err().to_string();
     assert!(e.contains("lab state index") && e.contains("< 1"), "{e}");
 }
+
+#[test]
+fn consecutive_scene_lab_steps_run_as_one_list_in_scene_order() {
+    use specimens::scene::{self, Quiet, RunOptions};
+    let out = out_dir("lab-scene-batch");
+    std::fs::create_dir_all(&out).unwrap();
+    let ckpt = out.join("start.ckpt");
+    bonded().save(&ckpt).expect("save");
+    let text = format!(
+        "jobs = 2\n[output]\nvtk = false\n\n[[steps]]\nkind = \"restore\"\nfile = {:?}\n\n\
+         [[steps]]\nkind = \"lab\"\ntest = \"tt2\"\n\n[[steps]]\nkind = \"lab\"\ntest = \"tt\"\n",
+        ckpt.display().to_string()
+    );
+    let sc = scene::parse(&out.join("batch.toml"), &text).expect("scene");
+    assert_eq!(sc.jobs, Some(2));
+    let run = scene::run_scene(&sc, &RunOptions::new(out.join("run")), &mut Quiet).expect("run");
+    let names: Vec<_> = run.lab.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["tt2-current", "tt-current"], "scene order");
+    assert!(out.join("run/lab-report.md").exists());
+    assert!(out.join("run/tt-current/summary.json").exists());
+    // The same numbers as the run alone (a restored checkpoint continues bit for bit).
+    let solo = run_test(
+        bonded(),
+        &LabSpec::new(LabTest::Tt, 1.0, None, "current"),
+        &LabParams::default(),
+        None,
+    )
+    .expect("tt");
+    let t = &run.lab[1];
+    assert_eq!(
+        (t.peak_stress_pa, t.strain_at_peak, t.cycles),
+        (
+            solo.summary.peak_stress_pa,
+            solo.summary.strain_at_peak,
+            solo.summary.cycles
+        )
+    );
+}
