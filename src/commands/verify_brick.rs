@@ -51,6 +51,8 @@ fn plan(quick: bool) -> Vec<(usize, LabSpec)> {
         list.push((k, LabSpec::new(test, rate, p, VARIANTS[k])));
     };
     if quick {
+        // No rate-0.1 run here: tt at 0.1 takes ~9× the cycles of tt at 1.0 (resolution 6:
+        // 31 719 cycles, 31 s beside another run), more than the rest of the quick set.
         add(1, LabTest::Ucs2, 1.0, None);
         add(0, LabTest::Ucs, 1.0, None);
         add(0, LabTest::Ucs2, 1.0, None);
