@@ -3,9 +3,10 @@
 //! * `bondlab models [NAME]` lists the built-in models and their properties.
 //! * `bondlab protocol NAME --model M [--set prop=value]... [--out DIR]` drives one model
 //!   through a single-contact protocol and writes CSV, SVG and a summary.
-//! * `bondlab verify [--out DIR] [--quick]` runs every protocol with closed-form checks, then
-//!   the brick lab tests (genesis, bonding, tt, tt2, ucs2, triax) with their consistency checks,
-//!   and prints the tables; exits non-zero when a check fails.
+//! * `bondlab verify [--out DIR] [--quick] [--jobs N]` runs every protocol with closed-form
+//!   checks, then the brick lab tests (genesis, bonding, tt, tt2, ucs, ucs2, triax; `--jobs`
+//!   runs at a time) with their consistency checks, and prints the tables; exits non-zero when
+//!   a check fails.
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...
@@ -67,9 +68,12 @@ enum Command {
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
         /// Small specimens for the assembly decks: the brick lab set on a resolution-6 brick
-        /// (S0: tt, tt2, ucs2; S10: tt2, ucs2) and small rigid-block specimens.
+        /// (S0: tt, tt2, ucs, ucs2; S10: tt2, ucs2) and small rigid-block specimens.
         #[arg(long)]
         quick: bool,
+        /// Brick lab runs at a time, >= 1 [default: the number of cores].
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -140,7 +144,7 @@ fn main() -> ExitCode {
                 commands::protocol::run(name, model, &sets, &out)
             }
         }
-        Command::Verify { out, quick } => commands::verify::run(&out, quick),
+        Command::Verify { out, quick, jobs } => commands::verify::run(&out, quick, jobs),
         Command::Run {
             scene,
             out,

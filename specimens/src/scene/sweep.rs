@@ -42,7 +42,7 @@ pub struct SweepSpec {
     pub tests: [LabTest; 2],
     /// Strain rate of both tests (1/s), > 0.
     pub rate: f64,
-    /// Samples run at once; 0: one per core.
+    /// Samples run at once; 0: one per core (a scene's top-level `jobs` key sets it).
     pub jobs: usize,
 }
 
