@@ -218,15 +218,23 @@ pub fn run_sweep(
         .num_threads(jobs)
         .build()
         .map_err(|e| SpecimenError::ThreadPool(e.to_string()))?;
-    let samples: Vec<SweepSample> = pool.install(|| {
-        work.par_iter()
-            .map(|&(r, s)| {
+    // Largest resolutions first (the order of the list is the order of the report), so the
+    // long samples do not end up last on one thread.
+    let mut order: Vec<usize> = (0..work.len()).collect();
+    order.sort_by(|&a, &b| work[b].0.total_cmp(&work[a].0).then(a.cmp(&b)));
+    let mut ran: Vec<(usize, SweepSample)> = pool.install(|| {
+        order
+            .par_iter()
+            .map(|&k| {
+                let (r, s) = work[k];
                 let x = run_one(genesis, spec, r, s, &dir)?;
                 done(&x);
-                Ok(x)
+                Ok((k, x))
             })
             .collect::<Result<Vec<_>>>()
     })?;
+    ran.sort_by_key(|(k, _)| *k);
+    let samples: Vec<SweepSample> = ran.into_iter().map(|(_, x)| x).collect();
     let rows = rows(spec, &samples);
     write_files(spec, &samples, &rows, &dir)?;
     Ok((samples, rows))
