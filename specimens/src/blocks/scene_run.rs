@@ -4,7 +4,8 @@
 //! * `protocol`: protocols.md §3 cylinders ([`CylinderSpecimenOptions::protocol`], tet edge 3)
 //!   and the §4 plate ([`HoleOptions::protocol`], edge 10/3).
 //! * `quick`: a cylinder of radius 3.2 and height 8 (32 facets) centred at the origin in the
-//!   box ±3.6 × ±3.6 × ±4.6, replica +10 in x (tet edge 1.5; Voronoi balls as in the protocol,
+//!   box ±3.6 × ±3.6 × ±4.6, replica +10 in x (tet edge 1.5 on a Kuhn lattice, 1.2 on a BCC
+//!   one; Voronoi balls as in the protocol,
 //!   a few hundred blocks per copy), and [`HoleOptions::quick`].
 //!
 //! ## Measures of a squeeze row
@@ -35,6 +36,8 @@
 //! every ν > 0 copy.
 
 use std::path::Path;
+
+use crate::geometry::tetmesh::TetLattice;
 use std::time::Instant;
 
 use contact_api::Method;
@@ -240,7 +243,14 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
     }
     let spec: Specimen = match sp.geometry {
         GeometryKind::CylinderTet => {
-            let edge = sp.edge.unwrap_or(if quick { 1.5 } else { 3.0 });
+            // Quick BCC: edge 1.2 gives a near-cubic spacing (1.2 × 1.2 × 1.15) in the quick
+            // box; 1.5 gives 1.44 × 1.44 × 1.31, which breaks the lattice's mirror symmetry and
+            // with ~2 cubes per radius lands at E 0.92, ν 0.87 (1.2: 0.98, 0.97).
+            let edge = sp.edge.unwrap_or(match (quick, sp.lattice) {
+                (true, TetLattice::Bcc) => 1.2,
+                (true, TetLattice::Kuhn) => 1.5,
+                (false, _) => 3.0,
+            });
             cylinder_tet(&opts, edge, sp.jitter, sp.lattice, sp.seed)?
         }
         GeometryKind::CylinderVoronoi => cylinder_laguerre(
