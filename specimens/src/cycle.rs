@@ -414,32 +414,13 @@ pub(crate) fn stable_timestep<M: ContactModel>(
 
 #[cfg(test)]
 mod tests {
-    use crate::body::Balls;
     use crate::contact::ContactTemplate;
-    use crate::domain::Domain;
     use crate::solver::{Solver, SolverParams, Timestep};
     use models::Linear;
-    use nalgebra::Vector3;
-    use rand::{RngExt, SeedableRng};
-    use rand_pcg::Pcg64;
 
     /// A dense, moving, spinning periodic packing with the automatic timestep.
     fn solver(interval: u32) -> Solver<Linear> {
-        let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(1e-2)).unwrap();
-        let mut rng = Pcg64::seed_from_u64(21);
-        let mut balls = Balls::new();
-        for _ in 0..300 {
-            let x = Vector3::new(rng.random(), rng.random(), rng.random()) * 1e-2;
-            let i = balls.add(x, rng.random_range(6e-4..9e-4), 2000.0).unwrap();
-            balls.vel_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 0.1;
-            balls.spin_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 50.0;
-        }
-        let law = Linear {
-            kn: 1e5,
-            ks: 4e4,
-            fric: 0.5,
-            ..Default::default()
-        };
+        let (domain, balls, law) = crate::test_packing::moving_packing(21);
         let params = SolverParams {
             timestep: Timestep::Auto {
                 safety: 0.8,

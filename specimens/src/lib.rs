@@ -97,4 +97,6 @@ pub mod bonding;
 pub mod history;
 pub mod lab;
 pub mod scene;
+#[cfg(test)]
+mod test_packing;
 pub use measure::{Servo, ServoStatus};

@@ -894,9 +894,6 @@ pub(crate) mod isa {
 mod tests {
     use super::*;
     use crate::solver::{Solver, SolverParams, Timestep};
-    use models::Linear;
-    use rand::{RngExt, SeedableRng};
-    use rand_pcg::Pcg64;
 
     /// The AVX2 build of the contact kernel and of the gather give the same bits as the
     /// baseline build, on a moving, spinning periodic packing with history.
@@ -905,21 +902,7 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx2") {
             return;
         }
-        let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(1e-2)).unwrap();
-        let mut rng = Pcg64::seed_from_u64(5);
-        let mut balls = Balls::new();
-        for _ in 0..300 {
-            let x = Vector3::new(rng.random(), rng.random(), rng.random()) * 1e-2;
-            let i = balls.add(x, rng.random_range(6e-4..9e-4), 2000.0).unwrap();
-            balls.vel_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 0.1;
-            balls.spin_mut()[i] = Vector3::new(rng.random(), rng.random(), rng.random()) * 50.0;
-        }
-        let law = Linear {
-            kn: 1e5,
-            ks: 4e4,
-            fric: 0.5,
-            ..Default::default()
-        };
+        let (domain, balls, law) = crate::test_packing::moving_packing(5);
         let params = SolverParams {
             timestep: Timestep::Fixed(1e-6),
             ..Default::default()
