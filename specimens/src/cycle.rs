@@ -260,8 +260,6 @@ pub(crate) struct StiffnessTerms {
     shear: f64,
     /// `g/2` (m): the lever arm of a ball of radius r is `r + g/2`.
     half_gap: f64,
-    /// Whether the contact counts (active at the last step, or all contacts asked for).
-    used: bool,
 }
 
 impl StiffnessTerms {
@@ -273,13 +271,13 @@ impl StiffnessTerms {
         bend: 0.0,
         shear: 0.0,
         half_gap: 0.0,
-        used: false,
     };
 
-    /// Marks the contact as not counted (the other fields are then ignored).
+    /// Marks the contact as not counted: all terms zero, so [`add_terms`] may add them
+    /// without a branch (adding `+0.0` leaves every sum as it is).
     #[inline(always)]
     pub(crate) fn set_unused(&mut self) {
-        self.used = false;
+        *self = StiffnessTerms::UNUSED;
     }
 
     /// The terms of a counted contact with effective stiffness `st`, unit normal `n` and gap
@@ -296,18 +294,16 @@ impl StiffnessTerms {
         t.bend = st.bend;
         t.shear = st.shear;
         t.half_gap = 0.5 * gap;
-        t.used = true;
         t
     }
 }
 
 /// Adds contact terms `t` to the translational and rotational sums `kt`, `kr` of a ball of
-/// radius `r` (m); a contact that does not count adds nothing.
+/// radius `r` (m). A contact that does not count has all terms zero
+/// ([`StiffnessTerms::UNUSED`]) and adds `+0.0` everywhere: no branch, which would
+/// mispredict on the mix of counted and idle contacts.
 #[inline(always)]
 pub(crate) fn add_terms(kt: &mut Vector3<f64>, kr: &mut Vector3<f64>, t: &StiffnessTerms, r: f64) {
-    if !t.used {
-        return;
-    }
     let arm = r + t.half_gap;
     for i in 0..3 {
         kt[i] += t.kt[i];

@@ -32,6 +32,8 @@ use std::cell::Cell;
 /// Contacts per block: 32 lanes keep the scratch (≈ 18 KiB) in the L1 cache and give the
 /// vector loops enough iterations (8 of AVX2's 4 lanes, 4 of AVX-512's 8).
 pub(crate) const LANES: usize = 32;
+// Stage 3 keeps one bit per lane in a `u32`.
+const _: () = assert!(LANES <= 32);
 
 /// One `f64` per lane.
 type Lanes = [f64; LANES];
@@ -104,9 +106,6 @@ struct Block {
     /// The law's force and moment (frame components).
     fl: V3,
     ml: V3,
-    /// Whether stage 4 stores the lane (stepped here by the law, not by the cold path and not
-    /// inactive).
-    store: [bool; LANES],
     active: [bool; LANES],
     events: [Events; LANES],
     // Stage 4.
@@ -146,7 +145,6 @@ impl Block {
             cold: [0; LANES],
             fl: V3::ZERO,
             ml: V3::ZERO,
-            store: [false; LANES],
             active: [false; LANES],
             events: [Events::NONE; LANES],
             f: V3::ZERO,
@@ -405,40 +403,68 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         geometry(b, len3, reach, dt);
         transport(b);
         kinematics(b, image_vel, dt);
-        // Stage 3: the law, per contact.
-        let items = models
-            .iter()
-            .zip(states.iter_mut())
-            .zip(frames.iter_mut())
-            .zip(outputs.iter_mut())
-            .enumerate();
-        for (l, (((model, state), frame), out)) in items {
-            b.store[l] = false;
-            if b.cold[l] != 0 {
-                self.contact_cold::<TS>(c0 + l, model, state, frame, out, terms, l);
-                continue;
-            }
-            let gap = b.gap[l];
+        // Stage 3: sort the lanes into masks without a branch per lane (which lane is cold,
+        // idle or stepped is data-dependent, so per-lane branches mispredict): then each
+        // group is walked by its set bits, one loop exit per group and block.
+        let full = if len == LANES {
+            u32::MAX
+        } else {
+            (1u32 << len) - 1
+        };
+        let (mut cold, mut idle) = (0u32, 0u32);
+        for l in 0..len {
             let geometry = ContactGeometry {
-                gap,
+                gap: b.gap[l],
                 ends: ContactEnds::BallBall {
                     r1: b.ri[l],
                     r2: b.rj[l],
                 },
             };
-            if !out.active && !model.is_active(state, &geometry) {
-                *out = ContactOutput {
-                    branch: b.d.get(l),
-                    gap,
-                    ..Default::default()
-                };
-                if TS {
-                    terms[l].set_unused();
-                }
-                continue;
+            // `&`, not `&&`: both sides are cheap queries, and no branch is wanted here.
+            let rest = !outputs[l].active & !models[l].is_active(&states[l], &geometry);
+            cold |= u32::from(b.cold[l] != 0) << l;
+            idle |= u32::from(rest) << l;
+        }
+        // A cold lane's geometry is the per-contact code's business.
+        let idle = idle & !cold;
+        let stepped = full & !cold & !idle;
+        let mut m = cold;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (model, state, frame, out) =
+                (&models[l], &mut states[l], &mut frames[l], &mut outputs[l]);
+            self.contact_cold::<TS>(c0 + l, model, state, frame, out, terms, l);
+        }
+        // The contract: a contact that was inactive and still is needs no law call and
+        // carries nothing; its frame is transported when it becomes active again.
+        let mut m = idle;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            outputs[l] = ContactOutput {
+                branch: b.d.get(l),
+                gap: b.gap[l],
+                ..Default::default()
+            };
+            if TS {
+                terms[l].set_unused();
             }
+        }
+        let mut m = stepped;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (model, state, frame) = (&models[l], &mut states[l], &mut frames[l]);
+            let gap = b.gap[l];
             let input = StepInput {
-                geometry,
+                geometry: ContactGeometry {
+                    gap,
+                    ends: ContactEnds::BallBall {
+                        r1: b.ri[l],
+                        r2: b.rj[l],
+                    },
+                },
                 du: b.du.get(l),
                 dtheta: b.dth.get(l),
                 inertial_mass: b.mass[l],
@@ -463,22 +489,22 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             b.ml.set(l, &r.moment);
             b.active[l] = r.active;
             b.events[l] = r.events;
-            b.store[l] = true;
         }
         // Stage 4: loads, then the outputs of the lanes stepped in stage 3.
         loads(b);
-        for (l, out) in outputs.iter_mut().enumerate() {
-            if b.store[l] {
-                *out = ContactOutput {
-                    force: b.f.get(l),
-                    torque1: b.tq1.get(l),
-                    torque2: b.tq2.get(l),
-                    branch: b.d.get(l),
-                    gap: b.gap[l],
-                    active: b.active[l],
-                    events: b.events[l],
-                };
-            }
+        let mut m = stepped;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            outputs[l] = ContactOutput {
+                force: b.f.get(l),
+                torque1: b.tq1.get(l),
+                torque2: b.tq2.get(l),
+                branch: b.d.get(l),
+                gap: b.gap[l],
+                active: b.active[l],
+                events: b.events[l],
+            };
         }
     }
 }

@@ -152,9 +152,6 @@ pub struct ContactSet<M: ContactModel> {
     adj_start: Vec<u32>,
     #[serde(skip)]
     adj: Vec<u32>,
-    /// Where ball `b`'s end-1 entries start in `adj` (its end-2 entries come first).
-    #[serde(skip)]
-    adj_split: Vec<u32>,
     #[serde(skip)]
     cursor: Vec<u32>,
     #[serde(skip)]
@@ -179,7 +176,6 @@ impl<M: ContactModel> Default for ContactSet<M> {
             outputs: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
-            adj_split: Vec::new(),
             cursor: Vec::new(),
             spare: MergeBuffers::default(),
             terms: Vec::new(),
@@ -457,39 +453,31 @@ impl<M: ContactModel> ContactSet<M> {
         Ok(())
     }
 
-    /// Rebuilds the per-ball adjacency from `pairs` (counting sort). Each ball lists the
-    /// contacts where it is end 2, then those where it is end 1 (`adj_split[b]` between them),
-    /// each group by increasing contact index. As `pairs` is sorted by `(i, j)` with `i < j`,
-    /// every end-2 contact of a ball precedes its end-1 contacts, so the list is also in
-    /// increasing contact index overall (the gather order).
+    /// Rebuilds the per-ball adjacency from `pairs` (counting sort): each ball lists its
+    /// contacts by increasing contact index (the gather order). As `pairs` is sorted by
+    /// `(i, j)` with `i < j`, a ball's end-2 contacts come before its end-1 contacts.
     pub(crate) fn rebuild_adjacency(&mut self, n_balls: usize) {
         self.version += 1;
-        // adj_start[b + 1]: entries of ball b; adj_split[b]: its end-2 entries (counts first).
+        // adj_start[b + 1]: entries of ball b (counts first).
         self.adj_start.clear();
         self.adj_start.resize(n_balls + 1, 0);
-        self.adj_split.clear();
-        self.adj_split.resize(n_balls, 0);
         for p in &self.pairs {
             self.adj_start[p[0] as usize + 1] += 1;
             self.adj_start[p[1] as usize + 1] += 1;
-            self.adj_split[p[1] as usize] += 1;
         }
         for b in 0..n_balls {
             self.adj_start[b + 1] += self.adj_start[b];
-            self.adj_split[b] += self.adj_start[b];
         }
         self.adj.clear();
         self.adj.resize(2 * self.pairs.len(), 0);
-        // Two cursors per ball: end-2 entries from adj_start, end-1 entries from adj_split.
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.adj_start[..n_balls]);
-        self.cursor.extend_from_slice(&self.adj_split);
         for (c, p) in self.pairs.iter().enumerate() {
-            for (slot, e) in [
-                (n_balls + p[0] as usize, 2 * c as u32),
+            for (ball, e) in [
+                (p[0] as usize, 2 * c as u32),
                 (p[1] as usize, 2 * c as u32 + 1),
             ] {
-                let at = &mut self.cursor[slot];
+                let at = &mut self.cursor[ball];
                 self.adj[*at as usize] = e;
                 *at += 1;
             }
@@ -584,7 +572,6 @@ impl<M: ContactModel> ContactSet<M> {
             outputs: &self.outputs,
             adj: &self.adj,
             adj_start: &self.adj_start,
-            adj_split: &self.adj_split,
             applied_f: view.applied_force,
             applied_m: view.applied_moment,
             mass: view.mass,
@@ -842,7 +829,6 @@ struct Gather<'a> {
     outputs: &'a [ContactOutput],
     adj: &'a [u32],
     adj_start: &'a [u32],
-    adj_split: &'a [u32],
     applied_f: &'a [Vector3<f64>],
     applied_m: &'a [Vector3<f64>],
     mass: &'a [f64],
@@ -886,9 +872,9 @@ impl Gather<'_> {
         self.chunk::<TS>(base, f, t)
     }
 
-    /// Loads of balls `base..base + f.len()`. A ball's entries are its end-2 contacts, then
-    /// its end-1 contacts (`adj_split` between them), so the two loops need no per-entry
-    /// select; `fs − f` is exactly `fs + (−f)`. With `TS`, returns the smallest stable step
+    /// Loads of balls `base..base + f.len()`, each ball's contacts by increasing index; the
+    /// ball's end picks the sign of the force (`fs + f·(−1)` is exactly `fs − f`) and the
+    /// torque. With `TS`, returns the smallest stable step
     /// of these balls from the contacts' timestep terms (the adjacency order, as pass 2 of
     /// `stable_timestep`); `+inf` otherwise.
     #[inline(always)]
@@ -904,25 +890,17 @@ impl Gather<'_> {
             let b = base + k;
             let mut fs = self.applied_f[b] + self.gravity * self.mass[b];
             let mut ts = self.applied_m[b];
-            let (lo, mid, hi) = (
-                self.adj_start[b] as usize,
-                self.adj_split[b] as usize,
-                self.adj_start[b + 1] as usize,
-            );
+            let (lo, hi) = (self.adj_start[b] as usize, self.adj_start[b + 1] as usize);
             let (mut kt, mut kr) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
             let r = if TS { self.radius[b] } else { 0.0 };
-            for &e in &self.adj[lo..mid] {
+            // One loop over both ends, with the end picked by arithmetic and a reference
+            // select: the trip count varies from ball to ball, so each loop exit mispredicts.
+            for &e in &self.adj[lo..hi] {
                 let o = &outputs[(e >> 1) as usize];
-                fs -= o.force;
-                ts += o.torque2;
-                if TS {
-                    add_terms(&mut kt, &mut kr, &self.terms[(e >> 1) as usize], r);
-                }
-            }
-            for &e in &self.adj[mid..hi] {
-                let o = &outputs[(e >> 1) as usize];
-                fs += o.force;
-                ts += o.torque1;
+                let end2 = e & 1 != 0;
+                // `fs + f·(−1)` is `fs − f` exactly.
+                fs += o.force * (1.0 - 2.0 * f64::from(e & 1));
+                ts += if end2 { &o.torque2 } else { &o.torque1 };
                 if TS {
                     add_terms(&mut kt, &mut kr, &self.terms[(e >> 1) as usize], r);
                 }
@@ -1080,7 +1058,6 @@ mod tests {
             outputs: &a.outputs,
             adj: &a.adj,
             adj_start: &a.adj_start,
-            adj_split: &a.adj_split,
             applied_f: balls.applied_force(),
             applied_m: balls.applied_moment(),
             mass: balls.mass(),
