@@ -350,7 +350,6 @@ pub(crate) fn stable_timestep<M: ContactModel>(
     let mass = balls.mass();
     let inertia = balls.inertia();
     let outputs = contacts.outputs();
-    let frames = contacts.frames();
     let models = contacts.models();
     let states = contacts.states();
     let mut terms = TERMS.with(|t| std::mem::take(&mut *t.borrow_mut()));
@@ -370,7 +369,7 @@ pub(crate) fn stable_timestep<M: ContactModel>(
                     continue;
                 }
                 let st = models[c].effective_stiffness(&states[c], &contacts.geometry(c, radius));
-                *t = StiffnessTerms::of(&st, &frames[c].normal, o.gap);
+                *t = StiffnessTerms::of(&st, &contacts.frame(c).normal, o.gap);
             }
         });
     // Pass 2, per ball, its contacts in the fixed order of the adjacency.

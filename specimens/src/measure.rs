@@ -64,7 +64,7 @@ impl<M: ContactModel> Solver<M> {
                     continue;
                 }
                 let p = c.pairs()[ci];
-                let n = c.frames()[ci].normal;
+                let n = c.frame(ci).normal;
                 let arm1 = n * (b.radius()[p[0] as usize] + 0.5 * o.gap);
                 let (arm, f) = if e & 1 == 0 {
                     (arm1, o.force)

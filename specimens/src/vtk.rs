@@ -155,7 +155,7 @@ pub fn contacts_vtu<M: ContactModel>(s: &Solver<M>) -> String {
     let (mut fnorm, mut fshear, mut gap) = (Vec::new(), Vec::new(), Vec::new());
     for &k in &idx {
         let o = &c.outputs()[k];
-        let nrm = c.frames()[k].normal;
+        let nrm = c.frame(k).normal;
         let f_n = o.force.dot(&nrm);
         fnorm.push(f_n);
         fshear.push((o.force - nrm * f_n).norm());

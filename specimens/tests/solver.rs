@@ -75,7 +75,7 @@ fn tangential_motion_gives_shear_force_and_lever_arm_torques() {
     // force also has a tiny y part from the turned normal, so check the local shear force.
     let fs = ks * 0.01 * dt;
     let local = s.contacts().states()[0].force;
-    assert!((s.contacts().frames()[0].t1 - Vector3::y()).norm() < 1e-6);
+    assert!((s.contacts().frame(0).t1 - Vector3::y()).norm() < 1e-6);
     assert!((local.y - fs).abs() < 1e-9 * fs, "{local:?}");
     let a = R - 0.5 * delta;
     assert!(
@@ -186,7 +186,7 @@ fn contact_forces_balance_and_history_survives_rebuilds() {
     for (c, p) in before.pairs().iter().enumerate() {
         if let Ok(k) = after.pairs().binary_search(p) {
             assert_eq!(before.states()[c], after.states()[k]);
-            assert_eq!(before.frames()[c], after.frames()[k]);
+            assert_eq!(before.frame(c), after.frame(k));
             matched += 1;
         } else {
             assert!(!before.outputs()[c].active, "an active contact was dropped");
@@ -359,7 +359,7 @@ fn replacing_the_model_keeps_pairs_and_frames_and_resets_forces() {
     let mut s = random_scene(4, 4.0);
     s.cycle(50).unwrap();
     let pairs = s.contacts().pairs().to_vec();
-    let frames = s.contacts().frames().to_vec();
+    let frames: Vec<_> = s.contacts().frames().collect();
     let stiff = ContactTemplate::new(Linear {
         fric: 0.5,
         ..Default::default()
@@ -370,7 +370,7 @@ fn replacing_the_model_keeps_pairs_and_frames_and_resets_forces() {
     });
     let mut t = s.replace_model(stiff).unwrap();
     assert_eq!(t.contacts().pairs(), &pairs[..]);
-    assert_eq!(t.contacts().frames(), &frames[..]);
+    assert_eq!(t.contacts().frames().collect::<Vec<_>>(), frames);
     assert!(
         t.contacts()
             .states()

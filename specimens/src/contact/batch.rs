@@ -22,49 +22,15 @@
 //! than [`LANES`] (the tail of a chunk) runs its arithmetic over all lanes and uses the first
 //! `len` (the others hold values of an earlier block, or zeros: their results are unused).
 
+use super::frame_store::{FrameBlock, LANES, Lanes, V3};
 use super::{ContactOutput, ForceKernel};
 use crate::cycle::StiffnessTerms;
 use crate::domain::image_axis;
-use contact_api::{ContactEnds, ContactFrame, ContactGeometry, ContactModel, Events, StepInput};
-use nalgebra::Vector3;
+use contact_api::{ContactEnds, ContactGeometry, ContactModel, Events, StepInput};
 use std::cell::Cell;
 
-/// Contacts per block: 32 lanes keep the scratch (≈ 18 KiB) in the L1 cache and give the
-/// vector loops enough iterations (8 of AVX2's 4 lanes, 4 of AVX-512's 8).
-pub(crate) const LANES: usize = 32;
 // Stage 3 keeps one bit per lane in a `u32`.
 const _: () = assert!(LANES <= 32);
-
-/// One `f64` per lane.
-type Lanes = [f64; LANES];
-
-/// A vector per lane, one array per component.
-#[derive(Clone, Copy)]
-struct V3 {
-    x: Lanes,
-    y: Lanes,
-    z: Lanes,
-}
-
-impl V3 {
-    const ZERO: V3 = V3 {
-        x: [0.0; LANES],
-        y: [0.0; LANES],
-        z: [0.0; LANES],
-    };
-
-    #[inline(always)]
-    fn set(&mut self, l: usize, v: &Vector3<f64>) {
-        self.x[l] = v.x;
-        self.y[l] = v.y;
-        self.z[l] = v.z;
-    }
-
-    #[inline(always)]
-    fn get(&self, l: usize) -> Vector3<f64> {
-        Vector3::new(self.x[l], self.y[l], self.z[l])
-    }
-}
 
 /// The scratch of one block (struct of arrays), one per thread ([`BLOCK`]).
 struct Block {
@@ -79,11 +45,7 @@ struct Block {
     rj: Lanes,
     mi: Lanes,
     mj: Lanes,
-    /// The stored frame.
-    n0: V3,
-    t10: V3,
-    t20: V3,
-    // Stage 2.
+    // Stage 2 (the stored frame is read in place, from the contacts' `FrameBlock`).
     /// Image shift of ball j, as floats (−1, 0, 1).
     shift: V3,
     /// Unit normal from the geometry.
@@ -127,9 +89,6 @@ impl Block {
             rj: z,
             mi: z,
             mj: z,
-            n0: V3::ZERO,
-            t10: V3::ZERO,
-            t20: V3::ZERO,
             shift: V3::ZERO,
             n: V3::ZERO,
             gap: z,
@@ -207,14 +166,14 @@ fn geometry(b: &mut Block, len: [f64; 3], reach: [f64; 3], dt: f64) {
 /// kept where the normal is unchanged and there is no twist; flags the lanes that need its
 /// fallbacks as cold.
 #[inline(always)]
-fn transport(b: &mut Block) {
+fn transport(b: &mut Block, stored: &FrameBlock) {
     const S3: f64 = 1.0 / 6.0;
     const S5: f64 = 1.0 / 20.0;
     const C4: f64 = 1.0 / 12.0;
     for l in 0..LANES {
-        let (n0x, n0y, n0z) = (b.n0.x[l], b.n0.y[l], b.n0.z[l]);
+        let (n0x, n0y, n0z) = (stored.n.x[l], stored.n.y[l], stored.n.z[l]);
         let (nx, ny, nz) = (b.n.x[l], b.n.y[l], b.n.z[l]);
-        let (tx, ty, tz) = (b.t10.x[l], b.t10.y[l], b.t10.z[l]);
+        let (tx, ty, tz) = (stored.t1.x[l], stored.t1.y[l], stored.t1.z[l]);
         let tw = b.twist[l];
         let keep = (n0x == nx) & (n0y == ny) & (n0z == nz) & (tw == 0.0);
         let c = n0x * nx + n0y * ny + n0z * nz;
@@ -250,9 +209,9 @@ fn transport(b: &mut Block) {
         b.ft1.x[l] = if keep { tx } else { t1x * g };
         b.ft1.y[l] = if keep { ty } else { t1y * g };
         b.ft1.z[l] = if keep { tz } else { t1z * g };
-        b.ft2.x[l] = if keep { b.t20.x[l] } else { t2x * g };
-        b.ft2.y[l] = if keep { b.t20.y[l] } else { t2y * g };
-        b.ft2.z[l] = if keep { b.t20.z[l] } else { t2z * g };
+        b.ft2.x[l] = if keep { stored.t2.x[l] } else { t2x * g };
+        b.ft2.y[l] = if keep { stored.t2.y[l] } else { t2y * g };
+        b.ft2.z[l] = if keep { stored.t2.z[l] } else { t2z * g };
         b.cold[l] |= u64::from(!keep & (flipped | large | off));
     }
 }
@@ -330,6 +289,36 @@ fn loads(b: &mut Block) {
     }
 }
 
+/// Stage 4b: the transported frame into the lanes of `stepped` (bit `l` for lane `l`); the
+/// other lanes keep theirs (idle lanes, cold lanes the per-contact code already stored, and
+/// lanes past the last contact).
+#[inline(always)]
+fn store_frames(b: &Block, stored: &mut FrameBlock, stepped: u32) {
+    // All-ones where the lane takes the new frame: a bitwise blend, which vectorises
+    // (a per-lane shift of `stepped` inside the loops did not).
+    let mut mask = [0u64; LANES];
+    for (l, m) in mask.iter_mut().enumerate() {
+        *m = 0u64.wrapping_sub(u64::from((stepped >> l) & 1));
+    }
+    let pairs = [
+        (&b.fnorm, &mut stored.n),
+        (&b.ft1, &mut stored.t1),
+        (&b.ft2, &mut stored.t2),
+    ];
+    for (new, old) in pairs {
+        for (new, old) in [
+            (&new.x, &mut old.x),
+            (&new.y, &mut old.y),
+            (&new.z, &mut old.z),
+        ] {
+            for l in 0..LANES {
+                let m = mask[l];
+                old[l] = f64::from_bits((new[l].to_bits() & m) | (old[l].to_bits() & !m));
+            }
+        }
+    }
+}
+
 impl<M: ContactModel> ForceKernel<'_, M> {
     /// The lane-batched build of [`ForceKernel::chunk`] (module docs): the same results bit
     /// for bit. A priming step (zero increments) takes the per-contact code.
@@ -338,10 +327,11 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         &self,
         base: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut [FrameBlock],
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
+        debug_assert!(base.is_multiple_of(LANES));
         if self.prime {
             return self.chunk::<TS>(base, states, frames, outputs, terms);
         }
@@ -357,7 +347,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                 &mut b,
                 base + start,
                 &mut states[start..end],
-                &mut frames[start..end],
+                &mut frames[start / LANES],
                 &mut outputs[start..end],
                 terms,
             );
@@ -366,14 +356,15 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         BLOCK.set(Some(b));
     }
 
-    /// Contacts `c0..c0 + outputs.len()` (at most [`LANES`]) through the four stages.
+    /// Contacts `c0..c0 + outputs.len()` (at most [`LANES`], the first lanes of `frames`)
+    /// through the four stages.
     #[inline(always)]
     fn block<const TS: bool>(
         &self,
         b: &mut Block,
         c0: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut FrameBlock,
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
@@ -383,7 +374,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         let models = &self.models[c0..c0 + len];
         let dt = self.dt;
         // Stage 1: gather.
-        for (l, (p, fr)) in pairs.iter().zip(frames.iter()).enumerate() {
+        for (l, p) in pairs.iter().enumerate() {
             let (i, j) = (p[0] as usize, p[1] as usize);
             b.d.set(l, &(self.pos[j] - self.pos[i]));
             b.vi.set(l, &self.vel[i]);
@@ -394,14 +385,11 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             b.rj[l] = self.radius[j];
             b.mi[l] = self.mass[i];
             b.mj[l] = self.mass[j];
-            b.n0.set(l, &fr.normal);
-            b.t10.set(l, &fr.t1);
-            b.t20.set(l, &fr.t2);
         }
         // Stage 2: lanes.
         let (len3, reach, image_vel) = self.image.lane_constants();
         geometry(b, len3, reach, dt);
-        transport(b);
+        transport(b, frames);
         kinematics(b, image_vel, dt);
         // Stage 3: sort the lanes into masks without a branch per lane (which lane is cold,
         // idle or stepped is data-dependent, so per-lane branches mispredict): then each
@@ -432,9 +420,10 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         while m != 0 {
             let l = m.trailing_zeros() as usize;
             m &= m - 1;
-            let (model, state, frame, out) =
-                (&models[l], &mut states[l], &mut frames[l], &mut outputs[l]);
-            self.contact_cold::<TS>(c0 + l, model, state, frame, out, terms, l);
+            let mut frame = frames.get(l);
+            let (model, state, out) = (&models[l], &mut states[l], &mut outputs[l]);
+            self.contact_cold::<TS>(c0 + l, model, state, &mut frame, out, terms, l);
+            frames.set(l, &frame);
         }
         // The contract: a contact that was inactive and still is needs no law call and
         // carries nothing; its frame is transported when it becomes active again.
@@ -455,7 +444,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         while m != 0 {
             let l = m.trailing_zeros() as usize;
             m &= m - 1;
-            let (model, state, frame) = (&models[l], &mut states[l], &mut frames[l]);
+            let (model, state) = (&models[l], &mut states[l]);
             let gap = b.gap[l];
             let input = StepInput {
                 geometry: ContactGeometry {
@@ -472,15 +461,10 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                 elastic_only: false,
             };
             let r = model.step(state, &input, &self.ctx);
-            *frame = ContactFrame {
-                normal: b.fnorm.get(l),
-                t1: b.ft1.get(l),
-                t2: b.ft2.get(l),
-            };
             if TS {
                 terms[l] = if r.active {
                     let st = model.effective_stiffness(state, &input.geometry);
-                    StiffnessTerms::of(&st, &frame.normal, gap)
+                    StiffnessTerms::of(&st, &b.fnorm.get(l), gap)
                 } else {
                     StiffnessTerms::UNUSED
                 };
@@ -490,8 +474,10 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             b.active[l] = r.active;
             b.events[l] = r.events;
         }
-        // Stage 4: loads, then the outputs of the lanes stepped in stage 3.
+        // Stage 4: loads, the transported frames of the stepped lanes (in place, as selects
+        // over all lanes: packed), then their outputs.
         loads(b);
+        store_frames(b, frames, stepped);
         let mut m = stepped;
         while m != 0 {
             let l = m.trailing_zeros() as usize;
@@ -515,7 +501,9 @@ mod tests {
     use crate::body::Balls;
     use crate::contact::ContactSet;
     use crate::domain::Domain;
+    use contact_api::ContactFrame;
     use models::Linear;
+    use nalgebra::Vector3;
 
     /// Which build of the batched kernel a run uses.
     #[derive(Clone, Copy, Debug)]
@@ -545,8 +533,8 @@ mod tests {
     }
 
     /// One step of every contact of `set` with `build`, the list cut into the chunks that
-    /// start at `cuts` (so blocks start at odd offsets and end in short tails); returns the
-    /// timestep terms (`TS`), formatted.
+    /// start at `cuts` (block boundaries, as the solver's tasks; the last chunk ends in a short
+    /// block); returns the timestep terms (`TS`), formatted.
     fn step<const TS: bool>(
         set: &mut ContactSet<Linear>,
         balls: &Balls,
@@ -575,7 +563,7 @@ mod tests {
             let (a, e) = (w[0], w[1]);
             let (st, fr, out) = (
                 &mut set.states[a..e],
-                &mut set.frames[a..e],
+                &mut set.frames.blocks_mut()[a / LANES..e.div_ceil(LANES)],
                 &mut set.outputs[a..e],
             );
             let tm = if TS { &mut terms[a..e] } else { &mut [][..] };
@@ -597,7 +585,7 @@ mod tests {
     fn bits(set: &ContactSet<Linear>) -> (Vec<u64>, Vec<u8>) {
         let v = |v: &Vector3<f64>| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
         let mut out = Vec::new();
-        for (o, f) in set.outputs.iter().zip(&set.frames) {
+        for (o, f) in set.outputs.iter().zip(set.frames.iter()) {
             for w in [&o.force, &o.torque1, &o.torque2, &o.branch] {
                 out.extend(v(w));
             }
@@ -654,7 +642,7 @@ mod tests {
         };
         // A flipped stored normal (c = −1: the contract transport).
         let n_flip = normal(&balls, flip);
-        set.frames[flip] = ContactFrame::from_normal(-n_flip);
+        set.frames.set(flip, &ContactFrame::from_normal(-n_flip));
         // A twist of 0.05 rad in the step (exact sin_cos).
         let n_tw = normal(&balls, twist);
         let i = set.pairs[twist][0] as usize;
@@ -666,7 +654,7 @@ mod tests {
         balls.spin_mut()[j] = -balls.spin()[i];
         let mut fr = ContactFrame::from_normal(n_keep);
         fr.normal = n_keep;
-        set.frames[keep] = fr;
+        set.frames.set(keep, &fr);
         // A ball far outside the box (an image beyond 3L/2: the general minimum image).
         let j = set.pairs[far][1] as usize;
         balls.pos_mut()[j].x += 3e-2;
@@ -675,13 +663,13 @@ mod tests {
         balls.pos_mut()[j] = balls.pos()[i];
         // The preconditions, as the per-contact code sees them.
         let dt = 1e-6;
-        assert!(set.frames[flip].normal.dot(&normal(&balls, flip)) <= -1.0 + 1e-12);
+        assert!(set.frames.get(flip).normal.dot(&normal(&balls, flip)) <= -1.0 + 1e-12);
         let p = set.pairs[twist];
         let w = balls.spin()[p[0] as usize] + balls.spin()[p[1] as usize];
         assert!((0.5 * w.dot(&normal(&balls, twist)) * dt).abs() >= 1e-2);
         let p = set.pairs[keep];
         let w = balls.spin()[p[0] as usize] + balls.spin()[p[1] as usize];
-        assert!(normal(&balls, keep) == set.frames[keep].normal && w.dot(&n_keep) == 0.0);
+        assert!(normal(&balls, keep) == set.frames.get(keep).normal && w.dot(&n_keep) == 0.0);
         let p = set.pairs[far];
         let dx = balls.pos()[p[1] as usize].x - balls.pos()[p[0] as usize].x;
         assert!(dx.abs() > 1.5e-2);
@@ -693,12 +681,12 @@ mod tests {
     /// The batched kernel, in every build, gives the per-contact kernel's bits (outputs,
     /// frames, states, timestep terms) over several steps of a moving, spinning packing with
     /// history and inactive pairs, with lanes that take each cold branch and a kept frame,
-    /// in chunks that start at odd offsets and end in short blocks.
+    /// in chunks of one and of several blocks, the last ending in a short block.
     #[test]
     fn batched_kernel_is_bit_identical_to_the_per_contact_one() {
         let (set0, balls, domain) = prepared();
         assert_ne!(set0.len() % LANES, 0);
-        let cuts = [0, 37, 38, 300];
+        let cuts = [0, 32, 64, 320];
         for build in builds() {
             let (mut a, mut b) = (set0.clone(), set0.clone());
             let mut bb = balls.clone();

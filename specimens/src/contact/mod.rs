@@ -50,10 +50,16 @@ use serde::{Deserialize, Serialize};
 
 mod batch;
 pub mod frame;
+mod frame_store;
+
+use frame_store::{FrameBlock, FrameStore, LANES};
 pub mod wall;
 
 /// Smallest parallel work unit of the contact loop (contacts per rayon task).
 const MIN_CONTACTS_PER_TASK: usize = 512;
+/// Frame blocks per rayon task of the contact loop: tasks start on a block boundary.
+const BLOCKS_PER_TASK: usize = MIN_CONTACTS_PER_TASK / LANES;
+const _: () = assert!(MIN_CONTACTS_PER_TASK.is_multiple_of(LANES));
 /// Smallest parallel work unit of the per-ball loops.
 pub(crate) const MIN_BALLS_PER_TASK: usize = 256;
 
@@ -119,7 +125,7 @@ pub struct ContactOutput {
 #[derive(Debug, Clone)]
 struct MergeBuffers<M: ContactModel> {
     pairs: Vec<Pair>,
-    frames: Vec<ContactFrame>,
+    frames: FrameStore,
     models: Vec<M>,
     states: Vec<M::State>,
     outputs: Vec<ContactOutput>,
@@ -129,7 +135,7 @@ impl<M: ContactModel> Default for MergeBuffers<M> {
     fn default() -> Self {
         MergeBuffers {
             pairs: Vec::new(),
-            frames: Vec::new(),
+            frames: FrameStore::default(),
             models: Vec::new(),
             states: Vec::new(),
             outputs: Vec::new(),
@@ -142,7 +148,8 @@ impl<M: ContactModel> Default for MergeBuffers<M> {
 #[serde(bound = "")]
 pub struct ContactSet<M: ContactModel> {
     pairs: Vec<Pair>,
-    frames: Vec<ContactFrame>,
+    /// In blocks of the kernel's lane count ([`frame_store`]).
+    frames: FrameStore,
     models: Vec<M>,
     states: Vec<M::State>,
     outputs: Vec<ContactOutput>,
@@ -170,7 +177,7 @@ impl<M: ContactModel> Default for ContactSet<M> {
     fn default() -> Self {
         ContactSet {
             pairs: Vec::new(),
-            frames: Vec::new(),
+            frames: FrameStore::default(),
             models: Vec::new(),
             states: Vec::new(),
             outputs: Vec::new(),
@@ -222,9 +229,19 @@ impl<M: ContactModel> ContactSet<M> {
         &self.pairs
     }
 
-    /// Contact frames (global components).
-    pub fn frames(&self) -> &[ContactFrame] {
-        &self.frames
+    /// The frame of contact `c` (global components); `c < len()`.
+    ///
+    /// # Panics
+    /// When `c` is out of range.
+    pub fn frame(&self, c: usize) -> ContactFrame {
+        assert!(c < self.len(), "contact {c} of {}", self.len());
+        self.frames.get(c)
+    }
+
+    /// Every contact's frame, in contact order (global components). Frames are stored in
+    /// blocks for the kernel, so this yields copies.
+    pub fn frames(&self) -> impl ExactSizeIterator<Item = ContactFrame> + '_ {
+        self.frames.iter()
     }
 
     /// Model values (the contacts' parameters).
@@ -407,7 +424,7 @@ impl<M: ContactModel> ContactSet<M> {
                         || self.models[a].bond_status(&self.states[a]).is_bonded();
                     if keep {
                         sp.pairs.push(self.pairs[a]);
-                        sp.frames.push(self.frames[a]);
+                        sp.frames.push(&self.frames.get(a));
                         // Moving out of the old vectors would need Option; clone is cheap for
                         // plain-data models and happens only at rebuilds.
                         sp.models.push(self.models[a].clone());
@@ -427,7 +444,7 @@ impl<M: ContactModel> ContactSet<M> {
                     };
                     let (m, s) = template.instantiate(&geom)?;
                     sp.pairs.push(p);
-                    sp.frames.push(ContactFrame::from_normal(n));
+                    sp.frames.push(&ContactFrame::from_normal(n));
                     sp.models.push(m);
                     sp.states.push(s);
                     sp.outputs.push(ContactOutput {
@@ -527,7 +544,7 @@ impl<M: ContactModel> ContactSet<M> {
             self.terms.resize(self.pairs.len(), StiffnessTerms::UNUSED);
             (
                 self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-                self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
                 self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
                 self.terms.par_chunks_mut(MIN_CONTACTS_PER_TASK),
             )
@@ -540,7 +557,7 @@ impl<M: ContactModel> ContactSet<M> {
         } else {
             (
                 self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-                self.frames.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
                 self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
             )
                 .into_par_iter()
@@ -628,7 +645,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         isa: isa::Kernel,
         base: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut [FrameBlock],
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
@@ -659,7 +676,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         &self,
         base: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut [FrameBlock],
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
@@ -676,7 +693,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         &self,
         base: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut [FrameBlock],
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
@@ -692,19 +709,22 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         &self,
         base: usize,
         states: &mut [M::State],
-        frames: &mut [ContactFrame],
+        frames: &mut [FrameBlock],
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
+        debug_assert!(base.is_multiple_of(LANES));
         let end = base + outputs.len();
         let items = self.models[base..end]
             .iter()
             .zip(states.iter_mut())
-            .zip(frames.iter_mut())
             .zip(outputs.iter_mut())
             .enumerate();
-        for (k, (((model, state), frame), out)) in items {
-            self.contact::<TS>(base + k, model, state, frame, out, terms, k);
+        for (k, ((model, state), out)) in items {
+            let block = &mut frames[k / LANES];
+            let mut frame = block.get(k % LANES);
+            self.contact::<TS>(base + k, model, state, &mut frame, out, terms, k);
+            block.set(k % LANES, &frame);
         }
     }
 
@@ -1023,7 +1043,7 @@ mod tests {
                     k.chunk_avx2::<false>(
                         0,
                         &mut set.states,
-                        &mut set.frames,
+                        set.frames.blocks_mut(),
                         &mut set.outputs,
                         &mut [],
                     )
@@ -1032,7 +1052,7 @@ mod tests {
                 k.chunk::<false>(
                     0,
                     &mut set.states,
-                    &mut set.frames,
+                    set.frames.blocks_mut(),
                     &mut set.outputs,
                     &mut [],
                 );
@@ -1046,7 +1066,7 @@ mod tests {
             assert_eq!(oa.gap.to_bits(), ob.gap.to_bits());
             assert_eq!(oa.active, ob.active);
         }
-        for (fa, fb) in a.frames.iter().zip(&b.frames) {
+        for (fa, fb) in a.frames.iter().zip(b.frames.iter()) {
             assert_eq!(bits(&fa.t1), bits(&fb.t1));
             assert_eq!(bits(&fa.t2), bits(&fb.t2));
         }
