@@ -85,7 +85,8 @@ enum Command {
         /// Worker threads [default: all cores]; results do not depend on it.
         #[arg(long, short = 'j')]
         threads: Option<usize>,
-        /// Reuse the genesis and bonded checkpoints already in the output directory.
+        /// Reuse the genesis and bonded checkpoints already in the output directory; history.csv
+        /// is rebuilt from the rows the reused states carry (no rows repeated after a crash).
         #[arg(long)]
         resume: bool,
     },

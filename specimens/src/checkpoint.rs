@@ -1,14 +1,21 @@
-//! Save and restore the whole solver state.
+//! Save and restore the whole solver state, and the history rows that led to it.
 //!
-//! File layout: a postcard-encoded [`Header`] (magic `BONDLAB\0`, format version, model name),
-//! then the postcard-encoded state: balls, domain, contacts (pairs, frames, model values,
-//! states, last outputs), the new-contact template, settings, timestep, time, cycle count,
-//! the RNG, the Verlet-list bookkeeping, the walls (vertices, velocity, displacements) and
-//! their ball–facet contacts and templates. Scratch buffers are rebuilt on load. A restored
-//! solver continues bit-identically to the one that was saved.
+//! File layout, three postcard values one after the other: the [`Header`] (magic
+//! `BONDLAB\0`, format version, model name); the state: balls, domain, contacts (pairs,
+//! frames, model values, states, last outputs), the new-contact template, settings, timestep,
+//! time, cycle count, the RNG, the Verlet-list bookkeeping, the walls (vertices, velocity,
+//! displacements) and their ball–facet contacts and templates; then the history section, a
+//! sequence of [`HistoryRow`]s (the rows of `history.csv` written up to the save, in order;
+//! empty for [`Solver::save`], filled by the scene runner through
+//! [`Solver::save_with_history`]). Scratch buffers are rebuilt on load. A restored solver
+//! continues bit-identically to the one that was saved; the history is carried as data and
+//! does not affect the state.
 //!
-//! Version history: 1, balls and ball–ball contacts; 2, walls added. Files of another version
-//! are rejected with a message naming both versions (re-create them with this build).
+//! Version history: 1, balls and ball–ball contacts; 2, walls added; 3, the history section
+//! added. Version-2 files still load, with no history (`None` from
+//! [`Solver::load_with_history`]; a resumed scene then keeps `history.csv` as it is, see
+//! [`crate::history`]). Files of other versions are rejected with a message naming the
+//! versions (re-create them with this build).
 //!
 //! Writes are atomic: the file is written to `PATH.tmp`, synced, then renamed over `PATH`, so an
 //! interrupted save leaves the previous file intact.
@@ -19,6 +26,7 @@ use crate::contact::wall::WallContactSet;
 use crate::contact::{ContactSet, ContactTemplate};
 use crate::domain::Domain;
 use crate::error::{Result, SpecimenError};
+use crate::history::{HistoryRow, valid_phase};
 use crate::solver::{Solver, SolverParams};
 use crate::wall::Wall;
 use contact_api::ContactModel;
@@ -31,7 +39,9 @@ use std::path::Path;
 /// Magic bytes at the start of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"BONDLAB\0";
 /// Current checkpoint format version.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
+/// The older version still read: no history section.
+const NO_HISTORY_VERSION: u32 = 2;
 
 /// The checkpoint header.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,8 +89,13 @@ fn io_err(path: &Path, e: std::io::Error) -> SpecimenError {
 }
 
 impl<M: ContactModel> Solver<M> {
-    /// Encodes the whole state (header + body) into bytes.
+    /// Encodes the whole state (header + body) into bytes, with an empty history.
     pub fn to_checkpoint_bytes(&self) -> Result<Vec<u8>> {
+        self.to_checkpoint_bytes_with_history(&[])
+    }
+
+    /// Encodes the whole state (header + body) and `history` into bytes.
+    pub fn to_checkpoint_bytes_with_history(&self, history: &[HistoryRow]) -> Result<Vec<u8>> {
         let header = Header {
             magic: MAGIC,
             version: FORMAT_VERSION,
@@ -105,23 +120,33 @@ impl<M: ContactModel> Solver<M> {
         };
         let mut out = postcard::to_stdvec(&header).map_err(|e| ck_err(Path::new("<memory>"), e))?;
         out.extend(postcard::to_stdvec(&state).map_err(|e| ck_err(Path::new("<memory>"), e))?);
+        out.extend(postcard::to_stdvec(history).map_err(|e| ck_err(Path::new("<memory>"), e))?);
         Ok(out)
     }
 
-    /// Decodes a state written by [`Solver::to_checkpoint_bytes`]; `path` names the source in
-    /// errors.
+    /// Decodes a state written by [`Solver::to_checkpoint_bytes`] (or with a history, which
+    /// is checked and dropped); `path` names the source in errors.
     pub fn from_checkpoint_bytes(bytes: &[u8], path: &Path) -> Result<Self> {
+        Ok(Self::from_checkpoint_bytes_with_history(bytes, path)?.0)
+    }
+
+    /// Decodes a state and its history; the history is `None` for a version-2 file (which
+    /// has none). `path` names the source in errors.
+    pub fn from_checkpoint_bytes_with_history(
+        bytes: &[u8],
+        path: &Path,
+    ) -> Result<(Self, Option<Vec<HistoryRow>>)> {
         let (header, rest): (Header, &[u8]) =
             postcard::take_from_bytes(bytes).map_err(|e| ck_err(path, format!("header: {e}")))?;
         if header.magic != MAGIC {
             return Err(ck_err(path, "not a bondlab checkpoint (bad magic)"));
         }
-        if header.version != FORMAT_VERSION {
+        if header.version != FORMAT_VERSION && header.version != NO_HISTORY_VERSION {
             return Err(ck_err(
                 path,
                 format!(
-                    "format version {} (this build reads version {FORMAT_VERSION} only; \
-                     re-create the file with this build)",
+                    "format version {} (this build reads version {FORMAT_VERSION}, and version \
+                     {NO_HISTORY_VERSION} without a history; re-create the file with this build)",
                     header.version
                 ),
             ));
@@ -136,8 +161,26 @@ impl<M: ContactModel> Solver<M> {
                 ),
             ));
         }
-        let (st, tail): (State<M>, &[u8]) =
+        let (st, mut tail): (State<M>, &[u8]) =
             postcard::take_from_bytes(rest).map_err(|e| ck_err(path, format!("body: {e}")))?;
+        let history = if header.version == NO_HISTORY_VERSION {
+            None
+        } else {
+            let (h, t): (Vec<HistoryRow>, &[u8]) = postcard::take_from_bytes(tail)
+                .map_err(|e| ck_err(path, format!("history: {e}")))?;
+            if let Some(k) = h.iter().position(|r| !valid_phase(&r.phase)) {
+                return Err(ck_err(
+                    path,
+                    format!(
+                        "history row {}: phase {:?} is empty or holds a comma or line break",
+                        k + 1,
+                        h[k].phase
+                    ),
+                ));
+            }
+            tail = t;
+            Some(h)
+        };
         if !tail.is_empty() {
             return Err(ck_err(path, format!("{} trailing bytes", tail.len())));
         }
@@ -163,7 +206,7 @@ impl<M: ContactModel> Solver<M> {
         contacts.rebuild_adjacency(n);
         let mut wall_contacts = st.wall_contacts;
         wall_contacts.rebuild_index(n);
-        Ok(Solver {
+        let solver = Solver {
             balls: st.balls,
             domain: st.domain,
             contacts,
@@ -182,31 +225,187 @@ impl<M: ContactModel> Solver<M> {
             walls: st.walls,
             wall_contacts,
             dt_next: None,
-        })
+        };
+        Ok((solver, history))
     }
 
-    /// Saves the state to `path` atomically (temporary file + rename).
+    /// Saves the state to `path` atomically (temporary file + rename), with an empty history.
     pub fn save(&self, path: &Path) -> Result<()> {
         atomic_write(path, &self.to_checkpoint_bytes()?)
     }
 
-    /// Restores a state saved by [`Solver::save`].
-    pub fn load(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
-        Self::from_checkpoint_bytes(&bytes, path)
+    /// Saves the state and `history` to `path` atomically (temporary file + rename).
+    pub fn save_with_history(&self, path: &Path, history: &[HistoryRow]) -> Result<()> {
+        atomic_write(path, &self.to_checkpoint_bytes_with_history(history)?)
     }
+
+    /// Restores a state saved by [`Solver::save`] or [`Solver::save_with_history`] (the
+    /// history is checked and dropped).
+    pub fn load(path: &Path) -> Result<Self> {
+        Ok(Self::load_with_history(path)?.0)
+    }
+
+    /// Restores a state and its history (`None` for a version-2 file).
+    pub fn load_with_history(path: &Path) -> Result<(Self, Option<Vec<HistoryRow>>)> {
+        let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+        Self::from_checkpoint_bytes_with_history(&bytes, path)
+    }
+}
+
+/// `PATH.tmp`, where atomic writes of `path` go first.
+pub(crate) fn tmp_path(path: &Path) -> std::path::PathBuf {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::path::PathBuf::from(tmp)
 }
 
 /// Writes `bytes` to `PATH.tmp`, syncs it, and renames it over `path`, so readers see either
 /// the old file or the complete new one.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
+    let tmp = tmp_path(path);
     {
         let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
         f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
         f.sync_all().map_err(|e| io_err(&tmp, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::history::Sample;
+    use crate::solver::Timestep;
+    use models::Linear;
+
+    /// Three overlapping balls in a periodic box, cycled a little.
+    fn small() -> Solver<Linear> {
+        let mut b = Balls::new();
+        for (k, x) in [0.0, 1.9e-3, 3.8e-3].into_iter().enumerate() {
+            b.add(Vector3::new(x, 1e-4 * k as f64, 0.0), 1e-3, 2000.0)
+                .unwrap();
+        }
+        let domain = Domain::periodic(Vector3::repeat(-0.05), Vector3::repeat(0.05)).unwrap();
+        let template = ContactTemplate::new(Linear {
+            kn: 1e5,
+            ks: 4e4,
+            fric: 0.5,
+            ..Default::default()
+        });
+        let params = SolverParams {
+            timestep: Timestep::Fixed(1e-7),
+            ..Default::default()
+        };
+        let mut s = Solver::new(b, domain, template, params).unwrap();
+        s.cycle(20).unwrap();
+        s
+    }
+
+    fn rows(s: &Solver<Linear>) -> Vec<HistoryRow> {
+        ["relax", "servo", "bonded-S0"]
+            .iter()
+            .enumerate()
+            .map(|(k, p)| HistoryRow {
+                sample: Sample {
+                    cycle: 10 * k as u64,
+                    ..Sample::of(s)
+                },
+                phase: p.to_string(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn history_rows_travel_with_the_state() {
+        let s = small();
+        let h = rows(&s);
+        let dir = std::env::temp_dir().join(format!("bondlab-ck-hist-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("state.ckpt");
+        s.save_with_history(&path, &h).unwrap();
+        let (b, back) = Solver::<Linear>::load_with_history(&path).unwrap();
+        assert_eq!(back.as_deref(), Some(&h[..]));
+        assert_eq!(
+            b.to_checkpoint_bytes().unwrap(),
+            s.to_checkpoint_bytes().unwrap()
+        );
+        // The history does not change the state; without one, an empty history.
+        let plain = Solver::<Linear>::load(&path).unwrap();
+        assert_eq!(
+            plain.to_checkpoint_bytes().unwrap(),
+            s.to_checkpoint_bytes().unwrap()
+        );
+        s.save(&path).unwrap();
+        assert_eq!(
+            Solver::<Linear>::load_with_history(&path).unwrap().1,
+            Some(Vec::new())
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn version_2_files_load_without_a_history() {
+        let s = small();
+        // Version 2 is version 3 without the history section (here the empty sequence, one
+        // zero byte at the end); the version is the varint right after the magic.
+        let mut v2 = s.to_checkpoint_bytes().unwrap();
+        assert_eq!((v2[8], v2.last()), (FORMAT_VERSION as u8, Some(&0)));
+        v2[8] = 2;
+        v2.pop();
+        let p = Path::new("old.ckpt");
+        let (b, h) = Solver::<Linear>::from_checkpoint_bytes_with_history(&v2, p).unwrap();
+        assert_eq!(h, None);
+        assert_eq!(
+            b.to_checkpoint_bytes().unwrap(),
+            s.to_checkpoint_bytes().unwrap()
+        );
+        // A version-2 header on a version-3 body: the history bytes are trailing bytes.
+        let mut mixed = s.to_checkpoint_bytes_with_history(&rows(&s)).unwrap();
+        mixed[8] = 2;
+        let e = Solver::<Linear>::from_checkpoint_bytes(&mixed, p).unwrap_err();
+        assert!(e.to_string().contains("trailing bytes"), "{e}");
+        mixed[8] = 1;
+        let e = Solver::<Linear>::from_checkpoint_bytes(&mixed, p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("old.ckpt") && e.contains("format version 1") && e.contains("version 3"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_corrupt_history_section_is_an_error_naming_the_file() {
+        let s = small();
+        let good = s.to_checkpoint_bytes_with_history(&rows(&s)).unwrap();
+        let body = s.to_checkpoint_bytes().unwrap().len() - 1;
+        let p = Path::new("out/bonded-S0.ckpt");
+        let err = |bytes: &[u8]| {
+            Solver::<Linear>::from_checkpoint_bytes_with_history(bytes, p)
+                .map(|_| ())
+                .expect_err("rejected")
+                .to_string()
+        };
+        // Cut inside the history section, a row count past the end, a phase of the wrong
+        // kind, bytes after it.
+        let e = err(&good[..good.len() - 3]);
+        assert!(
+            e.starts_with("checkpoint out/bonded-S0.ckpt: history: "),
+            "{e}"
+        );
+        let mut long = good.clone();
+        long[body] = 0x7f;
+        assert!(err(&long).contains("history: "));
+        let mut bad = s.to_checkpoint_bytes_with_history(&rows(&s)[..1]).unwrap();
+        // The last row's phase `relax` is its last 5 bytes: make it `re,ax`.
+        let n = bad.len();
+        bad[n - 3] = b',';
+        let e = err(&bad);
+        assert!(e.contains("history row 1: phase \"re,ax\""), "{e}");
+        let mut extra = good.clone();
+        extra.push(0);
+        assert!(err(&extra).contains("1 trailing bytes"));
+        // Missing section altogether.
+        assert!(err(&good[..body]).contains("history: "));
+    }
 }

@@ -155,9 +155,27 @@ fn small_scene_end_to_end() {
     let mut o = RunOptions::new(&out);
     o.resume = true;
     scene::run_scene(&sb, &o, &mut Quiet).expect("run B");
-    let a = std::fs::read(out.join("iso-300.ckpt")).unwrap();
-    let b = std::fs::read(out.join("iso-300-restored.ckpt")).unwrap();
-    assert!(a == b, "restored run differs");
+    // The files differ in the history they carry (each scene's own rows), not in the state;
+    // the cycle rows of both are the same, bit for bit.
+    let (a, ha) = scene::load_state_with_history(&out.join("iso-300.ckpt")).unwrap();
+    let (b, hb) = scene::load_state_with_history(&out.join("iso-300-restored.ckpt")).unwrap();
+    let (AnyState::Linear(a), AnyState::Linear(b)) = (a, b) else {
+        panic!("expected linear states")
+    };
+    assert!(
+        a.to_checkpoint_bytes().unwrap() == b.to_checkpoint_bytes().unwrap(),
+        "restored run differs"
+    );
+    let cycle_rows = |h: Option<Vec<specimens::history::HistoryRow>>| -> Vec<_> {
+        h.expect("a history")
+            .into_iter()
+            .filter(|r| r.phase == "cycle-2")
+            .collect()
+    };
+    // 300 cycles: a row every 50 in scene A, every 100 (the default) in B.
+    let (ca, cb) = (cycle_rows(ha), cycle_rows(hb));
+    assert_eq!((ca.len(), cb.len()), (6, 3));
+    assert!(cb.iter().all(|r| ca.contains(r)), "{cb:?}");
     assert_eq!(
         linear(&out.join("iso-300.ckpt")).cycle_count(),
         iso.cycle_count() + 300
@@ -166,4 +184,9 @@ fn small_scene_end_to_end() {
     // Resume: genesis and bonded states are found, not recomputed.
     let again = scene::run_scene(&sa, &o, &mut Quiet).expect("resume A");
     assert!(again.states[0].resumed && again.states[2].resumed && again.states[3].resumed);
+    // Scene B rewrote history.csv with its own rows; resuming A rebuilds A's from the states.
+    assert_eq!(
+        std::fs::read_to_string(out.join("history.csv")).unwrap(),
+        hist
+    );
 }

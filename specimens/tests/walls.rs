@@ -613,7 +613,8 @@ fn restored_run_with_walls_continues_bit_identically() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("format version 1"), "{e}");
-    assert!(e.to_string().contains("version 2"), "{e}");
+    let current = format!("version {}", specimens::checkpoint::FORMAT_VERSION);
+    assert!(e.to_string().contains(&current), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

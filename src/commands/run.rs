@@ -150,6 +150,9 @@ pub fn state_line(r: &StateReport) -> String {
     }
     if r.resumed {
         line.push_str(&format!(", resumed from {}", r.path.display()));
+        if r.no_history {
+            line.push_str(" (version-2 checkpoint without a history: history.csv kept as it was)");
+        }
     } else {
         line.push_str(&format!(
             ", cycles {}, wall {:.2} s -> {}",

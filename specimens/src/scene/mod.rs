@@ -78,7 +78,8 @@ mod run;
 pub mod sweep;
 
 pub use run::{
-    AnyState, Goal, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state, run_scene,
+    AnyState, Goal, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state,
+    load_state_with_history, run_scene,
 };
 
 use crate::bonding::BondVariant;

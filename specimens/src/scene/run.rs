@@ -6,13 +6,29 @@
 //! `<run name>/` ([`crate::lab::output`]), `lab-report.md` and the group figures, which cover
 //! every lab run in the output folder, earlier scenes' included
 //! ([`crate::lab::report::write_combined_report`]).
+//!
+//! Every saved state carries the rows `history.csv` holds when it is saved (its own
+//! included: a bonded state's row is written before the state). With
+//! [`RunOptions::resume`], a genesis or bond step whose `<state>.ckpt` exists is not run
+//! again: the state is loaded and `history.csv` is rewritten (atomically) from the rows it
+//! carries, then later steps append to it. So the rows that win are those present when the
+//! latest reused state (in scene order) was saved: rows of a step a crash interrupted, or of
+//! steps after that state that run again (`cycle`, `solve`, `save` always do), are dropped,
+//! never duplicated, and a lost `history.csv` is rebuilt. A state loaded without being reused
+//! (the `from` state of a `bond` step, a `restore` step, the start states of `lab` steps)
+//! leaves the rows alone: `history.csv` is the log of the scene, not the ancestry of one
+//! state. Before its first reused state a resumed scene starts from no rows, as a fresh run
+//! does (it leaves the old file untouched until it writes a row); a version-2 checkpoint,
+//! which carries no rows, keeps those of the old file instead ([`crate::history`]). Hence a
+//! resumed run writes the same `history.csv` as an uninterrupted one whenever the states it
+//! reuses were saved by the same scene.
 
 use super::{OutputSettings, Scene, Step};
 use crate::bonding::bond_variant;
 use crate::checkpoint::{Header, MAGIC};
 use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{GenesisPhase, brick_genesis_observed};
-use crate::history::{History, Sample};
+use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
 use crate::lab::{LabJob, LabOutcome, LabSpec, LabSummary, default_jobs, run_list};
 use crate::solver::{self, Solver, StopReason};
@@ -66,7 +82,7 @@ pub struct RunOptions {
     /// Output folder (created).
     pub out: PathBuf,
     /// Reuse checkpoints already in `out` for genesis and bond steps instead of recomputing
-    /// them, and append to `history.csv`.
+    /// them; `history.csv` is rebuilt from the rows the reused states carry (module docs).
     pub resume: bool,
     /// Cycles between [`Observer::progress`] calls, ≥ 1.
     pub progress_every: u64,
@@ -112,6 +128,9 @@ pub struct StateReport {
     pub wall: f64,
     /// Reused from an earlier run (`resume`).
     pub resumed: bool,
+    /// Reused from a version-2 checkpoint, which carries no history: `history.csv` was kept
+    /// as the earlier run left it (rows of an interrupted step may repeat), not rebuilt.
+    pub no_history: bool,
     /// For genesis states: whether every stress component is within the servo tolerance of
     /// the target.
     pub stress_ok: Option<bool>,
@@ -122,7 +141,9 @@ pub struct StateReport {
 pub struct SceneRun {
     /// Every saved state, in order.
     pub states: Vec<StateReport>,
-    /// History rows written.
+    /// Rows in `history.csv` at the end: carried by reused states (or kept from the old
+    /// file) and written by this run. 0 when a resumed run reused no state and wrote no row
+    /// (the file is left as it was then).
     pub history_rows: u64,
     /// VTK files written.
     pub vtk_files: usize,
@@ -164,6 +185,12 @@ macro_rules! with_current {
 
 /// Loads a checkpoint of either model (its header says which).
 pub fn load_state(path: &Path) -> Result<AnyState> {
+    Ok(load_state_with_history(path)?.0)
+}
+
+/// Loads a checkpoint of either model and the history rows it carries (`None` for a
+/// version-2 file, [`crate::checkpoint`]).
+pub fn load_state_with_history(path: &Path) -> Result<(AnyState, Option<Vec<HistoryRow>>)> {
     let bytes = std::fs::read(path).map_err(|e| SpecimenError::Io {
         path: path.display().to_string(),
         source: e,
@@ -180,9 +207,11 @@ pub fn load_state(path: &Path) -> Result<AnyState> {
         });
     }
     Ok(if h.model == SoftBond::NAME {
-        AnyState::SoftBond(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+        let (s, rows) = Solver::from_checkpoint_bytes_with_history(&bytes, path)?;
+        (AnyState::SoftBond(Box::new(s)), rows)
     } else if h.model == Linear::NAME {
-        AnyState::Linear(Box::new(Solver::from_checkpoint_bytes(&bytes, path)?))
+        let (s, rows) = Solver::from_checkpoint_bytes_with_history(&bytes, path)?;
+        (AnyState::Linear(Box::new(s)), rows)
     } else {
         return Err(SpecimenError::Checkpoint {
             path: path.display().to_string(),
@@ -276,6 +305,15 @@ impl Io<'_> {
         self.pvd.write(&self.out.join("scene.pvd"))
     }
 
+    /// A reused state's rows become the history; without any (version 2), the old file's
+    /// rows are kept. Returns whether the state had none.
+    fn reuse(&mut self, rows: Option<Vec<HistoryRow>>) -> Result<bool> {
+        match rows {
+            Some(rows) => self.history.reset(rows).map(|()| false),
+            None => self.history.adopt_file().map(|()| true),
+        }
+    }
+
     fn take_err(&mut self) -> Result<()> {
         match self.err.take() {
             Some(e) => Err(e),
@@ -306,6 +344,7 @@ fn report<M: ContactModel>(
         total_cycles: s.cycle_count(),
         wall,
         resumed: false,
+        no_history: false,
         stress_ok: None,
     }
 }
@@ -352,16 +391,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
         source: e,
     })?;
     let hist_path = out.join("history.csv");
-    if !opts.resume && hist_path.exists() {
-        std::fs::remove_file(&hist_path).map_err(|e| SpecimenError::Io {
-            path: hist_path.display().to_string(),
-            source: e,
-        })?;
-    }
     let mut io = Io {
         out: out.clone(),
         settings: scene.output.clone(),
-        history: History::open(&hist_path)?,
+        history: if opts.resume {
+            History::resume(&hist_path)
+        } else {
+            History::create(&hist_path)?
+        },
         obs,
         pvd: Pvd::default(),
         vtk_files: 0,
@@ -393,9 +430,11 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             Step::Genesis { state } => {
                 let path = ckpt(state);
                 if opts.resume && path.exists() {
-                    cur = Some(load_state(&path)?);
+                    let (st, rows) = load_state_with_history(&path)?;
+                    cur = Some(st);
                     let mut r = with_current!(&cur, s => report(s.as_ref(), state, path, 0, 0.0), none => unreachable!());
                     r.resumed = true;
+                    r.no_history = io.reuse(rows)?;
                     io.obs.state(&r);
                     states.push(r);
                     continue;
@@ -441,7 +480,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 io.take_err()?;
                 let (s, g) = res?;
                 io.snapshot(&s, state)?;
-                s.save(&path)?;
+                s.save_with_history(&path, io.history.rows())?;
                 let mut r = report(
                     &s,
                     state,
@@ -476,9 +515,11 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     let path = ckpt(&name);
                     let tv = Instant::now();
                     if opts.resume && path.exists() {
-                        cur = Some(load_state(&path)?);
+                        let (st, rows) = load_state_with_history(&path)?;
+                        cur = Some(st);
                         let mut r = with_current!(&cur, s => report(s.as_ref(), &name, path, 0, 0.0), none => unreachable!());
                         r.resumed = true;
+                        r.no_history = io.reuse(rows)?;
                         io.obs.state(&r);
                         states.push(r);
                         continue;
@@ -488,9 +529,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                         AnyState::SoftBond(s) => bond_variant((**s).clone(), v)?,
                     };
                     io.snapshot(&s, &name)?;
-                    s.save(&path)?;
-                    let r = report(&s, &name, path, 0, tv.elapsed().as_secs_f64());
+                    // The row first, so that the state carries it.
                     io.history.push(&Sample::of(&s), &name)?;
+                    s.save_with_history(&path, io.history.rows())?;
+                    let r = report(&s, &name, path, 0, tv.elapsed().as_secs_f64());
                     io.obs.state(&r);
                     states.push(r);
                     cur = Some(AnyState::SoftBond(Box::new(s)));
@@ -499,7 +541,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             Step::Save { state } => {
                 let path = ckpt(state);
                 let r = with_current!(&cur, s => {
-                    s.save(&path)?;
+                    s.save_with_history(&path, io.history.rows())?;
                     report(s.as_ref(), state, path, 0, t.elapsed().as_secs_f64())
                 }, none => return Err(no_state("save")));
                 io.obs.state(&r);
@@ -648,7 +690,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     };
     Ok(SceneRun {
         states,
-        history_rows: io.history.rows(),
+        history_rows: io.history.rows().len() as u64,
         vtk_files: io.vtk_files,
         wall: t0.elapsed().as_secs_f64(),
         lab: lab.into_iter().map(|(_, o)| o.summary).collect(),
