@@ -10,8 +10,9 @@
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...
-//!   [--tile N] [--threads 1,2] [--steps N] [--genesis]` times the stepping loop (ns per
-//!   contact-step, speed-up, peak memory, cost per step vs balls, a whole genesis).
+//!   [--tile N] [--threads 1,2] [--steps N] [--rounds R] [--genesis]` times the stepping loop,
+//!   the thread counts interleaved in R rounds (median and best ns per contact-step, speed-up
+//!   as the ratio of medians, peak memory, cost per step vs balls, a whole genesis).
 //!
 //! Bad input prints one line naming the problem and exits with status 2.
 
@@ -106,6 +107,11 @@ enum Command {
         /// scaling rows].
         #[arg(long)]
         steps: Option<u64>,
+        /// Rounds the timed steps of each input are split into, cycling the thread counts in
+        /// turn (1 to 100, at most --steps; 1 = each count's whole run back to back) [default:
+        /// 5].
+        #[arg(long, value_name = "R")]
+        rounds: Option<u64>,
         /// A bonded soft-bond S0 brick of this resolution to build and time (repeatable)
         /// [default: 10 and 20 when nothing else is given].
         #[arg(long, value_name = "RES")]
@@ -156,6 +162,7 @@ fn main() -> ExitCode {
             checkpoint,
             threads,
             steps,
+            rounds,
             brick,
             tile,
             genesis,
@@ -164,6 +171,7 @@ fn main() -> ExitCode {
             checkpoints: checkpoint,
             threads,
             steps,
+            rounds,
             bricks: brick,
             tile,
             genesis,

@@ -215,6 +215,82 @@ fn bench_times_a_packing_and_rejects_bad_files() {
         sum(lines[0]).is_some() && sum(lines[0]) == sum(lines[1]),
         "{text}"
     );
+    // Interleaved in the default 5 rounds: the speed-up is the ratio of the printed medians
+    // (each to 0.05 ns, the ratio to 0.005).
+    let num = |l: &str, key: &str| -> f64 {
+        let rest = l
+            .split(key)
+            .nth(1)
+            .unwrap_or_else(|| panic!("{key} in {l}"));
+        let end = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(rest.len());
+        rest[..end]
+            .parse()
+            .unwrap_or_else(|_| panic!("{key} in {l}"))
+    };
+    assert!(
+        lines.iter().all(|l| l.contains("50 steps in 5 rounds")),
+        "{text}"
+    );
+    let (m1, m2) = (num(lines[0], "median "), num(lines[1], "median "));
+    let (b1, b2) = (num(lines[0], "(best "), num(lines[1], "(best "));
+    assert!(b1 <= m1 && b2 <= m2, "{text}");
+    let tol = |a: f64, b: f64| 0.005 + (0.05 / a + 0.05 / b) * a / b;
+    assert!(
+        (num(lines[1], "speed-up ") - m1 / m2).abs() <= tol(m1, m2),
+        "{text}"
+    );
+    assert!(
+        (num(lines[1], "x (best ") - b1 / b2).abs() <= tol(b1, b2),
+        "{text}"
+    );
+    // One round is the old back-to-back timing; the state is the same as with 5 rounds.
+    let out = bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--steps",
+        "50",
+        "--rounds",
+        "1",
+    ]);
+    let one = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = one
+        .lines()
+        .find(|l| l.contains("50 steps in 1 round:"))
+        .unwrap_or_else(|| panic!("{one}"));
+    assert_eq!(sum(line), sum(lines[0]), "{one}");
+    for r in ["0", "101"] {
+        let e = one_line_error(&bondlab(&[
+            "bench",
+            "--packing",
+            p.to_str().unwrap(),
+            "--rounds",
+            r,
+        ]));
+        assert!(
+            e.contains(&format!("--rounds: {r}")) && e.contains("1 to 100"),
+            "{e}"
+        );
+    }
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--steps",
+        "3",
+        "--rounds",
+        "4",
+    ]));
+    assert!(e.contains("--rounds") && e.contains("--steps 3"), "{e}");
 
     // Scaling rows: the packing and it tiled 2x along z, same law, cost per ball-step.
     let out = bondlab(&[
@@ -235,6 +311,7 @@ fn bench_times_a_packing_and_rejects_bad_files() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(text.contains("tiled 2x along z: 128 balls"), "{text}");
+    assert!(text.contains("20 steps, single run:"), "{text}");
     let rows: Vec<_> = text
         .lines()
         .filter(|l| l.contains("scaling, 1 thread(s)"))
@@ -245,6 +322,10 @@ fn bench_times_a_packing_and_rejects_bad_files() {
         "{text}"
     );
     assert!(rows[1].contains("ns per ball-step"), "{text}");
+    assert!(
+        rows[0].contains("first count's 5 rounds") && rows[1].contains("(single run)"),
+        "{text}"
+    );
     // A tiny bonded soft-bond brick, built on the spot.
     let out = bondlab(&["bench", "--brick", "3", "--threads", "1", "--steps", "10"]);
     let text = String::from_utf8_lossy(&out.stdout);

@@ -1,6 +1,12 @@
-//! Timing the stepping loop: ns per contact-step on a packing or any saved state, on a given
-//! number of threads, and the process's peak memory. Used by `bondlab bench` and the
-//! `bench_linear` example.
+//! Timing the stepping loop: ns per contact-step on a packing or any saved state, on given
+//! numbers of threads, and the process's peak memory. Used by `bondlab bench`.
+//!
+//! [`bench_solver`] times one copy of a state per thread count, each in a rayon pool of its
+//! own, **interleaved**: a round of each copy in turn, [`Timing::rounds`] times, so that the
+//! load of other processes on a shared machine (which drifts over seconds) falls on every
+//! thread count alike. Each round gives ns per active contact-step from its own wall time
+//! ([`BenchRound::ns_per_contact_step`]); a [`BenchResult`] reports the median and the best
+//! round, and the speed-up is the ratio of the medians of one run ([`BenchResult::speed_up`]).
 //!
 //! * Packings (`../shared/data/*.csv`): the [`benchmark_law`] at [`BENCH_DT`], balls in Morton
 //!   order, [`WARMUP`] cycles, then the timed cycles.
@@ -41,62 +47,241 @@ pub fn benchmark_law() -> Linear {
 /// The benchmark timestep (s).
 pub const BENCH_DT: f64 = 1e-6;
 
-/// Warm-up cycles before timing.
+/// Warm-up cycles before timing, per solver (each thread count's copy warms up in its own pool).
 pub const WARMUP: u64 = 100;
 
-/// One timing.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BenchResult {
-    /// Balls.
-    pub balls: usize,
-    /// Threads of the pool it ran in.
-    pub threads: usize,
-    /// Timed steps.
-    pub steps: u64,
-    /// Wall time of the timed steps (s).
-    pub wall: f64,
-    /// Active contacts at the end.
-    pub active: usize,
-    /// Contact pairs held (active or inside the skin).
-    pub pairs: usize,
-    /// Contact-list rebuilds during the timed steps.
-    pub rebuilds: u64,
-    /// [`state_checksum`] at the end: equal for every thread count.
-    pub checksum: u64,
+/// Rounds `bondlab bench` splits each interleaved timing into unless told otherwise.
+pub const DEFAULT_ROUNDS: u64 = 5;
+
+/// Most rounds one timing may be split into (see [`Timing::new`]).
+pub const MAX_ROUNDS: u64 = 100;
+
+/// How many timed steps each thread count runs, and in how many interleaved rounds.
+///
+/// The copies of a state, one per thread count, are cycled in turn, a round of each per turn
+/// ([`bench_solver`]), so that load from other processes on a shared machine, which drifts over
+/// seconds, hits every thread count alike and the ratio of their medians means something.
+/// One round is the old back-to-back timing: the whole run of one thread count, then the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Timing {
+    steps: u64,
+    rounds: u64,
 }
 
-impl BenchResult {
-    /// ns per active contact-step.
+impl Timing {
+    /// `steps` timed steps per thread count (≥ 1) in `rounds` rounds, in [1, [`MAX_ROUNDS`]] and
+    /// at most `steps` (each round needs a step).
+    pub fn new(steps: u64, rounds: u64) -> Result<Self> {
+        if steps == 0 {
+            return Err(invalid("bench steps", steps, ">= 1"));
+        }
+        if !(1..=MAX_ROUNDS).contains(&rounds) || rounds > steps {
+            return Err(invalid(
+                "bench rounds",
+                rounds,
+                &format!("1 to {}, at most the steps", MAX_ROUNDS.min(steps)),
+            ));
+        }
+        Ok(Timing { steps, rounds })
+    }
+
+    /// `steps` timed steps in one round (a single run).
+    pub fn single(steps: u64) -> Result<Self> {
+        Self::new(steps, 1)
+    }
+
+    /// Timed steps per thread count, all rounds together.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Rounds.
+    pub fn rounds(&self) -> u64 {
+        self.rounds
+    }
+
+    /// The steps of each round: `steps / rounds`, the first `steps % rounds` rounds one more, so
+    /// they add up to [`Self::steps`].
+    pub fn round_steps(&self) -> Vec<u64> {
+        let (q, extra) = (self.steps / self.rounds, self.steps % self.rounds);
+        (0..self.rounds).map(|k| q + u64::from(k < extra)).collect()
+    }
+}
+
+/// One timed round of one solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchRound {
+    /// Cycles in the round.
+    pub steps: u64,
+    /// Wall time of the round (s).
+    pub wall: f64,
+    /// Active contacts when the round started.
+    pub active_start: usize,
+    /// Active contacts when the round ended.
+    pub active_end: usize,
+}
+
+impl BenchRound {
+    /// Mean of the active contacts at the start and at the end of the round: the count changes
+    /// while the balls move (a loaded brick, a relaxing packing), and the mean of the two ends
+    /// follows a steady drift where either end alone would be one-sided.
+    pub fn mean_active(&self) -> f64 {
+        0.5 * (self.active_start + self.active_end) as f64
+    }
+
+    /// ns per active contact-step: this round's wall time over its steps times
+    /// [`Self::mean_active`] (at least 1).
     pub fn ns_per_contact_step(&self) -> f64 {
-        self.wall / (self.steps as f64 * self.active.max(1) as f64) * 1e9
+        self.wall / (self.steps as f64 * self.mean_active().max(1.0)) * 1e9
     }
-    /// ns per pair-step.
-    pub fn ns_per_pair_step(&self) -> f64 {
-        self.wall / (self.steps as f64 * self.pairs.max(1) as f64) * 1e9
-    }
-    /// Steps per second.
+
+    /// Steps per second of this round.
     pub fn steps_per_s(&self) -> f64 {
         self.steps as f64 / self.wall.max(1e-12)
     }
 }
 
-/// Warms up `s` ([`WARMUP`] cycles) and times `steps` cycles in the current rayon pool.
+/// The median of `v`: its middle value, or the mean of the two middle ones for an even count;
+/// `None` when `v` is empty. Order is [`f64::total_cmp`] (a NaN sorts last).
+pub fn median(v: &[f64]) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(s[n / 2]),
+        _ => Some(0.5 * (s[n / 2 - 1] + s[n / 2])),
+    }
+}
+
+/// The best (smallest) value of `v`, ignoring NaN; `None` when `v` has no number.
+pub fn best(v: &[f64]) -> Option<f64> {
+    v.iter()
+        .copied()
+        .filter(|x| !x.is_nan())
+        .min_by(f64::total_cmp)
+}
+
+/// The timing of one solver on one thread count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchResult {
+    /// Balls.
+    pub balls: usize,
+    /// Threads of the pool it ran in.
+    pub threads: usize,
+    /// Timed steps, all rounds together.
+    pub steps: u64,
+    /// Wall time of the timed steps, all rounds together (s).
+    pub wall: f64,
+    /// Active contacts at the end.
+    pub active: usize,
+    /// Contact pairs held at the end (active or inside the skin).
+    pub pairs: usize,
+    /// Contact-list rebuilds during the timed steps.
+    pub rebuilds: u64,
+    /// [`state_checksum`] at the end: equal for every thread count.
+    pub checksum: u64,
+    /// The rounds, in the order they ran (one for a single run).
+    pub rounds: Vec<BenchRound>,
+}
+
+impl BenchResult {
+    /// ns per active contact-step of each round ([`BenchRound::ns_per_contact_step`]).
+    pub fn round_ns_per_contact_step(&self) -> Vec<f64> {
+        self.rounds
+            .iter()
+            .map(BenchRound::ns_per_contact_step)
+            .collect()
+    }
+
+    /// Median over the rounds of ns per active contact-step (NaN without rounds).
+    pub fn median_ns_per_contact_step(&self) -> f64 {
+        median(&self.round_ns_per_contact_step()).unwrap_or(f64::NAN)
+    }
+
+    /// Best (smallest) round's ns per active contact-step (NaN without rounds).
+    pub fn best_ns_per_contact_step(&self) -> f64 {
+        best(&self.round_ns_per_contact_step()).unwrap_or(f64::NAN)
+    }
+
+    /// ns per active contact-step over the whole timed run: the total wall time over the sum of
+    /// each round's steps times its [`BenchRound::mean_active`] (the same as the median for a
+    /// single run).
+    pub fn mean_ns_per_contact_step(&self) -> f64 {
+        let work: f64 = self
+            .rounds
+            .iter()
+            .map(|r| r.steps as f64 * r.mean_active().max(1.0))
+            .sum();
+        self.wall / work.max(1.0) * 1e9
+    }
+
+    /// ns per pair-step over the whole timed run, with the pairs held at the end.
+    pub fn ns_per_pair_step(&self) -> f64 {
+        self.wall / (self.steps as f64 * self.pairs.max(1) as f64) * 1e9
+    }
+
+    /// Steps per second: the median over the rounds of each round's steps per second (NaN
+    /// without rounds).
+    pub fn steps_per_s(&self) -> f64 {
+        let v: Vec<f64> = self.rounds.iter().map(BenchRound::steps_per_s).collect();
+        median(&v).unwrap_or(f64::NAN)
+    }
+
+    /// Speed-up over `reference` (e.g. the 1-thread timing of the same interleaved run): the
+    /// ratio of the medians of ns per active contact-step, reference over this.
+    pub fn speed_up(&self, reference: &BenchResult) -> f64 {
+        reference.median_ns_per_contact_step() / self.median_ns_per_contact_step()
+    }
+
+    /// The same with the best rounds: reference's best over this one's best.
+    pub fn best_speed_up(&self, reference: &BenchResult) -> f64 {
+        reference.best_ns_per_contact_step() / self.best_ns_per_contact_step()
+    }
+}
+
+/// Times `n` cycles of `s` in the current rayon pool.
+fn timed_round<M: ContactModel>(s: &mut Solver<M>, n: u64) -> Result<BenchRound> {
+    let active_start = s.contacts().active_count();
+    let t = Instant::now();
+    s.cycle(n)?;
+    let wall = t.elapsed().as_secs_f64();
+    Ok(BenchRound {
+        steps: n,
+        wall,
+        active_start,
+        active_end: s.contacts().active_count(),
+    })
+}
+
+/// The result of `s` after its timed `rounds`, `rebuilds_before` being its rebuild count before
+/// the first.
+fn result_of<M: ContactModel>(
+    s: &Solver<M>,
+    threads: usize,
+    rounds: Vec<BenchRound>,
+    rebuilds_before: u64,
+) -> BenchResult {
+    BenchResult {
+        balls: s.balls().len(),
+        threads,
+        steps: rounds.iter().map(|r| r.steps).sum(),
+        wall: rounds.iter().map(|r| r.wall).sum(),
+        active: s.contacts().active_count(),
+        pairs: s.contacts().len(),
+        rebuilds: s.rebuild_count() - rebuilds_before,
+        checksum: state_checksum(s),
+        rounds,
+    }
+}
+
+/// Warms up `s` ([`WARMUP`] cycles) and times `steps` cycles in the current rayon pool, in one
+/// round.
 pub fn time_solver<M: ContactModel>(s: &mut Solver<M>, steps: u64) -> Result<BenchResult> {
     s.cycle(WARMUP)?;
     let r0 = s.rebuild_count();
-    let t = Instant::now();
-    s.cycle(steps)?;
-    let wall = t.elapsed().as_secs_f64();
-    Ok(BenchResult {
-        balls: s.balls().len(),
-        threads: rayon::current_num_threads(),
-        steps,
-        wall,
-        active: s.contacts().active_count(),
-        pairs: s.contacts().len(),
-        rebuilds: s.rebuild_count() - r0,
-        checksum: state_checksum(s),
-    })
+    let round = timed_round(s, steps)?;
+    Ok(result_of(s, rayon::current_num_threads(), vec![round], r0))
 }
 
 /// FNV-1a over the bits of every ball's position, velocity and spin component: equal checksums
@@ -112,37 +297,100 @@ pub fn state_checksum<M: ContactModel>(s: &Solver<M>) -> u64 {
     h
 }
 
-/// Runs `f` in a pool of `threads` threads.
-pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+/// A rayon pool of `threads` threads.
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| SpecimenError::ThreadPool(e.to_string()))?
-        .install(f)
+        .map_err(|e| SpecimenError::ThreadPool(e.to_string()))
+}
+
+/// Runs `f` in a pool of `threads` threads.
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    pool(threads)?.install(f)
+}
+
+/// One copy of the timed state on one thread count, with its own pool for the whole timing.
+struct Lane<M: ContactModel> {
+    threads: usize,
+    pool: rayon::ThreadPool,
+    solver: Solver<M>,
+    rounds: Vec<BenchRound>,
+    rebuilds_before: u64,
+}
+
+/// Times a copy of `s` on each of `threads` (a thread count per entry, each ≥ 1), interleaved:
+/// every copy gets its own rayon pool, built once, and [`WARMUP`] cycles in it; then the copies
+/// run in turn, one round of [`Timing::round_steps`] each per turn, in the order of `threads`.
+/// Every copy runs the same steps, so their [`BenchResult::checksum`]s must agree.
+///
+/// All the copies are held at once, so the process's peak memory grows with the thread counts.
+pub fn bench_solver<M: ContactModel>(
+    s: &Solver<M>,
+    threads: &[usize],
+    timing: Timing,
+) -> Result<Vec<BenchResult>> {
+    if threads.is_empty() || threads.contains(&0) {
+        return Err(invalid(
+            "bench thread counts",
+            format!("{threads:?}"),
+            "one or more counts, each >= 1",
+        ));
+    }
+    let mut lanes = Vec::with_capacity(threads.len());
+    for &t in threads {
+        let pool = pool(t)?;
+        let mut solver = s.clone();
+        pool.install(|| solver.cycle(WARMUP))?;
+        let rebuilds_before = solver.rebuild_count();
+        lanes.push(Lane {
+            threads: t,
+            pool,
+            solver,
+            rounds: Vec::with_capacity(timing.rounds() as usize),
+            rebuilds_before,
+        });
+    }
+    for n in timing.round_steps() {
+        // The same order every turn: each round then follows the other copies' rounds (which
+        // evicted its data from the caches alike), and a drift of the host's load over a turn
+        // is small next to one over the whole timing.
+        for lane in &mut lanes {
+            let round = lane.pool.install(|| timed_round(&mut lane.solver, n))?;
+            lane.rounds.push(round);
+        }
+    }
+    Ok(lanes
+        .into_iter()
+        .map(|l| result_of(&l.solver, l.threads, l.rounds, l.rebuilds_before))
+        .collect())
 }
 
 /// The benchmark on a packing: balls renumbered in Morton order (unless `reorder` is false),
-/// the [`benchmark_law`], fixed timestep [`BENCH_DT`], timed on `threads` threads.
+/// the [`benchmark_law`], fixed timestep [`BENCH_DT`], timed on each of `threads` as
+/// [`bench_solver`] does.
 pub fn bench_packing(
     p: &Packing,
-    steps: u64,
-    threads: usize,
+    threads: &[usize],
+    timing: Timing,
     reorder: bool,
-) -> Result<BenchResult> {
+) -> Result<Vec<BenchResult>> {
     let mut balls = p.balls.clone();
     if reorder {
         let order = balls.spatial_order(p.domain.lo());
         balls.permute(&order)?;
     }
+    let params = SolverParams {
+        timestep: Timestep::Fixed(BENCH_DT),
+        ..Default::default()
+    };
     let domain = p.domain.clone();
-    in_pool(threads, move || {
-        let params = SolverParams {
-            timestep: Timestep::Fixed(BENCH_DT),
-            ..Default::default()
-        };
-        let mut s = Solver::new(balls, domain, ContactTemplate::new(benchmark_law()), params)?;
-        time_solver(&mut s, steps)
-    })
+    // Built in a pool of the first count, as the timed copies run in pools of their own: the
+    // initial forces are parallel and rayon's global pool need not be started for them.
+    let s = in_pool(threads.first().copied().unwrap_or(1).max(1), move || {
+        Solver::new(balls, domain, ContactTemplate::new(benchmark_law()), params)
+    })?;
+    bench_solver(&s, threads, timing)
 }
 
 /// Peak resident memory of this process (`VmHWM` in `/proc/self/status`), in bytes; `None`
@@ -154,13 +402,17 @@ pub fn peak_memory_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Times `steps` cycles of a saved state (any model a scene writes) on `threads` threads.
-pub fn bench_checkpoint(path: &std::path::Path, steps: u64, threads: usize) -> Result<BenchResult> {
-    let state = crate::scene::load_state(path)?;
-    in_pool(threads, move || match state {
-        crate::scene::AnyState::Linear(mut s) => time_solver(s.as_mut(), steps),
-        crate::scene::AnyState::SoftBond(mut s) => time_solver(s.as_mut(), steps),
-    })
+/// Times a saved state (any model a scene writes) on each of `threads` as [`bench_solver`]
+/// does.
+pub fn bench_checkpoint(
+    path: &std::path::Path,
+    threads: &[usize],
+    timing: Timing,
+) -> Result<Vec<BenchResult>> {
+    match crate::scene::load_state(path)? {
+        crate::scene::AnyState::Linear(s) => bench_solver(&*s, threads, timing),
+        crate::scene::AnyState::SoftBond(s) => bench_solver(&*s, threads, timing),
+    }
 }
 
 /// How [`bonded_brick`] builds its brick (see the module docs).
@@ -240,16 +492,6 @@ pub fn bonded_brick(b: &BrickBench) -> Result<Solver<SoftBond>> {
     s.domain_mut()
         .set_strain_rate(Vector3::new(0.0, 0.0, -b.strain_rate))?;
     Ok(s)
-}
-
-/// Times `steps` cycles of a copy of `s` on `threads` threads (after [`WARMUP`] cycles).
-pub fn bench_solver<M: ContactModel>(
-    s: &Solver<M>,
-    steps: u64,
-    threads: usize,
-) -> Result<BenchResult> {
-    let mut s = s.clone();
-    in_pool(threads, move || time_solver(&mut s, steps))
 }
 
 /// `copies` copies of the periodic packing `p` side by side along `axis` (0, 1, 2), in a
@@ -353,8 +595,11 @@ mod tests {
         let mut p = cube();
         p.balls.pos_mut()[1] = Vector3::new(1e-3, 2e-3, 3e-3 + 2.1e-3 - 1e-7);
         p.balls.vel_mut().fill(Vector3::zeros());
-        let one = bench_packing(&p, 2, 1, false).unwrap();
-        let two = bench_packing(&tile_packing(&p, 2, 2).unwrap(), 2, 1, false).unwrap();
+        let t = Timing::single(2).unwrap();
+        let one = bench_packing(&p, &[1], t, false).unwrap().remove(0);
+        let two = bench_packing(&tile_packing(&p, 2, 2).unwrap(), &[1], t, false)
+            .unwrap()
+            .remove(0);
         assert!(one.pairs >= 1);
         assert_eq!(two.active, 2 * one.active);
         assert_eq!(two.pairs, 2 * one.pairs);
@@ -383,9 +628,175 @@ mod tests {
             .filter(|o| o.gap <= 0.0)
             .count();
         assert!(bonded > 0 && bonded == touching, "{bonded} vs {touching}");
-        let r = bench_solver(&s, 5, 1).unwrap();
+        let r = bench_solver(&s, &[1], Timing::single(5).unwrap())
+            .unwrap()
+            .remove(0);
         assert_eq!(r.steps, 5);
         assert!(r.active > 0);
         assert!(bonded_brick(&BrickBench::with_resolution(0.5)).is_err());
+    }
+
+    #[test]
+    fn median_and_best_of_known_values() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[5.0]), Some(5.0));
+        // Even counts: the mean of the two middle values.
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median(&[7.0, 1.0]), Some(4.0));
+        assert_eq!(median(&[]), None);
+        assert_eq!(best(&[3.0, 1.0, 2.0]), Some(1.0));
+        assert_eq!(best(&[4.0, 1.0, 3.0, 0.5]), Some(0.5));
+        assert_eq!(best(&[f64::NAN, 2.0]), Some(2.0));
+        assert_eq!(best(&[]), None);
+    }
+
+    #[test]
+    fn timing_splits_the_steps_and_checks_the_rounds() {
+        assert_eq!(Timing::new(12, 4).unwrap().round_steps(), vec![3; 4]);
+        assert_eq!(Timing::new(10, 4).unwrap().round_steps(), vec![3, 3, 2, 2]);
+        assert_eq!(Timing::single(7).unwrap().round_steps(), vec![7]);
+        assert_eq!(
+            Timing::new(MAX_ROUNDS, MAX_ROUNDS).unwrap().rounds(),
+            MAX_ROUNDS
+        );
+        for (steps, rounds) in [(10, 0), (1000, MAX_ROUNDS + 1), (3, 5), (0, 1)] {
+            let e = Timing::new(steps, rounds).unwrap_err().to_string();
+            let what = if steps == 0 {
+                "bench steps"
+            } else {
+                "bench rounds"
+            };
+            assert!(e.contains(what), "{e}");
+        }
+        let e = Timing::new(1000, 0).unwrap_err().to_string();
+        assert!(e.contains("1 to 100"), "{e}");
+    }
+
+    fn round(steps: u64, ns: f64, active: usize) -> BenchRound {
+        BenchRound {
+            steps,
+            wall: ns * 1e-9 * steps as f64 * active as f64,
+            active_start: active,
+            active_end: active,
+        }
+    }
+
+    fn result(threads: usize, rounds: Vec<BenchRound>) -> BenchResult {
+        BenchResult {
+            balls: 10,
+            threads,
+            steps: rounds.iter().map(|r| r.steps).sum(),
+            wall: rounds.iter().map(|r| r.wall).sum(),
+            active: 100,
+            pairs: 120,
+            rebuilds: 0,
+            checksum: 0,
+            rounds,
+        }
+    }
+
+    #[test]
+    fn rounds_give_median_best_and_speed_up() {
+        // The mean of the active counts at both ends: 1 ms over 10 steps of 100 contacts.
+        let r = BenchRound {
+            steps: 10,
+            wall: 1e-3,
+            active_start: 90,
+            active_end: 110,
+        };
+        assert!((r.ns_per_contact_step() - 1000.0).abs() < 1e-9);
+        assert!((r.steps_per_s() - 1e4).abs() < 1e-6);
+        let one = result(
+            1,
+            vec![
+                round(4, 100.0, 100),
+                round(4, 300.0, 100),
+                round(4, 200.0, 100),
+            ],
+        );
+        let two = result(
+            2,
+            vec![
+                round(3, 50.0, 100),
+                round(3, 120.0, 100),
+                round(3, 100.0, 100),
+                round(3, 80.0, 100),
+            ],
+        );
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b.abs();
+        assert!(close(one.median_ns_per_contact_step(), 200.0));
+        assert!(close(one.best_ns_per_contact_step(), 100.0));
+        assert!(close(two.median_ns_per_contact_step(), 90.0));
+        assert!(close(two.best_ns_per_contact_step(), 50.0));
+        assert!(close(one.mean_ns_per_contact_step(), 200.0));
+        assert!(close(two.speed_up(&one), 200.0 / 90.0));
+        assert!(close(two.best_speed_up(&one), 2.0));
+        assert!(close(one.speed_up(&one), 1.0));
+        // Steps/s from the median round: 4 steps of 100 contacts at 200 ns.
+        assert!(close(one.steps_per_s(), 1e9 / (200.0 * 100.0)));
+        assert!(result(1, Vec::new()).median_ns_per_contact_step().is_nan());
+    }
+
+    /// 4 × 4 × 4 balls on a 2 mm grid in a periodic 8 mm cube, radius 1.01 mm: every neighbour
+    /// overlaps by 20 µm; all moving along x so the state changes every step.
+    fn grid() -> Packing {
+        let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(8e-3)).unwrap();
+        let mut balls = crate::body::Balls::new();
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..4 {
+                    let c = |n: i32| 1e-3 + 2e-3 * n as f64;
+                    let b = balls
+                        .add(Vector3::new(c(i), c(j), c(k)), 1.01e-3, 2000.0)
+                        .unwrap();
+                    balls.vel_mut()[b] = Vector3::new(0.01 * (1 + i + j) as f64, 0.0, 0.0);
+                }
+            }
+        }
+        Packing { balls, domain }
+    }
+
+    #[test]
+    fn interleaved_rounds_match_a_single_run() {
+        let p = grid();
+        let runs = bench_packing(&p, &[1, 2], Timing::new(10, 4).unwrap(), true).unwrap();
+        assert_eq!(runs.len(), 2);
+        for (r, t) in runs.iter().zip([1, 2]) {
+            assert_eq!(r.threads, t);
+            assert_eq!(r.balls, 64);
+            assert!(r.active > 0);
+            let steps: Vec<u64> = r.rounds.iter().map(|x| x.steps).collect();
+            assert_eq!(steps, vec![3, 3, 2, 2]);
+            assert_eq!(r.steps, 10);
+            assert_eq!(r.wall, r.rounds.iter().map(|x| x.wall).sum::<f64>());
+            // Each round starts where the previous one ended.
+            for w in r.rounds.windows(2) {
+                assert_eq!(w[0].active_end, w[1].active_start);
+            }
+            assert_eq!(r.rounds.last().unwrap().active_end, r.active);
+            assert!(
+                r.round_ns_per_contact_step()
+                    .iter()
+                    .all(|x| x.is_finite() && *x > 0.0)
+            );
+        }
+        assert_eq!(runs[0].checksum, runs[1].checksum);
+        assert_eq!(
+            runs[1].speed_up(&runs[0]),
+            runs[0].median_ns_per_contact_step() / runs[1].median_ns_per_contact_step()
+        );
+        assert_eq!(
+            runs[1].best_speed_up(&runs[0]),
+            runs[0].best_ns_per_contact_step() / runs[1].best_ns_per_contact_step()
+        );
+        // The rounds add up to the same cycles as one run of all the steps: the same state.
+        let single = bench_packing(&p, &[2], Timing::single(10).unwrap(), true).unwrap();
+        assert_eq!(single[0].rounds.len(), 1);
+        assert_eq!(single[0].checksum, runs[0].checksum);
+        // One more step is another state (the checksum sees the steps).
+        let more = bench_packing(&p, &[1], Timing::single(11).unwrap(), true).unwrap();
+        assert_ne!(more[0].checksum, runs[0].checksum);
+        assert!(bench_packing(&p, &[], Timing::single(1).unwrap(), true).is_err());
+        assert!(bench_packing(&p, &[1, 0], Timing::single(1).unwrap(), true).is_err());
     }
 }

@@ -7,11 +7,18 @@
 //! N times along z, on the first thread count); and the wall time of a whole A10 genesis
 //! (`--genesis`, on the largest thread count). Without inputs: bench-2000, bench-20000 (and it
 //! tiled 5x, 100k balls), the A10 and resolution-20 bricks.
+//!
+//! Each input is timed on all the thread counts **interleaved** (`specimens::bench::bench_solver`):
+//! one copy per count, each in its own pool, cycled in turn in `--rounds` rounds, so that the
+//! drifting load of a shared machine hits every count alike. A line gives the median and the
+//! best round (ns per active contact-step), steps/s of the median round and the speed-up as the
+//! ratio of medians (and of bests) within that run. The tiled scaling rows and `--genesis` are
+//! single runs on one thread count and say so.
 
 use anyhow::{Result, bail};
 use specimens::bench::{
-    BenchResult, BrickBench, bench_checkpoint, bench_packing, bench_solver, bonded_brick,
-    peak_memory_bytes, tile_packing, time_genesis,
+    BenchResult, BrickBench, DEFAULT_ROUNDS, MAX_ROUNDS, Timing, bench_checkpoint, bench_packing,
+    bench_solver, bonded_brick, peak_memory_bytes, tile_packing, time_genesis,
 };
 use specimens::genesis::BrickParams;
 use specimens::packing::read_packing;
@@ -59,27 +66,57 @@ fn reference_line(balls: usize) -> Option<String> {
     ))
 }
 
-fn print_runs(label: &str, runs: &[BenchResult]) {
-    let base = runs.first().map(|r| r.wall);
+fn peak_memory() -> String {
+    peak_memory_bytes().map_or("n/a".to_string(), |b| {
+        format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))
+    })
+}
+
+fn plural(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// One line per thread count of an interleaved timing: the median and best round in ns per
+/// active contact-step, steps/s of the median round, and the speed-up over the first count as
+/// the ratio of medians (and of bests) of this same run.
+fn print_interleaved(label: &str, runs: &[BenchResult]) {
+    let Some(base) = runs.first() else { return };
     for r in runs {
-        let speedup = base.map_or(1.0, |b| b / r.wall);
-        let mem = peak_memory_bytes().map_or("n/a".to_string(), |b| {
-            format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))
-        });
         println!(
-            "{label}: {} balls, {} contacts, {} thread(s), {} steps: {:.1} ns/contact-step, {:.0} steps/s, speed-up {:.2}x, {:.3} s, {} rebuilds, peak memory {mem}, checksum {:016x}",
+            "{label}: {} balls, {} contacts, {} thread(s), {} steps in {}: median {:.1} ns/contact-step (best {:.1}), {:.0} steps/s, speed-up {:.2}x (best {:.2}x), {:.3} s timed, {} rebuilds, peak memory {}, checksum {:016x}",
             r.balls,
             r.active,
             r.threads,
             r.steps,
-            r.ns_per_contact_step(),
+            plural(r.rounds.len() as u64, "round", "rounds"),
+            r.median_ns_per_contact_step(),
+            r.best_ns_per_contact_step(),
             r.steps_per_s(),
-            speedup,
+            r.speed_up(base),
+            r.best_speed_up(base),
             r.wall,
             r.rebuilds,
+            peak_memory(),
             r.checksum
         );
     }
+}
+
+/// The line of a single run (one round, one thread count).
+fn print_single(label: &str, r: &BenchResult) {
+    println!(
+        "{label}: {} balls, {} contacts, {} thread(s), {} steps, single run: {:.1} ns/contact-step, {:.0} steps/s, {:.3} s, {} rebuilds, peak memory {}, checksum {:016x}",
+        r.balls,
+        r.active,
+        r.threads,
+        r.steps,
+        r.mean_ns_per_contact_step(),
+        r.steps as f64 / r.wall.max(1e-12),
+        r.wall,
+        r.rebuilds,
+        peak_memory(),
+        r.checksum
+    );
 }
 
 /// The runs of one input on several thread counts must end in the same state.
@@ -104,8 +141,11 @@ pub struct BenchArgs {
     pub checkpoints: Vec<PathBuf>,
     /// Thread counts (the first is the speed-up reference).
     pub threads: Vec<usize>,
-    /// Timed steps per run (else per-input defaults).
+    /// Timed steps per thread count (else per-input defaults).
     pub steps: Option<u64>,
+    /// Interleaved rounds the timed steps are split into (else [`DEFAULT_ROUNDS`], at most the
+    /// steps).
+    pub rounds: Option<u64>,
     /// Resolutions of bonded soft-bond S0 bricks to build and time.
     pub bricks: Vec<f64>,
     /// Copies along z for the scaling rows of each packing.
@@ -114,21 +154,70 @@ pub struct BenchArgs {
     pub genesis: bool,
 }
 
+/// A scaling row: a timing and where it comes from.
+struct ScalingRow {
+    result: BenchResult,
+    /// The interleaved timing of the first thread count (else a single run of a tiled packing).
+    interleaved: bool,
+}
+
 /// Cost per step against the number of balls, on one thread count: the same law and density
-/// of contacts, so a linear cost gives a constant ns per ball-step.
-fn print_scaling(rows: &[BenchResult]) {
-    for r in rows {
+/// of contacts, so a linear cost gives a constant ns per ball-step. Every figure is the mean
+/// over all the timed steps of the row (total wall time over steps), as one run of those steps
+/// would give.
+fn print_scaling(rows: &[ScalingRow]) {
+    for ScalingRow {
+        result: r,
+        interleaved,
+    } in rows
+    {
         let per_step = r.wall / r.steps as f64;
+        let source = if *interleaved {
+            format!(
+                "mean of all {} steps of the first count's {}",
+                r.steps,
+                plural(r.rounds.len() as u64, "round", "rounds")
+            )
+        } else {
+            "single run".to_string()
+        };
         println!(
-            "  scaling, {} thread(s): {} balls, {} contacts: {:.3} ms/step, {:.1} ns per ball-step, {:.1} ns/contact-step",
+            "  scaling, {} thread(s): {} balls, {} contacts: {:.3} ms/step, {:.1} ns per ball-step, {:.1} ns/contact-step ({source})",
             r.threads,
             r.balls,
             r.active,
             per_step * 1e3,
             per_step / r.balls.max(1) as f64 * 1e9,
-            r.ns_per_contact_step()
+            r.mean_ns_per_contact_step()
         );
     }
+}
+
+/// Checks `--rounds` against its range and, when both are given, against `--steps` (each round
+/// needs a step).
+fn check_rounds(rounds: Option<u64>, steps: Option<u64>) -> Result<()> {
+    let Some(r) = rounds else { return Ok(()) };
+    if !(1..=MAX_ROUNDS).contains(&r) {
+        bail!("--rounds: {r} (allowed: 1 to {MAX_ROUNDS})");
+    }
+    if let Some(s) = steps
+        && r > s
+    {
+        bail!(
+            "--rounds: {r} is more than --steps {s} (allowed: 1 to {}: each round needs a step)",
+            MAX_ROUNDS.min(s)
+        );
+    }
+    Ok(())
+}
+
+/// The timing of `steps` steps: `--rounds` as given (checked by [`check_rounds`]), else
+/// [`DEFAULT_ROUNDS`] or fewer when there are fewer steps.
+fn timing(steps: u64, rounds: Option<u64>) -> Result<Timing> {
+    Ok(Timing::new(
+        steps,
+        rounds.unwrap_or(DEFAULT_ROUNDS.min(steps)),
+    )?)
 }
 
 /// Runs the benchmarks.
@@ -138,17 +227,19 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         checkpoints,
         threads,
         steps,
+        rounds,
         bricks,
         tile,
         genesis,
     } = args;
-    let steps = *steps;
+    let (steps, rounds) = (*steps, *rounds);
     if threads.is_empty() || threads.contains(&0) {
         bail!("--threads: every count must be >= 1 (e.g. --threads 1,2)");
     }
     if steps == Some(0) {
         bail!("--steps: 0 (allowed: >= 1)");
     }
+    check_rounds(rounds, steps)?;
     if let Some(t) = tile
         && !(1..=1000).contains(t)
     {
@@ -187,28 +278,37 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             );
         }
         let p = read_packing(path, 2000.0)?;
-        let runs = threads
-            .iter()
-            .map(|&t| bench_packing(&p, *n, t, true))
-            .collect::<specimens::Result<Vec<_>>>()?;
-        print_runs(&path.display().to_string(), &runs);
+        let runs = bench_packing(&p, threads, timing(*n, rounds)?, true)?;
+        print_interleaved(&path.display().to_string(), &runs);
         check_same(&path.display().to_string(), &runs)?;
         if let Some(l) = reference_line(p.balls.len()) {
             println!("{l}");
         }
         if let Some(c) = copies {
-            scaling.push(runs[0]);
+            if let Some(first) = runs.first() {
+                scaling.push(ScalingRow {
+                    result: first.clone(),
+                    interleaved: true,
+                });
+            }
             if *c > 1 {
+                // Single runs: one thread count, so nothing to interleave with.
                 let big = tile_packing(&p, *c, 2)?;
-                let r = bench_packing(&big, steps.unwrap_or(200), threads[0], true)?;
-                print_runs(&format!("{} tiled {c}x along z", path.display()), &[r]);
-                scaling.push(r);
+                let single = Timing::single(steps.unwrap_or(200))?;
+                let Some(r) = bench_packing(&big, &threads[..1], single, true)?.pop() else {
+                    bail!("{}: the tiled packing gave no timing", path.display());
+                };
+                print_single(&format!("{} tiled {c}x along z", path.display()), &r);
+                scaling.push(ScalingRow {
+                    result: r,
+                    interleaved: false,
+                });
             }
         }
     }
     if !scaling.is_empty() {
         // Same thread count and law in every row; sorted by size.
-        scaling.sort_by_key(|r| r.balls);
+        scaling.sort_by_key(|r| r.result.balls);
         print_scaling(&scaling);
     }
     for &res in &brick_list {
@@ -216,27 +316,21 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         let s = bonded_brick(&BrickBench::with_resolution(res))?;
         let built = t.elapsed().as_secs_f64();
         let n = steps.unwrap_or(if res <= 10.0 { 1_000 } else { 200 });
-        let runs = threads
-            .iter()
-            .map(|&t| bench_solver(&s, n, t))
-            .collect::<specimens::Result<Vec<_>>>()?;
+        let runs = bench_solver(&s, threads, timing(n, rounds)?)?;
         let label = format!("brick resolution {res} soft-bond S0 (built in {built:.1} s)");
-        print_runs(&label, &runs);
+        print_interleaved(&label, &runs);
         check_same(&label, &runs)?;
     }
     for path in checkpoints {
-        let runs = threads
-            .iter()
-            .map(|&t| bench_checkpoint(path, steps.unwrap_or(1_000), t))
-            .collect::<specimens::Result<Vec<_>>>()?;
-        print_runs(&path.display().to_string(), &runs);
+        let runs = bench_checkpoint(path, threads, timing(steps.unwrap_or(1_000), rounds)?)?;
+        print_interleaved(&path.display().to_string(), &runs);
         check_same(&path.display().to_string(), &runs)?;
     }
     if *genesis {
         let t = *threads.iter().max().unwrap_or(&1);
         let (wall, r, cycles) = time_genesis(&BrickParams::default(), t)?;
         println!(
-            "genesis A10 (protocols.md 1.1), {t} thread(s): {wall:.1} s, {cycles} cycles ({} relaxation, {} servo), {} balls, {:.0} cycles/s",
+            "genesis A10 (protocols.md 1.1), {t} thread(s), single run: {wall:.1} s, {cycles} cycles ({} relaxation, {} servo), {} balls, {:.0} cycles/s",
             r.relax_cycles,
             r.servo_cycles,
             r.balls,
@@ -244,4 +338,56 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounds_are_checked_against_their_range_and_the_steps() {
+        assert!(check_rounds(None, None).is_ok());
+        assert!(check_rounds(Some(1), None).is_ok());
+        assert!(check_rounds(Some(MAX_ROUNDS), None).is_ok());
+        assert!(check_rounds(Some(5), Some(5)).is_ok());
+        for r in [0, MAX_ROUNDS + 1] {
+            let e = check_rounds(Some(r), None).unwrap_err().to_string();
+            assert_eq!(e, format!("--rounds: {r} (allowed: 1 to 100)"));
+        }
+        let e = check_rounds(Some(8), Some(3)).unwrap_err().to_string();
+        assert!(
+            e.starts_with("--rounds: 8") && e.contains("--steps 3") && e.contains("1 to 3"),
+            "{e}"
+        );
+        // Without --rounds, fewer steps than the default rounds give one round per step.
+        assert_eq!(timing(3, None).unwrap().rounds(), 3);
+        assert_eq!(timing(1000, None).unwrap().rounds(), DEFAULT_ROUNDS);
+        assert_eq!(timing(1000, Some(7)).unwrap().round_steps().len(), 7);
+    }
+
+    fn result(threads: usize, checksum: u64) -> BenchResult {
+        BenchResult {
+            balls: 1,
+            threads,
+            steps: 1,
+            wall: 1.0,
+            active: 1,
+            pairs: 1,
+            rebuilds: 0,
+            checksum,
+            rounds: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn thread_counts_that_disagree_fail() {
+        assert!(check_same("p", &[result(1, 7), result(2, 7)]).is_ok());
+        let e = check_same("p", &[result(1, 7), result(2, 8)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("2 thread(s) differs from the one after 1"),
+            "{e}"
+        );
+    }
 }
