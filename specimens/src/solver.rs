@@ -298,6 +298,28 @@ impl<M: ContactModel> Solver<M> {
         Ok(())
     }
 
+    /// Sets the safety factor of the automatic timestep (in (0, 1], as [`Timestep::Auto`]) and
+    /// recomputes the timestep with it, so Δt = `safety` × the stable estimate (s) from the
+    /// next cycle on; the recompute interval is kept. A state with a [`Timestep::Fixed`]
+    /// timestep has no safety factor to change: an error naming `timestep_safety`. Setting
+    /// the factor the state already has changes nothing (not even a recompute), so an
+    /// explicit override equal to the state's own factor runs bit for bit as no override.
+    pub fn set_timestep_safety(&mut self, safety: f64) -> Result<()> {
+        check_range("timestep_safety", safety, 1e-6, 1.0, "(0, 1]")?;
+        match self.params.timestep {
+            Timestep::Fixed(dt) => Err(crate::error::invalid(
+                "timestep_safety",
+                format!("{safety} on a state with a fixed timestep ({dt:e} s)"),
+                "only an automatic timestep has a safety factor",
+            )),
+            Timestep::Auto { safety: old, .. } if old == safety => Ok(()),
+            Timestep::Auto { interval, .. } => {
+                self.params.timestep = Timestep::Auto { safety, interval };
+                self.recompute_timestep()
+            }
+        }
+    }
+
     /// The current timestep (s).
     pub fn timestep(&self) -> f64 {
         self.dt

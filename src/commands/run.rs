@@ -234,6 +234,10 @@ pub fn run(
         println!("\n{}", specimens::scene::sweep::markdown(spec, rows));
         println!("sweep files {}", out.join(&spec.name).display());
     }
+    for (spec, rows) in &run.safety_sweeps {
+        println!("\n{}", specimens::scene::safety::markdown(spec, rows));
+        println!("safety sweep files {}", out.join(&spec.name).display());
+    }
     let lab_failed = run.lab_checks.iter().any(|c| !c.passed);
     Ok(
         if lab_failed || run.states.iter().any(|s| s.stress_ok == Some(false)) {

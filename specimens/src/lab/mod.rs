@@ -295,6 +295,13 @@ pub struct LabParams {
     /// lubricated platen, the bonded model's 0.5 a rough one. `None` (the default) is
     /// protocols.md's "same fric": the `fric` of the bonded state's contact template.
     pub platen_friction: Option<f64>,
+    /// Safety factor (-, in (0, 1]) of the run's automatic timestep, Δt = safety × the stable
+    /// estimate (s), in place of the bonded state's own (the genesis `safety`, 0.8 by
+    /// default). `None` (the default): the state's own. On a state with a fixed timestep any
+    /// value is an error naming `timestep_safety`. It trades speed for accuracy: cycles (and
+    /// wall time) grow as 1/safety; [`crate::scene::safety`] measures what it costs in the
+    /// results.
+    pub timestep_safety: Option<f64>,
 }
 
 impl Default for LabParams {
@@ -314,6 +321,7 @@ impl Default for LabParams {
             vtk: true,
             seating: Seating::GroundFlat,
             platen_friction: None,
+            timestep_safety: None,
         }
     }
 }
@@ -351,6 +359,9 @@ impl LabParams {
         check_range("triax_strain", self.triax_strain, 1e-9, 1.0, "(0, 1]")?;
         if let Some(mu) = self.platen_friction {
             check_range("platen_friction", mu, 0.0, big, "finite, >= 0")?;
+        }
+        if let Some(f) = self.timestep_safety {
+            check_range("timestep_safety", f, 1e-6, 1.0, "(0, 1]")?;
         }
         if self.max_cycles == 0 {
             return Err(invalid("max_cycles", 0, ">= 1"));

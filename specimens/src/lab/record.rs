@@ -79,6 +79,20 @@ fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// The safety factor of `s`'s automatic timestep; `None` for a fixed one.
+pub(crate) fn auto_safety<M: contact_api::ContactModel>(
+    s: &crate::solver::Solver<M>,
+) -> Option<f64> {
+    match s.params().timestep {
+        crate::solver::Timestep::Auto { safety, .. } => Some(safety),
+        crate::solver::Timestep::Fixed(_) => None,
+    }
+}
+
 /// What a lab run reports (`summary.json`); stresses in Pa, tension positive. Read back with
 /// [`super::output::read_summary`] (a `null` number is NaN again).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -130,6 +144,16 @@ pub struct LabSummary {
     pub bonds_broken_middle_at_peak: Option<usize>,
     /// `ucs`: friction coefficient μ of the ball–platen contacts (-); `None` otherwise.
     pub platen_friction: Option<f64>,
+    /// Safety factor (-) of the run's automatic timestep: the state's own or
+    /// [`super::LabParams::timestep_safety`]; `None` for a fixed timestep (and in summaries
+    /// written before it was recorded).
+    #[serde(default)]
+    pub timestep_safety: Option<f64>,
+    /// Timestep (s) at the start of the loading stage (`triax`: of the confinement stage); it
+    /// follows the contacts afterwards. NaN (null) in summaries written before it was
+    /// recorded.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub timestep_s: f64,
     /// Cycles of the whole test (confinement stage included).
     pub cycles: u64,
     /// `triax`: cycles of the confinement servo.
@@ -166,6 +190,10 @@ pub struct RunFacts {
     pub broken_zones: Option<[usize; 2]>,
     /// `ucs`: the ball–platen friction coefficient.
     pub platen_friction: Option<f64>,
+    /// Timestep (s) at the start of the loading (`triax`: confinement) stage.
+    pub timestep_s: f64,
+    /// Safety factor of the automatic timestep; `None`: fixed.
+    pub timestep_safety: Option<f64>,
 }
 
 /// Linear interpolation of `f` between rows `a` and `b` at parameter `t` ∈ [0, 1].
@@ -296,6 +324,8 @@ pub fn summarise(spec: &LabSpec, rows: &[LabRow], facts: &RunFacts) -> LabSummar
         bonds_broken_ends_at_peak: at_peak.map(|z| z[0]),
         bonds_broken_middle_at_peak: at_peak.map(|z| z[1]),
         platen_friction: facts.platen_friction,
+        timestep_safety: facts.timestep_safety,
+        timestep_s: facts.timestep_s,
         cycles: facts.cycles,
         servo_cycles: facts.servo_cycles,
         wall_seconds: facts.wall_seconds,

@@ -221,11 +221,11 @@ fn zones(r: &LabSummary) -> String {
 }
 
 /// The summary table in Markdown: test, variant, rate, confinement, platen friction (`ucs`),
-/// peak, strain at peak, E, ν, compression/tension ratio (on `ucs2` rows), bonds broken
+/// timestep safety factor and timestep at the start of loading (s), peak, strain at peak, E, ν, compression/tension ratio (on `ucs2` rows), bonds broken
 /// (tension/shear of total, and end quarters/middle half), cycles, wall time, stop.
 pub fn markdown_table(runs: &[LabSummary]) -> String {
     let mut s = String::from(
-        "| run | test | variant | rate (1/s) | p (Pa) | platen fric | peak szz (Pa) | e_zz at peak | E (Pa) | nu | C/T | bonds broken t/s of total | broken ends/middle (to peak) | cycles | wall (s) | stop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| run | test | variant | rate (1/s) | p (Pa) | platen fric | dt safety | dt (s) | peak szz (Pa) | e_zz at peak | E (Pa) | nu | C/T | bonds broken t/s of total | broken ends/middle (to peak) | cycles | wall (s) | stop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in runs {
         let ct = if r.test == "ucs2" {
@@ -235,13 +235,15 @@ pub fn markdown_table(runs: &[LabSummary]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {ct} | {}/{} of {} | {} | {} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {ct} | {}/{} of {} | {} | {} | {:.1} | {} |",
             r.name,
             r.test,
             r.variant,
             r.strain_rate,
             r.confinement_pa.map_or("-".into(), |p| format!("{p:.3e}")),
             r.platen_friction.map_or("-".into(), |m| format!("{m}")),
+            r.timestep_safety.map_or("-".into(), |f| format!("{f}")),
+            num(r.timestep_s),
             num(r.peak_stress_pa),
             num(r.strain_at_peak),
             num(r.youngs_modulus_pa),
@@ -549,6 +551,8 @@ mod tests {
             bonds_broken_ends_at_peak: p.is_none().then_some(0),
             bonds_broken_middle_at_peak: p.is_none().then_some(0),
             platen_friction: (test == "ucs").then_some(0.5),
+            timestep_safety: Some(0.8),
+            timestep_s: 1e-7,
             cycles: 10,
             servo_cycles: None,
             wall_seconds: 0.0,

@@ -42,6 +42,10 @@ pub fn run_test<M: ContactModel>(
         output::ensure_dir(d)?;
     }
     let mut s = bonded.clone();
+    if let Some(f) = params.timestep_safety {
+        // Before the set-up, whose timestep recompute then already uses it.
+        s.set_timestep_safety(f)?;
+    }
     let (rows, facts, snaps) = match spec.test {
         LabTest::Triax => triax::run(&mut s, spec, params, dir.as_deref())?,
         _ => {
@@ -325,7 +329,8 @@ fn brick<M: ContactModel>(
         LabTest::Triax => unreachable!("triax has its own stage"),
     }
     let bonds_total = setup.bonds;
-    let every = sample_every(params.sample_strain, rate, s.timestep());
+    let timestep = s.timestep();
+    let every = sample_every(params.sample_strain, rate, timestep);
     let centre = setup.sphere_centre;
     let radius = setup.sphere_radius;
     let measure = |s: &Solver<M>, cycle: u64, br: &BreakCount| -> Result<LabRow> {
@@ -419,6 +424,8 @@ fn brick<M: ContactModel>(
         modulus_strain: params.modulus_strain,
         broken_zones: Some([breaks.ends, breaks.middle]),
         platen_friction: plates.map(|p| p.friction),
+        timestep_s: timestep,
+        timestep_safety: super::record::auto_safety(s),
     };
     Ok((rows, facts, snaps))
 }

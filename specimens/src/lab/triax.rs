@@ -46,6 +46,8 @@ pub(crate) fn run<M: ContactModel>(
     let b0 = s.bond_counts();
     let bonds_total = b0[1] + b0[2];
     let balls = s.balls().len();
+    let timestep = s.timestep();
+    let timestep_safety = super::record::auto_safety(s);
     let mut snaps = Vec::new();
     if dir.is_some() {
         snaps.push(Snapshot::of("start", s));
@@ -90,6 +92,8 @@ pub(crate) fn run<M: ContactModel>(
         modulus_strain: params.modulus_strain,
         broken_zones: None,
         platen_friction: None,
+        timestep_s: timestep,
+        timestep_safety,
     };
     if r.reason != crate::solver::StopReason::Callback {
         s.domain_mut().set_strain_rate(Vector3::zeros())?;

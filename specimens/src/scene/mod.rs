@@ -64,6 +64,19 @@
 //! platen_friction = 0.0         # ucs only: ball–platen friction μ, finite and >= 0 (default:
 //!                               #   the bonded model's fric, protocols.md); default name
 //!                               #   gets `-mu<μ>` (e.g. ucs-S0-mu0)
+//! timestep_safety = 0.5         # safety factor of the automatic timestep, (0, 1] (default:
+//!                               #   the state's own, the genesis `safety`); an error on a
+//!                               #   state with a fixed timestep; default name gets
+//!                               #   `-safety<s>` (e.g. tt2-S0-safety0.5)
+//!
+//! [[steps]]
+//! kind = "safety_sweep"         # the timestep safety sweep (scene::safety), from ONE state
+//! from = "bonded-S0"            # saved state (default: the current state)
+//! name = "safety"               # output folder DIR/<name>/ (default "safety")
+//! safeties = [0.25, 0.5, 0.8, 1.0]  # each in (0, 1], distinct (default these); the
+//!                               #   smallest is the reference of the relative differences
+//! tests = ["tt2", "ucs2"]       # tension then unconfined compression (default these)
+//! rate = 1.0                    # 1/s (default 1.0)
 //! ```
 //!
 //! Every `lab` step leaves the current state as it was, so consecutive `lab` steps are
@@ -75,6 +88,7 @@
 //! the key ([`SceneError`]).
 
 mod run;
+pub mod safety;
 pub mod sweep;
 
 pub use run::{
@@ -183,6 +197,14 @@ pub enum Step {
         /// What to run.
         spec: sweep::SweepSpec,
     },
+    /// The timestep safety sweep ([`safety`]): from one bonded state, a tension and a
+    /// compression test per safety factor; a table of the differences from the smallest.
+    SafetySweep {
+        /// The state it starts from (`DIR/<from>.ckpt`); `None`: the current state.
+        from: Option<String>,
+        /// What to run (the variant tag is the `from` name without `bonded-`).
+        spec: safety::SafetySpec,
+    },
 }
 
 impl Step {
@@ -198,6 +220,7 @@ impl Step {
             Step::Vtk { .. } => "vtk",
             Step::Lab { .. } => "lab",
             Step::Sweep { .. } => "sweep",
+            Step::SafetySweep { .. } => "safety_sweep",
         }
     }
 }
@@ -292,6 +315,8 @@ enum Kind {
     Vtk,
     Lab,
     Sweep,
+    #[serde(rename = "safety_sweep")]
+    SafetySweep,
 }
 
 #[derive(Debug, Deserialize)]
@@ -316,6 +341,8 @@ struct RawStep {
     tests: Option<Vec<String>>,
     seating: Option<String>,
     platen_friction: Option<f64>,
+    timestep_safety: Option<f64>,
+    safeties: Option<Vec<f64>>,
 }
 
 /// Reads and validates a scene file.
@@ -498,7 +525,10 @@ fn check_genesis(
 
 fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneError> {
     let sp = Some(span.clone());
-    let kind = format!("{:?}", s.kind).to_lowercase();
+    let kind = match s.kind {
+        Kind::SafetySweep => "safety_sweep".to_string(),
+        k => format!("{k:?}").to_lowercase(),
+    };
     // Keys a kind does not use are errors (a typo'd kind would otherwise be silently odd).
     let given = [
         ("state", s.state.is_some()),
@@ -519,6 +549,8 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("tests", s.tests.is_some()),
         ("seating", s.seating.is_some()),
         ("platen_friction", s.platen_friction.is_some()),
+        ("timestep_safety", s.timestep_safety.is_some()),
+        ("safeties", s.safeties.is_some()),
     ];
     let allowed: &[&str] = match s.kind {
         Kind::Genesis => &["state"],
@@ -539,8 +571,10 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             "servo_ratio",
             "seating",
             "platen_friction",
+            "timestep_safety",
         ],
         Kind::Sweep => &["name", "resolutions", "seeds", "variants", "tests", "rate"],
+        Kind::SafetySweep => &["from", "name", "safeties", "tests", "rate"],
     };
     for (key, set) in given {
         if set && !allowed.contains(&key) {
@@ -619,6 +653,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         }
         Kind::Lab => check_lab(cx, &s, sp.clone())?,
         Kind::Sweep => check_sweep(cx, s, sp.clone())?,
+        Kind::SafetySweep => check_safety_sweep(cx, s, sp.clone())?,
         Kind::Bond => {
             let from = s.from.as_deref().map(|v| name_ok("from", v)).transpose()?;
             let raw = s.variants.ok_or_else(|| required("variants"))?;
@@ -722,6 +757,67 @@ fn check_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, S
     Ok(Step::Sweep { spec })
 }
 
+fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
+    let from = match s.from.as_deref() {
+        Some(v) if !valid_name(v) => {
+            return Err(cx.at(
+                sp,
+                "from",
+                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
+            ));
+        }
+        other => other.map(str::to_string),
+    };
+    let variant = from
+        .as_deref()
+        .map(|f| f.strip_prefix("bonded-").unwrap_or(f).to_string())
+        .unwrap_or_else(|| "current".to_string());
+    let mut spec = safety::SafetySpec::new(&variant);
+    if let Some(n) = s.name {
+        spec.name = n;
+    }
+    if let Some(v) = s.safeties {
+        spec.safeties = v;
+    }
+    if let Some(r) = s.rate {
+        spec.rate = r;
+    }
+    match &s.tests {
+        None => {}
+        Some(t) if t.len() == 2 => {
+            let parse = |x: &str| {
+                LabTest::parse(x)
+                    .map_err(|_| cx.at(sp.clone(), "tests", format!("{x:?} is not a lab test")))
+            };
+            spec.tests = [parse(&t[0])?, parse(&t[1])?];
+        }
+        Some(t) => {
+            return Err(cx.at(
+                sp,
+                "tests",
+                format!("{} tests: give a tension and a compression test", t.len()),
+            ));
+        }
+    }
+    if let Err(e) = spec.validate() {
+        let (key, msg) = match e {
+            crate::SpecimenError::InvalidInput {
+                what,
+                value,
+                allowed,
+            } => (
+                what.trim_start_matches("safety sweep `")
+                    .trim_end_matches('`')
+                    .to_string(),
+                range_msg(value, &allowed),
+            ),
+            other => ("kind".to_string(), other.to_string()),
+        };
+        return Err(cx.at(sp, &key, msg));
+    }
+    Ok(Step::SafetySweep { from, spec })
+}
+
 fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
     let test_name = s
         .test
@@ -817,6 +913,13 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         }
         params.platen_friction = Some(mu);
     }
+    if let Some(f) = s.timestep_safety {
+        // The solver's own range for an automatic timestep's safety factor.
+        if !(f.is_finite() && (1e-6..=1.0).contains(&f)) {
+            return Err(cx.at(sp, "timestep_safety", range_msg(f, "(0, 1]")));
+        }
+        params.timestep_safety = Some(f);
+    }
     if let Some(m) = s.max_cycles {
         if m == 0 {
             return Err(cx.at(sp, "max_cycles", range_msg(0, ">= 1")));
@@ -855,6 +958,9 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
             let mut n = LabSpec::default_name(test, rate, s.confinement, &variant);
             if let Some(mu) = s.platen_friction {
                 n.push_str(&format!("-mu{mu}"));
+            }
+            if let Some(f) = s.timestep_safety {
+                n.push_str(&format!("-safety{f}"));
             }
             n
         }

@@ -160,6 +160,10 @@ pub struct SceneRun {
     pub lab_checks: Vec<Consistency>,
     /// Every sweep step's table ([`super::sweep`]), in order.
     pub sweeps: Vec<(super::sweep::SweepSpec, Vec<super::sweep::SweepRow>)>,
+    /// Every safety sweep step's table ([`super::safety`]), in order (its runs are not in
+    /// [`SceneRun::lab`] nor in `lab-report.md`: they differ only in the timestep, and the
+    /// sweep's own table compares them).
+    pub safety_sweeps: Vec<(super::safety::SafetySpec, Vec<super::safety::SafetyRow>)>,
 }
 
 /// A saved state of either model a scene uses.
@@ -413,6 +417,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let mut states: Vec<StateReport> = Vec::new();
     let mut lab: Vec<(LabSpec, LabOutcome)> = Vec::new();
     let mut sweeps = Vec::new();
+    let mut safety_sweeps = Vec::new();
     // Lab steps waiting to run as one list, and the distinct states they start from.
     let mut batch: Vec<LabJob> = Vec::new();
     let mut batch_states: Vec<(Option<String>, Solver<SoftBond>)> = Vec::new();
@@ -660,6 +665,46 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 })??;
                 sweeps.push((spec.clone(), rows));
             }
+            Step::SafetySweep { from, spec } => {
+                let src = match from {
+                    Some(name) => {
+                        let p = ckpt(name);
+                        if !p.exists() {
+                            return Err(invalid(
+                                &format!("step {} (safety_sweep) `from`", i + 1),
+                                name,
+                                "a state saved in the output folder (run the genesis and bond steps, or restore)",
+                            ));
+                        }
+                        load_state(&p)?
+                    }
+                    None => cur.clone().ok_or_else(|| no_state("safety_sweep"))?,
+                };
+                let AnyState::SoftBond(state) = src else {
+                    return Err(invalid(
+                        &format!("step {} (safety_sweep) state", i + 1),
+                        "linear contacts",
+                        "a bonded (softbond) state",
+                    ));
+                };
+                let mut spec = spec.clone();
+                if let Some(j) = scene.jobs {
+                    spec.jobs = j;
+                }
+                io.obs.phase(
+                    &format!(
+                        "safety sweep {}: {} run(s)",
+                        spec.name,
+                        2 * spec.safeties.len()
+                    ),
+                    None,
+                );
+                let obs = &mut io.obs;
+                let rows =
+                    super::safety::run_safety_sweep(state.as_ref(), &spec, &out, |r| obs.lab(r));
+                io.obs.phase_done();
+                safety_sweeps.push((spec, rows?));
+            }
             Step::Solve { ratio, max_cycles } => {
                 let label = format!("solve-{}", i + 1);
                 with_current!(&mut cur, s => {
@@ -697,5 +742,6 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
         lab_report,
         lab_checks,
         sweeps,
+        safety_sweeps,
     })
 }
