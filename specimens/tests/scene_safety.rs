@@ -215,7 +215,7 @@ fn the_shipped_safety_sweep_parses_and_bad_ones_are_rejected() {
         panic!("a safety_sweep step");
     };
     assert_eq!(from.as_deref(), Some("bonded-S0"));
-    assert_eq!(spec.safeties, [0.25, 0.5, 0.8, 1.0]);
+    assert_eq!(spec.safeties, [0.125, 0.25, 0.5, 0.8, 1.0]);
     assert_eq!(spec.tests, [LabTest::Tt2, LabTest::Ucs2]);
     assert_eq!((spec.variant.as_str(), spec.rate), ("S0", 1.0));
 
