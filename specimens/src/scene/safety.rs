@@ -111,7 +111,8 @@ impl SafetySpec {
         }
     }
 
-    /// Checks the ranges; an error's `what` is `safety sweep `<key>``.
+    /// Checks the ranges; an error's `what` is "safety sweep" and the key in backticks, e.g.
+    /// ``safety sweep `safeties` `` (the scene parser reports it as that key).
     pub fn validate(&self) -> Result<()> {
         if self.safeties.is_empty() {
             return Err(invalid(
