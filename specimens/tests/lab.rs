@@ -23,6 +23,17 @@ fn bonded() -> &'static Solver<models::SoftBond> {
     })
 }
 
+/// The default `tt` of the bonded state, run alone (what a scene's `tt-current` must equal).
+fn solo_tt() -> specimens::lab::LabOutcome {
+    run_test(
+        bonded(),
+        &LabSpec::new(LabTest::Tt, 1.0, None, "current"),
+        &LabParams::default(),
+        None,
+    )
+    .expect("tt")
+}
+
 /// A fresh output folder `name` holding the bonded state as `start.ckpt`: (folder, file).
 fn saved_start(name: &str) -> (PathBuf, PathBuf) {
     let out = out_dir(name);
@@ -575,13 +586,7 @@ fn consecutive_scene_lab_steps_run_as_one_list_in_scene_order() {
     assert!(out.join("run/lab-tension.png").exists());
     assert!(out.join("run/tt-current/summary.json").exists());
     // The same numbers as the run alone (a restored checkpoint continues bit for bit).
-    let solo = run_test(
-        bonded(),
-        &LabSpec::new(LabTest::Tt, 1.0, None, "current"),
-        &LabParams::default(),
-        None,
-    )
-    .expect("tt");
+    let solo = solo_tt();
     let t = &run.lab[1];
     assert_eq!(
         (t.peak_stress_pa, t.strain_at_peak, t.cycles),
@@ -667,13 +672,7 @@ fn scenes_into_one_folder_make_one_report_of_all_their_runs() {
         "tt-current\ntt2-current\ntt2-redo\n"
     );
     // history.csv reads back bit for bit: the curve is the run's.
-    let solo = run_test(
-        bonded(),
-        &LabSpec::new(LabTest::Tt, 1.0, None, "current"),
-        &LabParams::default(),
-        None,
-    )
-    .expect("tt");
+    let solo = solo_tt();
     let back = read_run(&dir.join("tt-current"))
         .expect("read")
         .expect("a run");

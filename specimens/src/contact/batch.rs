@@ -113,6 +113,33 @@ impl Block {
     }
 }
 
+impl Block {
+    /// The ball–ball geometry of lane `l` handed to the model.
+    #[inline(always)]
+    fn geometry(&self, l: usize) -> ContactGeometry {
+        ContactGeometry {
+            gap: self.gap[l],
+            ends: ContactEnds::BallBall {
+                r1: self.ri[l],
+                r2: self.rj[l],
+            },
+        }
+    }
+}
+
+/// The lanes whose bit is set in `mask`, in increasing order: one loop exit per mask, not a
+/// data-dependent branch per lane.
+#[inline(always)]
+fn set_lanes(mut mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            l
+        })
+    })
+}
+
 thread_local! {
     /// Each thread's block scratch, reused by every chunk it steps: allocated at a thread's
     /// first chunk, never cleared (every lane a stage reads was written before, by this block
@@ -401,13 +428,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         };
         let (mut cold, mut idle) = (0u32, 0u32);
         for l in 0..len {
-            let geometry = ContactGeometry {
-                gap: b.gap[l],
-                ends: ContactEnds::BallBall {
-                    r1: b.ri[l],
-                    r2: b.rj[l],
-                },
-            };
+            let geometry = b.geometry(l);
             // `&`, not `&&`: both sides are cheap queries, and no branch is wanted here.
             let rest = !outputs[l].active & !models[l].is_active(&states[l], &geometry);
             cold |= u32::from(b.cold[l] != 0) << l;
@@ -416,10 +437,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         // A cold lane's geometry is the per-contact code's business.
         let idle = idle & !cold;
         let stepped = full & !cold & !idle;
-        let mut m = cold;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
+        for l in set_lanes(cold) {
             let mut frame = frames.get(l);
             let (model, state, out) = (&models[l], &mut states[l], &mut outputs[l]);
             self.contact_cold::<TS>(c0 + l, model, state, &mut frame, out, terms, l);
@@ -427,10 +445,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         }
         // The contract: a contact that was inactive and still is needs no law call and
         // carries nothing; its frame is transported when it becomes active again.
-        let mut m = idle;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
+        for l in set_lanes(idle) {
             outputs[l] = ContactOutput {
                 branch: b.d.get(l),
                 gap: b.gap[l],
@@ -440,20 +455,11 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                 terms[l].set_unused();
             }
         }
-        let mut m = stepped;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
+        for l in set_lanes(stepped) {
             let (model, state) = (&models[l], &mut states[l]);
             let gap = b.gap[l];
             let input = StepInput {
-                geometry: ContactGeometry {
-                    gap,
-                    ends: ContactEnds::BallBall {
-                        r1: b.ri[l],
-                        r2: b.rj[l],
-                    },
-                },
+                geometry: b.geometry(l),
                 du: b.du.get(l),
                 dtheta: b.dth.get(l),
                 inertial_mass: b.mass[l],
@@ -478,10 +484,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         // over all lanes: packed), then their outputs.
         loads(b);
         store_frames(b, frames, stepped);
-        let mut m = stepped;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
+        for l in set_lanes(stepped) {
             outputs[l] = ContactOutput {
                 force: b.f.get(l),
                 torque1: b.tq1.get(l),

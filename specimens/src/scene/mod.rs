@@ -738,23 +738,33 @@ fn check_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, S
         rate: s.rate.unwrap_or(1.0),
         jobs: 0,
     };
-    if let Err(e) = spec.validate() {
-        let (key, msg) = match e {
-            crate::SpecimenError::InvalidInput {
-                what,
-                value,
-                allowed,
-            } => (
-                what.trim_start_matches("sweep `")
-                    .trim_end_matches('`')
-                    .to_string(),
-                range_msg(value, &allowed),
-            ),
-            other => ("kind".to_string(), other.to_string()),
-        };
-        return Err(cx.at(sp, &key, msg));
-    }
+    spec.validate()
+        .map_err(|e| spec_error(cx, sp.clone(), e, "sweep `"))?;
     Ok(Step::Sweep { spec })
+}
+
+/// A sweep spec's validation error as a scene error on its key: `what` is
+/// "<prefix><key>`" for a bad value; anything else is put on `kind`.
+fn spec_error(
+    cx: &Ctx,
+    sp: Option<Range<usize>>,
+    e: crate::SpecimenError,
+    prefix: &str,
+) -> SceneError {
+    let (key, msg) = match e {
+        crate::SpecimenError::InvalidInput {
+            what,
+            value,
+            allowed,
+        } => (
+            what.trim_start_matches(prefix)
+                .trim_end_matches('`')
+                .to_string(),
+            range_msg(value, &allowed),
+        ),
+        other => ("kind".to_string(), other.to_string()),
+    };
+    cx.at(sp, &key, msg)
 }
 
 fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
@@ -799,22 +809,8 @@ fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<
             ));
         }
     }
-    if let Err(e) = spec.validate() {
-        let (key, msg) = match e {
-            crate::SpecimenError::InvalidInput {
-                what,
-                value,
-                allowed,
-            } => (
-                what.trim_start_matches("safety sweep `")
-                    .trim_end_matches('`')
-                    .to_string(),
-                range_msg(value, &allowed),
-            ),
-            other => ("kind".to_string(), other.to_string()),
-        };
-        return Err(cx.at(sp, &key, msg));
-    }
+    spec.validate()
+        .map_err(|e| spec_error(cx, sp.clone(), e, "safety sweep `"))?;
     Ok(Step::SafetySweep { from, spec })
 }
 
