@@ -129,6 +129,15 @@ fn the_timestep_is_proportional_to_the_safety_and_recorded_in_the_summary() {
         ),
         (Some(0.5), Some(1.0), Some(0.8))
     );
+    // Whether the safety was an override is recorded beside it (the report's checks use it).
+    assert_eq!(
+        (
+            half.timestep_safety_overridden,
+            one.timestep_safety_overridden,
+            own.timestep_safety_overridden
+        ),
+        (true, true, false)
+    );
     // Auto Δt = safety × the same estimate: the ratio is the safeties' to round-off.
     assert!(half.timestep_s > 0.0 && one.timestep_s.is_finite());
     assert!(

@@ -149,6 +149,13 @@ pub struct LabSummary {
     /// written before it was recorded).
     #[serde(default)]
     pub timestep_safety: Option<f64>,
+    /// True when [`LabSummary::timestep_safety`] is an override
+    /// ([`super::LabParams::timestep_safety`] set, lab key `timestep_safety`), false when it is
+    /// the bonded state's own (or the timestep is fixed). The consistency checks of
+    /// [`super::report`] prefer runs without an override and compare runs of equal safety.
+    /// False in summaries written before it was recorded (they read as the state's own).
+    #[serde(default)]
+    pub timestep_safety_overridden: bool,
     /// Timestep (s) at the start of the loading stage (`triax`: of the confinement stage); it
     /// follows the contacts afterwards. NaN (null) in summaries written before it was
     /// recorded.
@@ -194,6 +201,9 @@ pub struct RunFacts {
     pub timestep_s: f64,
     /// Safety factor of the automatic timestep; `None`: fixed.
     pub timestep_safety: Option<f64>,
+    /// Whether `timestep_safety` is an override of the state's own
+    /// ([`LabSummary::timestep_safety_overridden`]).
+    pub timestep_safety_overridden: bool,
 }
 
 /// Linear interpolation of `f` between rows `a` and `b` at parameter `t` ∈ [0, 1].
@@ -325,6 +335,7 @@ pub fn summarise(spec: &LabSpec, rows: &[LabRow], facts: &RunFacts) -> LabSummar
         bonds_broken_middle_at_peak: at_peak.map(|z| z[1]),
         platen_friction: facts.platen_friction,
         timestep_safety: facts.timestep_safety,
+        timestep_safety_overridden: facts.timestep_safety_overridden,
         timestep_s: facts.timestep_s,
         cycles: facts.cycles,
         servo_cycles: facts.servo_cycles,

@@ -6,12 +6,34 @@
 //! writes) covers as well the runs earlier scenes left in the same folder, so scenes run one
 //! after the other into one folder (the S0 list, then the S10 and S20-COH ones) end with one
 //! report of them all and the checks that need runs of several scenes.
+//!
+//! # Which runs a check compares
+//!
+//! A check takes its runs by test, variant and strain rate (and only runs that reached their
+//! stop); `ucs` candidates are first narrowed to the roughest platen friction of their rate
+//! (protocols.md's platens; a lubricated run is a comparison run). A list may still hold
+//! several runs of one test, variant and rate that differ in timestep safety (lab key
+//! `timestep_safety`, e.g. a convergence check or a coarse probe). Each run is then at a
+//! *step*: its effective safety factor ([`LabSummary::timestep_safety`]) and whether that was
+//! an override ([`LabSummary::timestep_safety_overridden`]). Steps are preferred in this
+//! order: the state's own timestep (no override) first; then the smaller safety factor (the
+//! finer, more accurate Δt); a fixed timestep after every automatic one. A check takes the
+//! first step at which **every** run it needs exists, and there the first such run in list
+//! order: so its runs are all at the state's own timestep when they can be, else all at one
+//! overridden safety, and an overridden run is never compared with one at the state's own
+//! timestep while a set at one step exists. Only when no step has them all does it take each
+//! run at its own preferred step, and its detail then says that the safeties differ and gives
+//! each run's. A check whose runs share an overridden safety names it and the runs in its
+//! detail. The `triax` check takes the first step with two or more `triax` runs of the
+//! variant, else the preferred run of each confinement. The `ucs2` bracket takes the first
+//! step with a `ucs2` run and `ucs` runs at two platen frictions.
 
 use super::output::{bad_file, plot_err, read_run, test_curve};
 use super::{LabOutcome, LabRow, LabSpec, LabSummary, LabTest};
 use crate::checkpoint::atomic_write;
 use crate::error::{Result, SpecimenError};
 use harness::report::plot::{Axes, lines_png, lines_svg};
+use std::cmp::Ordering;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -29,22 +51,152 @@ pub struct Consistency {
 /// Relative tolerance of "the two tension (compression) methods agree" on the peak.
 pub const METHOD_AGREEMENT: f64 = 0.10;
 
-/// The run of `test`, `variant` and `rate` that reached its stop; for `ucs` with several
-/// platen frictions (a lubricated comparison run beside the protocol's), the one with the
-/// roughest platens, which is protocols.md's ("same fric" as the bonds).
-fn find<'a>(
+/// The timestep a run was made at, as the checks tell runs apart: whether its safety factor
+/// was an override ([`LabSummary::timestep_safety_overridden`]) and the effective safety
+/// ([`LabSummary::timestep_safety`], `None` for a fixed timestep).
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    overridden: bool,
+    safety: Option<f64>,
+}
+
+fn step(r: &LabSummary) -> Step {
+    Step {
+        overridden: r.timestep_safety_overridden,
+        safety: r.timestep_safety,
+    }
+}
+
+/// The preference order of [`Step`]s: the state's own timestep before an override; then the
+/// smaller safety factor (the smaller Δt, the more accurate integration); a fixed timestep
+/// after every automatic one.
+fn step_order(a: &Step, b: &Step) -> Ordering {
+    a.overridden
+        .cmp(&b.overridden)
+        .then_with(|| match (a.safety, b.safety) {
+            (Some(x), Some(y)) => x.total_cmp(&y),
+            (Some(_), None) => Ordering::Less,
+            (None, Some(_)) => Ordering::Greater,
+            (None, None) => Ordering::Equal,
+        })
+}
+
+fn at(r: &LabSummary, s: &Step) -> bool {
+    step_order(&step(r), s).is_eq()
+}
+
+/// The distinct [`Step`]s of `runs`, the preferred first.
+fn steps<'a>(runs: impl IntoIterator<Item = &'a LabSummary>) -> Vec<Step> {
+    let mut v: Vec<Step> = Vec::new();
+    for r in runs {
+        if !v.iter().any(|s| at(r, s)) {
+            v.push(step(r));
+        }
+    }
+    v.sort_by(step_order);
+    v
+}
+
+/// The preferred run of `cands`: the first in list order of those at the preferred [`Step`].
+fn best<'a>(cands: &[&'a LabSummary]) -> Option<&'a LabSummary> {
+    let s = *steps(cands.iter().copied()).first()?;
+    cands.iter().copied().find(|r| at(r, &s))
+}
+
+/// The runs of `test`, `variant` and `rate` that reached their stop, in list order; for `ucs`
+/// with several platen frictions (a lubricated comparison run beside the protocol's) only
+/// those with the roughest platens, which are protocols.md's ("same fric" as the bonds).
+fn candidates<'a>(
     runs: &'a [LabSummary],
     test: &str,
     variant: &str,
     rate: f64,
-) -> Option<&'a LabSummary> {
-    let mut matching = runs
+) -> Vec<&'a LabSummary> {
+    let matching: Vec<&LabSummary> = runs
         .iter()
-        .filter(|r| r.test == test && r.variant == variant && r.strain_rate == rate && r.reached);
+        .filter(|r| r.test == test && r.variant == variant && r.strain_rate == rate && r.reached)
+        .collect();
     if test == "ucs" {
-        matching.max_by(|a, b| platen_mu(a).total_cmp(&platen_mu(b)))
+        let top = matching
+            .iter()
+            .map(|r| platen_mu(r))
+            .fold(f64::NEG_INFINITY, f64::max);
+        matching
+            .into_iter()
+            .filter(|r| platen_mu(r) == top)
+            .collect()
     } else {
-        matching.next()
+        matching
+    }
+}
+
+/// One run per role of a check (`roles[k]`: the candidates of role k, in list order).
+struct Picked<'a> {
+    /// The chosen run of each role.
+    runs: Vec<&'a LabSummary>,
+    /// Whether all of them are at one [`Step`].
+    same_step: bool,
+}
+
+/// The runs a check compares (the rule of the module docs): of the first [`Step`] in
+/// [`step_order`] at which every role has a run, each role's first run there; when no step
+/// has them all, each role's [`best`] run (`same_step` false: the detail says so). `None`
+/// when a role has no run.
+fn pick<'a>(roles: &[Vec<&'a LabSummary>]) -> Option<Picked<'a>> {
+    if roles.iter().any(Vec::is_empty) {
+        return None;
+    }
+    for s in steps(roles.iter().flatten().copied()) {
+        let runs: Option<Vec<&LabSummary>> = roles
+            .iter()
+            .map(|c| c.iter().copied().find(|r| at(r, &s)))
+            .collect();
+        if let Some(runs) = runs {
+            return Some(Picked {
+                runs,
+                same_step: true,
+            });
+        }
+    }
+    Some(Picked {
+        runs: roles.iter().map(|c| best(c)).collect::<Option<_>>()?,
+        same_step: false,
+    })
+}
+
+/// A run's safety factor as the details show it: `0.5 (override)`, `0.8 (state's own)` or
+/// `fixed timestep`.
+fn safety_text(r: &LabSummary) -> String {
+    match (r.timestep_safety, r.timestep_safety_overridden) {
+        (Some(f), true) => format!("{f} (override)"),
+        (Some(f), false) => format!("{f} (state's own)"),
+        (None, _) => "fixed timestep".into(),
+    }
+}
+
+/// What a check's detail says of the timesteps of its runs: nothing when they are all at one
+/// [`Step`] without an override; the common safety when they share an overridden one; each
+/// run's safety when they differ (no set of runs at one step existed).
+fn step_note(runs: &[&LabSummary], same_step: bool) -> String {
+    let names = || {
+        runs.iter()
+            .map(|r| r.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match runs.first() {
+        None => String::new(),
+        Some(r) if same_step && !r.timestep_safety_overridden => String::new(),
+        Some(r) if same_step => {
+            format!("; timestep safety {} for {}", safety_text(r), names())
+        }
+        Some(_) => format!(
+            "; timestep safety differs, no runs at one safety: {}",
+            runs.iter()
+                .map(|r| format!("{} {}", r.name, safety_text(r)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
@@ -57,22 +209,49 @@ fn platen_mu(r: &LabSummary) -> f64 {
 /// or more platen frictions, |peak| of the smoothest ≤ |peak| of `ucs2` ≤ |peak| of the
 /// roughest. `ucs2`'s ends are held in z and free laterally, between frictionless and rough
 /// platens in end restraint, so its strength must fall between theirs; `None` without the runs.
+/// The three runs are of the first [`Step`] (in [`step_order`]) that has a `ucs2` run and `ucs`
+/// runs at two frictions, each the first in list order of its friction there; without such a
+/// step, the [`best`] run of the smoothest and roughest `ucs` and of `ucs2`, and the detail
+/// gives their safeties.
 fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
-    let ucs = || {
-        runs.iter().filter(|r| {
+    let ucs: Vec<&LabSummary> = runs
+        .iter()
+        .filter(|r| {
             r.test == "ucs"
                 && r.variant == variant
                 && r.strain_rate == 1.0
                 && r.reached
                 && r.platen_friction.is_some()
         })
-    };
-    let lo = ucs().min_by(|a, b| platen_mu(a).total_cmp(&platen_mu(b)))?;
-    let hi = ucs().max_by(|a, b| platen_mu(a).total_cmp(&platen_mu(b)))?;
-    let mid = find(runs, "ucs2", variant, 1.0)?;
-    if platen_mu(lo) >= platen_mu(hi) {
-        return None;
+        .collect();
+    let mid = candidates(runs, "ucs2", variant, 1.0);
+    /// The runs of `u` at its smoothest and at its roughest platens, each in list order;
+    /// `None` unless `u` has two frictions.
+    fn ends<'a>(u: &[&'a LabSummary]) -> Option<[Vec<&'a LabSummary>; 2]> {
+        let lo = u.iter().map(|r| platen_mu(r)).fold(f64::INFINITY, f64::min);
+        let hi = u
+            .iter()
+            .map(|r| platen_mu(r))
+            .fold(f64::NEG_INFINITY, f64::max);
+        (lo < hi)
+            .then(|| [lo, hi].map(|m| u.iter().copied().filter(|r| platen_mu(r) == m).collect()))
     }
+    let mut chosen = None;
+    for s in steps(ucs.iter().chain(&mid).copied()) {
+        let u: Vec<&LabSummary> = ucs.iter().copied().filter(|r| at(r, &s)).collect();
+        let m = mid.iter().copied().find(|r| at(r, &s));
+        if let (Some([lo, hi]), Some(m)) = (ends(&u), m) {
+            chosen = Some(([lo[0], m, hi[0]], true));
+            break;
+        }
+    }
+    let ([lo, mid, hi], same_step) = match chosen {
+        Some(c) => c,
+        None => {
+            let [lo, hi] = ends(&ucs)?;
+            ([best(&lo)?, best(&mid)?, best(&hi)?], false)
+        }
+    };
     let (a, b, c) = (
         lo.peak_stress_pa.abs(),
         mid.peak_stress_pa.abs(),
@@ -81,20 +260,36 @@ fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
     Some(Consistency {
         name: format!("ucs2 between smooth and rough platens ({variant})"),
         detail: format!(
-            "ucs platen friction {}: {a:.4e} <= ucs2 {b:.4e} <= ucs platen friction {}: {c:.4e} Pa",
+            "ucs platen friction {}: {a:.4e} <= ucs2 {b:.4e} <= ucs platen friction {}: {c:.4e} Pa{}",
             platen_mu(lo),
-            platen_mu(hi)
+            platen_mu(hi),
+            step_note(&[lo, mid, hi], same_step)
         ),
         passed: a <= b && b <= c,
     })
 }
 
+/// The `ucs2` and `tt2` runs at rate 1.0 of `variant` behind its compression/tension ratio.
+fn ratio_roles<'a>(runs: &'a [LabSummary], variant: &str) -> [Vec<&'a LabSummary>; 2] {
+    [
+        candidates(runs, "ucs2", variant, 1.0),
+        candidates(runs, "tt2", variant, 1.0),
+    ]
+}
+
+/// |peak| of the first run over |peak| of the second.
+fn ratio(c: &LabSummary, t: &LabSummary) -> f64 {
+    c.peak_stress_pa.abs() / t.peak_stress_pa.abs()
+}
+
 /// Compression/tension strength ratio of a variant: |peak of `ucs2`| / |peak of `tt2`| at rate
-/// 1.0 (the same loading method both ways). `None` without both runs.
+/// 1.0 (the same loading method both ways; -, dimensionless). With several runs of a test
+/// (runs differing in timestep safety) the two are picked by the rule of the module docs: at
+/// the state's own timestep where both have one, else both at one overridden safety (the
+/// smallest such), else each test's preferred run. `None` without both runs.
 pub fn compression_tension_ratio(runs: &[LabSummary], variant: &str) -> Option<f64> {
-    let c = find(runs, "ucs2", variant, 1.0)?;
-    let t = find(runs, "tt2", variant, 1.0)?;
-    Some(c.peak_stress_pa.abs() / t.peak_stress_pa.abs())
+    let p = pick(&ratio_roles(runs, variant))?;
+    Some(ratio(p.runs[0], p.runs[1]))
 }
 
 fn variants(runs: &[LabSummary]) -> Vec<String> {
@@ -110,7 +305,7 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
 /// The §1.4 checks that the given runs allow (each needs its runs, reached their stop):
 /// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
 /// * `ucs` vs `ucs2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0 (the `ucs` run
-///   with the protocol's platens, see `find`);
+///   with the protocol's platens, the roughest, see the module docs);
 /// * when `ucs` was also run with smoother platens: `ucs2` between the two (`ucs2_bracket`:
 ///   end restraint orders the three; not in protocols.md, it shows what the `ucs`/`ucs2` gap
 ///   is);
@@ -119,6 +314,11 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
 /// * the `triax` peak deviator magnitude strictly growing with the confinement magnitude.
 ///
 /// Every run that did not reach its stop condition is a failed check of its own.
+///
+/// Where several runs could serve (runs differing only in timestep safety), the runs of a
+/// check are chosen by the rule of the module docs: all at the state's own timestep where
+/// possible, else all at one overridden safety (the smallest), and the detail names the
+/// safety whenever an override is involved.
 pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
     let mut out = Vec::new();
     for r in runs.iter().filter(|r| !r.reached) {
@@ -130,7 +330,9 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
     }
     for v in variants(runs) {
         for (ta, tb) in [("tt", "tt2"), ("ucs", "ucs2")] {
-            if let (Some(a), Some(b)) = (find(runs, ta, &v, 1.0), find(runs, tb, &v, 1.0)) {
+            let roles = [candidates(runs, ta, &v, 1.0), candidates(runs, tb, &v, 1.0)];
+            if let Some(p) = pick(&roles) {
+                let (a, b) = (p.runs[0], p.runs[1]);
                 let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
                 // Relative to the larger magnitude, so the check is symmetric in a and b.
                 let dev = (pa - pb).abs() / pa.max(pb);
@@ -140,9 +342,10 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
                 out.push(Consistency {
                     name: format!("{ta} vs {tb} peak ({v})"),
                     detail: format!(
-                        "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}",
+                        "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}{}",
                         100.0 * dev,
-                        100.0 * METHOD_AGREEMENT
+                        100.0 * METHOD_AGREEMENT,
+                        step_note(&p.runs, p.same_step)
                     ),
                     passed: dev <= METHOD_AGREEMENT,
                 });
@@ -150,48 +353,82 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
         }
         out.extend(ucs2_bracket(runs, &v));
         for t in LabTest::ALL {
-            if let (Some(fast), Some(slow)) =
-                (find(runs, t.name(), &v, 1.0), find(runs, t.name(), &v, 0.1))
-            {
+            let roles = [
+                candidates(runs, t.name(), &v, 1.0),
+                candidates(runs, t.name(), &v, 0.1),
+            ];
+            if let Some(p) = pick(&roles) {
+                let (fast, slow) = (p.runs[0], p.runs[1]);
                 let (pf, ps) = (fast.peak_stress_pa.abs(), slow.peak_stress_pa.abs());
                 out.push(Consistency {
                     name: format!("{} rate 0.1 peak <= rate 1.0 peak ({v})", t.name()),
-                    detail: format!("{ps:.4e} vs {pf:.4e} Pa"),
+                    detail: format!("{ps:.4e} vs {pf:.4e} Pa{}", step_note(&p.runs, p.same_step)),
                     passed: ps <= pf,
                 });
             }
         }
     }
-    if let Some(base) = compression_tension_ratio(runs, "S0") {
-        for v in ["S10", "S20-COH"] {
-            if let Some(r) = compression_tension_ratio(runs, v) {
-                out.push(Consistency {
-                    name: format!("compression/tension ratio {v} > S0"),
-                    detail: format!("{r:.3} vs {base:.3}"),
-                    passed: r > base,
-                });
-            }
+    for v in ["S10", "S20-COH"] {
+        // The four runs at one step where possible, S0's pair as well as the variant's.
+        let [c0, t0] = ratio_roles(runs, "S0");
+        let [c, t] = ratio_roles(runs, v);
+        if let Some(p) = pick(&[c0, t0, c, t]) {
+            let (base, r) = (ratio(p.runs[0], p.runs[1]), ratio(p.runs[2], p.runs[3]));
+            out.push(Consistency {
+                name: format!("compression/tension ratio {v} > S0"),
+                detail: format!("{r:.3} vs {base:.3}{}", step_note(&p.runs, p.same_step)),
+                passed: r > base,
+            });
         }
     }
     for v in variants(runs) {
-        let mut tri: Vec<(f64, f64)> = runs
+        let tri: Vec<&LabSummary> = runs
             .iter()
-            .filter(|r| r.test == "triax" && r.variant == v && r.reached)
-            .filter_map(|r| Some((r.confinement_pa?.abs(), r.peak_deviator_pa?.abs())))
+            .filter(|r| {
+                r.test == "triax"
+                    && r.variant == v
+                    && r.reached
+                    && r.confinement_pa.is_some()
+                    && r.peak_deviator_pa.is_some()
+            })
             .collect();
-        if tri.len() < 2 {
+        // The runs of the first step with two or more; else the preferred run per
+        // confinement.
+        let one_step = steps(tri.iter().copied()).into_iter().find_map(|s| {
+            let at_s: Vec<&LabSummary> = tri.iter().copied().filter(|r| at(r, &s)).collect();
+            (at_s.len() >= 2).then_some(at_s)
+        });
+        let same_step = one_step.is_some();
+        let mut chosen = one_step.unwrap_or_else(|| {
+            let mut per_p: Vec<&LabSummary> = Vec::new();
+            for r in &tri {
+                if per_p.iter().any(|q| q.confinement_pa == r.confinement_pa) {
+                    continue;
+                }
+                let same_p: Vec<&LabSummary> = tri
+                    .iter()
+                    .copied()
+                    .filter(|q| q.confinement_pa == r.confinement_pa)
+                    .collect();
+                per_p.extend(best(&same_p));
+            }
+            per_p
+        });
+        if chosen.len() < 2 {
             continue;
         }
-        tri.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let grows = tri.windows(2).all(|w| w[1].1 > w[0].1);
-        let detail = tri
+        let key = |r: &LabSummary| r.confinement_pa.map_or(f64::NAN, f64::abs);
+        chosen.sort_by(|a, b| key(a).total_cmp(&key(b)));
+        let q = |r: &LabSummary| r.peak_deviator_pa.map_or(f64::NAN, f64::abs);
+        let grows = chosen.windows(2).all(|w| q(w[1]) > q(w[0]));
+        let detail = chosen
             .iter()
-            .map(|(p, q)| format!("{:.0} kPa: {q:.3e}", p / 1e3))
+            .map(|r| format!("{:.0} kPa: {:.3e}", key(r) / 1e3, q(r)))
             .collect::<Vec<_>>()
             .join(", ");
         out.push(Consistency {
             name: format!("triax peak deviator grows with confinement ({v})"),
-            detail,
+            detail: format!("{detail}{}", step_note(&chosen, same_step)),
             passed: grows,
         });
     }
@@ -221,7 +458,9 @@ fn zones(r: &LabSummary) -> String {
 }
 
 /// The summary table in Markdown: test, variant, rate, confinement, platen friction (`ucs`),
-/// timestep safety factor and timestep at the start of loading (s), peak, strain at peak, E, ν, compression/tension ratio (on `ucs2` rows), bonds broken
+/// timestep safety factor (-, marked `(override)` when the run set it,
+/// [`LabSummary::timestep_safety_overridden`]) and timestep at the start of loading (s), peak,
+/// strain at peak, E, ν, compression/tension ratio (on `ucs2` rows), bonds broken
 /// (tension/shear of total, and end quarters/middle half), cycles, wall time, stop.
 pub fn markdown_table(runs: &[LabSummary]) -> String {
     let mut s = String::from(
@@ -242,7 +481,11 @@ pub fn markdown_table(runs: &[LabSummary]) -> String {
             r.strain_rate,
             r.confinement_pa.map_or("-".into(), |p| format!("{p:.3e}")),
             r.platen_friction.map_or("-".into(), |m| format!("{m}")),
-            r.timestep_safety.map_or("-".into(), |f| format!("{f}")),
+            match (r.timestep_safety, r.timestep_safety_overridden) {
+                (Some(f), true) => format!("{f} (override)"),
+                (Some(f), false) => format!("{f}"),
+                (None, _) => "-".into(),
+            },
             num(r.timestep_s),
             num(r.peak_stress_pa),
             num(r.strain_at_peak),
@@ -552,6 +795,7 @@ mod tests {
             bonds_broken_middle_at_peak: p.is_none().then_some(0),
             platen_friction: (test == "ucs").then_some(0.5),
             timestep_safety: Some(0.8),
+            timestep_safety_overridden: false,
             timestep_s: 1e-7,
             cycles: 10,
             servo_cycles: None,
@@ -668,5 +912,181 @@ mod tests {
         assert_eq!(ok(bracket, &consistency(&runs)), Some(false));
         runs.remove(0);
         assert_eq!(ok(bracket, &consistency(&runs)), None);
+    }
+
+    /// `r` made with the lab key `timestep_safety = f` (Δt scaled from the state's 0.8 one).
+    fn overridden(mut r: LabSummary, f: f64) -> LabSummary {
+        r.name = format!("{}-safety{f}", r.name);
+        r.timestep_s *= f / 0.8;
+        r.timestep_safety = Some(f);
+        r.timestep_safety_overridden = true;
+        r
+    }
+
+    fn check<'a>(name: &str, c: &'a [Consistency]) -> &'a Consistency {
+        c.iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("no check {name:?} in {c:?}"))
+    }
+
+    #[test]
+    fn checks_use_the_run_at_the_states_own_timestep_before_an_overridden_one() {
+        // A coarse tt2 probe (safety 1.0, 40 % stronger) listed first, then the state's own.
+        let mut runs = vec![
+            overridden(summary("tt2", "S0", 1.0, None, 7e6), 1.0),
+            summary("tt", "S0", 1.0, None, 5e6),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+            summary("ucs2", "S0", 1.0, None, -30e6),
+        ];
+        let c = consistency(&runs);
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert_eq!(
+            tt.detail, "5.0000e6 vs 5.3000e6 Pa: 5.7 % (allowed 10 %)",
+            "{tt:?}"
+        );
+        assert!(tt.passed, "{tt:?}");
+        // The ratio of the table is the same tt2's: 30 / 5.3, not 30 / 7.
+        let r = compression_tension_ratio(&runs, "S0").unwrap();
+        assert!((r - 30.0 / 5.3).abs() < 1e-12, "{r}");
+        // The other way round (the state's own run off, the probe close) the check fails: it
+        // still takes the state's own run, wherever it stands in the list.
+        runs[0].peak_stress_pa = 5.1e6;
+        runs[2].peak_stress_pa = 6e6;
+        runs.swap(0, 2);
+        let c = consistency(&runs);
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert!(
+            !tt.passed && tt.detail.starts_with("5.0000e6 vs 6.0000e6 Pa: 16.7 %"),
+            "{tt:?}"
+        );
+        // Only one check formed, from one pair: the probe is no check of its own.
+        assert_eq!(c.len(), 1, "{c:?}");
+    }
+
+    #[test]
+    fn overridden_runs_are_compared_at_equal_safety_and_the_detail_names_it() {
+        // No run at the state's own timestep: tt at two safeties, tt2 at 0.5 only. The check
+        // takes the tt at 0.5 (equal safety), not the finer 0.25 listed first.
+        let mut runs = vec![
+            overridden(summary("tt", "S0", 1.0, None, 4e6), 0.25),
+            overridden(summary("tt", "S0", 1.0, None, 6e6), 0.5),
+            overridden(summary("tt2", "S0", 1.0, None, 6.1e6), 0.5),
+        ];
+        let c = consistency(&runs);
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert_eq!(
+            tt.detail,
+            "6.0000e6 vs 6.1000e6 Pa: 1.6 % (allowed 10 %); timestep safety 0.5 (override) \
+             for tt-S0-1-None-safety0.5, tt2-S0-1-None-safety0.5",
+            "{tt:?}"
+        );
+        assert!(tt.passed);
+        // A tt2 at 0.25 as well: both steps have a pair; the smaller safety is preferred.
+        runs.push(overridden(summary("tt2", "S0", 1.0, None, 5.2e6), 0.25));
+        let c = consistency(&runs);
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert!(
+            tt.detail.starts_with("4.0000e6 vs 5.2000e6 Pa: 23.1 %")
+                && tt.detail.contains("timestep safety 0.25 (override)")
+                && !tt.passed,
+            "{tt:?}"
+        );
+        // No pair at one step at all: the check still forms, from each test's preferred run
+        // (the state's own tt, the finest tt2), and says that the safeties differ.
+        let runs = vec![
+            overridden(summary("tt2", "S0", 1.0, None, 5.2e6), 0.5),
+            overridden(summary("tt2", "S0", 1.0, None, 5.1e6), 0.25),
+            summary("tt", "S0", 1.0, None, 5e6),
+        ];
+        let c = consistency(&runs);
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert_eq!(
+            tt.detail,
+            "5.0000e6 vs 5.1000e6 Pa: 2.0 % (allowed 10 %); timestep safety differs, no runs at \
+             one safety: tt-S0-1-None 0.8 (state's own), tt2-S0-1-None-safety0.25 0.25 (override)",
+            "{tt:?}"
+        );
+        assert!(tt.passed);
+    }
+
+    #[test]
+    fn rate_triax_ratio_and_bracket_checks_keep_to_one_timestep_safety() {
+        let mut smooth = summary("ucs", "S0", 1.0, None, -26e6);
+        smooth.platen_friction = Some(0.0);
+        let runs = vec![
+            // A slower ucs at a coarse override, stronger than the rate-1.0 run: not used.
+            overridden(summary("ucs", "S0", 0.1, None, -40e6), 1.0),
+            summary("ucs", "S0", 1.0, None, -38.3e6),
+            summary("ucs", "S0", 0.1, None, -37.7e6),
+            // A ucs2 probe outside the bracket, listed before the state's own ucs2.
+            overridden(summary("ucs2", "S0", 1.0, None, -45e6), 1.0),
+            smooth,
+            summary("ucs2", "S0", 1.0, None, -31.6e6),
+            // triax: a probe at 1 MPa weaker than the 100 kPa run would break the growth.
+            summary("triax", "S0", 1.0, Some(-1e5), -40e6),
+            overridden(summary("triax", "S0", 1.0, Some(-1e6), -20e6), 1.0),
+            summary("triax", "S0", 1.0, Some(-1e6), -45e6),
+            // S10's tt2 and ucs2 only overridden, S0's tt2 at both: the ratio check takes
+            // S0's pair at S10's safety.
+            overridden(summary("tt2", "S0", 1.0, None, 5e6), 0.5),
+            overridden(summary("ucs2", "S0", 1.0, None, -20e6), 0.5),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+            overridden(summary("tt2", "S10", 1.0, None, 6e6), 0.5),
+            overridden(summary("ucs2", "S10", 1.0, None, -60e6), 0.5),
+        ];
+        let c = consistency(&runs);
+        let rate = check("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c);
+        assert!(
+            rate.passed && rate.detail == "3.7700e7 vs 3.8300e7 Pa",
+            "{rate:?}"
+        );
+        let br = check("ucs2 between smooth and rough platens (S0)", &c);
+        assert!(br.passed && br.detail.contains("ucs2 3.1600e7"), "{br:?}");
+        let tri = check("triax peak deviator grows with confinement (S0)", &c);
+        assert!(
+            tri.passed && tri.detail == "100 kPa: 3.990e7, 1000 kPa: 4.400e7",
+            "{tri:?}"
+        );
+        let ct = check("compression/tension ratio S10 > S0", &c);
+        // S10 60/6 = 10 against S0 at 0.5: 20/5 = 4 (at the state's own: 31.6/5.3 = 5.96).
+        assert!(
+            ct.passed
+                && ct
+                    .detail
+                    .starts_with("10.000 vs 4.000; timestep safety 0.5 (override)"),
+            "{ct:?}"
+        );
+        let r = compression_tension_ratio(&runs, "S0").unwrap();
+        assert!((r - 31.6 / 5.3).abs() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn a_summary_written_before_the_override_flag_reads_as_the_states_own() {
+        let dir = std::env::temp_dir().join(format!("bondlab-old-summary-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("summary.json");
+        let mut json =
+            serde_json::to_value(overridden(summary("tt2", "S0", 1.0, None, 5e6), 0.5)).unwrap();
+        // Round trip with the field: the override is read back.
+        std::fs::write(&path, json.to_string()).unwrap();
+        let back = super::super::output::read_summary(&path).unwrap();
+        assert!(back.timestep_safety_overridden && back.timestep_safety == Some(0.5));
+        // Without it (and without the safety and timestep, older still): it loads, no
+        // override.
+        let obj = json.as_object_mut().unwrap();
+        for k in [
+            "timestep_safety_overridden",
+            "timestep_safety",
+            "timestep_s",
+        ] {
+            assert!(obj.remove(k).is_some(), "{k}");
+        }
+        std::fs::write(&path, json.to_string()).unwrap();
+        let old = super::super::output::read_summary(&path).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(!old.timestep_safety_overridden);
+        assert_eq!(old.timestep_safety, None);
+        assert!(old.timestep_s.is_nan());
+        assert_eq!(old.peak_stress_pa, 5e6);
     }
 }

@@ -55,6 +55,7 @@ pub fn run_test<M: ContactModel>(
     };
     let mut facts = facts;
     facts.wall_seconds = t0.elapsed().as_secs_f64();
+    facts.timestep_safety_overridden = params.timestep_safety.is_some();
     let summary = summarise(spec, &rows, &facts);
     if let Some(d) = &dir {
         output::write_run(d, spec, &rows, &summary, &snaps, params.vtk)?;
@@ -426,6 +427,8 @@ fn brick<M: ContactModel>(
         platen_friction: plates.map(|p| p.friction),
         timestep_s: timestep,
         timestep_safety: super::record::auto_safety(s),
+        // Set by `run_test`, which knows the parameters.
+        timestep_safety_overridden: false,
     };
     Ok((rows, facts, snaps))
 }

@@ -94,6 +94,8 @@ pub(crate) fn run<M: ContactModel>(
         platen_friction: None,
         timestep_s: timestep,
         timestep_safety,
+        // Set by `run_test`, which knows the parameters.
+        timestep_safety_overridden: false,
     };
     if r.reason != crate::solver::StopReason::Callback {
         s.domain_mut().set_strain_rate(Vector3::zeros())?;
