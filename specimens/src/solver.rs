@@ -34,6 +34,10 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 
+/// The allowed range of a timestep recompute interval, as errors state it (the solver's,
+/// the lab key's and the scene keys' `timestep_interval` and `intervals`).
+pub(crate) const TIMESTEP_INTERVAL_ALLOWED: &str = "an integer from 1 to 4294967295 (cycles)";
+
 /// How the timestep is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Timestep {
@@ -314,6 +318,55 @@ impl<M: ContactModel> Solver<M> {
             )),
             Timestep::Auto { safety: old, .. } if old == safety => Ok(()),
             Timestep::Auto { interval, .. } => {
+                self.params.timestep = Timestep::Auto { safety, interval };
+                self.recompute_timestep()
+            }
+        }
+    }
+
+    /// Sets how often the automatic timestep is recomputed: every `interval` cycles (≥ 1, as
+    /// [`Timestep::Auto`]; 1 is PFC's behaviour, recomputing every cycle), on the cycles whose
+    /// count is a multiple of `interval`; the safety factor is kept. The timestep is
+    /// recomputed at once, so a run starts from a fresh estimate whatever the interval.
+    ///
+    /// What it trades: recomputing costs a pass over the contacts and the balls (fused into
+    /// the force pass where there are no ball–facet contacts), about a fifth of the
+    /// instructions of a bonded A10 cycle (callgrind: 6.47 M instructions per cycle at
+    /// interval 1, 5.21 M at interval 10); in between, Δt stays what the last recompute gave.
+    ///
+    /// Why that is safe for a moderate interval: the estimate is `safety` × the smallest
+    /// `√(m/K)` over the balls ([`crate::cycle`] module docs), `K` a ball's sum of its
+    /// contacts' stiffnesses. A bond breaking or softening only lowers a sum (the held Δt is
+    /// then smaller than needed); a sum grows by a new contact, which adds that one contact's
+    /// stiffness to each of its two balls' sums (and, little, by contact normals turning
+    /// between a ball's axes), so between two recomputes the held Δt lags the limit by what
+    /// the contacts made in those `interval` cycles add, a small part of a ball's sum when it
+    /// has several contacts. It stays below the stable limit as long as no ball's sum grows
+    /// by more than a factor 1/safety² (1.56 at safety 0.8) between recomputes; what it costs
+    /// in the results is measured by the interval sweep ([`crate::scene::safety`],
+    /// `intervals`; scene `interval-A10.toml`).
+    ///
+    /// 0 is an error naming `timestep_interval` and the allowed range; a state with a
+    /// [`Timestep::Fixed`] timestep has no interval to change: an error naming
+    /// `timestep_interval`. Setting the interval the state already has changes nothing (not
+    /// even a recompute), so an explicit override equal to the state's own interval runs bit
+    /// for bit as no override.
+    pub fn set_timestep_interval(&mut self, interval: u32) -> Result<()> {
+        if interval == 0 {
+            return Err(crate::error::invalid(
+                "timestep_interval",
+                0,
+                TIMESTEP_INTERVAL_ALLOWED,
+            ));
+        }
+        match self.params.timestep {
+            Timestep::Fixed(dt) => Err(crate::error::invalid(
+                "timestep_interval",
+                format!("{interval} on a state with a fixed timestep ({dt:e} s)"),
+                "only an automatic timestep has a recompute interval",
+            )),
+            Timestep::Auto { interval: old, .. } if old == interval => Ok(()),
+            Timestep::Auto { safety, .. } => {
                 self.params.timestep = Timestep::Auto { safety, interval };
                 self.recompute_timestep()
             }

@@ -302,6 +302,14 @@ pub struct LabParams {
     /// wall time) grow as 1/safety; [`crate::scene::safety`] measures what it costs in the
     /// results.
     pub timestep_safety: Option<f64>,
+    /// Recompute interval (cycles, ≥ 1) of the run's automatic timestep, in place of the
+    /// bonded state's own (1, every cycle, for every state a genesis makes):
+    /// [`crate::solver::Solver::set_timestep_interval`]. `None` (the default): the state's
+    /// own. 0 is an error naming `timestep_interval`, and so is any value on a state with a
+    /// fixed timestep. It trades accuracy for speed: a recompute costs about a fifth of a
+    /// bonded cycle's instructions, and between recomputes Δt lags the contacts made since;
+    /// [`crate::scene::safety`] (`intervals`) measures what it costs in the results.
+    pub timestep_interval: Option<u32>,
 }
 
 impl Default for LabParams {
@@ -322,6 +330,7 @@ impl Default for LabParams {
             seating: Seating::GroundFlat,
             platen_friction: None,
             timestep_safety: None,
+            timestep_interval: None,
         }
     }
 }
@@ -362,6 +371,13 @@ impl LabParams {
         }
         if let Some(f) = self.timestep_safety {
             check_range("timestep_safety", f, 1e-6, 1.0, "(0, 1]")?;
+        }
+        if self.timestep_interval == Some(0) {
+            return Err(invalid(
+                "timestep_interval",
+                0,
+                crate::solver::TIMESTEP_INTERVAL_ALLOWED,
+            ));
         }
         if self.max_cycles == 0 {
             return Err(invalid("max_cycles", 0, ">= 1"));

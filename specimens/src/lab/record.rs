@@ -93,6 +93,16 @@ pub(crate) fn auto_safety<M: contact_api::ContactModel>(
     }
 }
 
+/// The recompute interval (cycles) of `s`'s automatic timestep; `None` for a fixed one.
+pub(crate) fn auto_interval<M: contact_api::ContactModel>(
+    s: &crate::solver::Solver<M>,
+) -> Option<u32> {
+    match s.params().timestep {
+        crate::solver::Timestep::Auto { interval, .. } => Some(interval),
+        crate::solver::Timestep::Fixed(_) => None,
+    }
+}
+
 /// What a lab run reports (`summary.json`); stresses in Pa, tension positive. Read back with
 /// [`super::output::read_summary`] (a `null` number is NaN again).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -156,6 +166,18 @@ pub struct LabSummary {
     /// False in summaries written before it was recorded (they read as the state's own).
     #[serde(default)]
     pub timestep_safety_overridden: bool,
+    /// Recompute interval (cycles) of the run's automatic timestep: the state's own or
+    /// [`super::LabParams::timestep_interval`]; `None` for a fixed timestep, and in summaries
+    /// written before it was recorded (every state a scene could make then recomputed every
+    /// cycle, and [`super::report`] reads such a run as interval 1).
+    #[serde(default)]
+    pub timestep_interval: Option<u32>,
+    /// True when [`LabSummary::timestep_interval`] is an override
+    /// ([`super::LabParams::timestep_interval`] set, lab key `timestep_interval`), false when
+    /// it is the bonded state's own (or the timestep is fixed). False in summaries written
+    /// before it was recorded.
+    #[serde(default)]
+    pub timestep_interval_overridden: bool,
     /// Timestep (s) at the start of the loading stage (`triax`: of the confinement stage); it
     /// follows the contacts afterwards. NaN (null) in summaries written before it was
     /// recorded.
@@ -204,6 +226,11 @@ pub struct RunFacts {
     /// Whether `timestep_safety` is an override of the state's own
     /// ([`LabSummary::timestep_safety_overridden`]).
     pub timestep_safety_overridden: bool,
+    /// Recompute interval of the automatic timestep; `None`: fixed.
+    pub timestep_interval: Option<u32>,
+    /// Whether `timestep_interval` is an override of the state's own
+    /// ([`LabSummary::timestep_interval_overridden`]).
+    pub timestep_interval_overridden: bool,
 }
 
 /// Linear interpolation of `f` between rows `a` and `b` at parameter `t` ∈ [0, 1].
@@ -336,6 +363,8 @@ pub fn summarise(spec: &LabSpec, rows: &[LabRow], facts: &RunFacts) -> LabSummar
         platen_friction: facts.platen_friction,
         timestep_safety: facts.timestep_safety,
         timestep_safety_overridden: facts.timestep_safety_overridden,
+        timestep_interval: facts.timestep_interval,
+        timestep_interval_overridden: facts.timestep_interval_overridden,
         timestep_s: facts.timestep_s,
         cycles: facts.cycles,
         servo_cycles: facts.servo_cycles,

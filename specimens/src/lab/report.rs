@@ -12,18 +12,23 @@
 //! A check takes its runs by test, variant and strain rate (and only runs that reached their
 //! stop); `ucs` candidates are first narrowed to the roughest platen friction of their rate
 //! (protocols.md's platens; a lubricated run is a comparison run). A list may still hold
-//! several runs of one test, variant and rate that differ in timestep safety (lab key
-//! `timestep_safety`, e.g. a convergence check or a coarse probe). Each run is then at a
-//! *step*: its effective safety factor ([`LabSummary::timestep_safety`]) and whether that was
-//! an override ([`LabSummary::timestep_safety_overridden`]). Steps are preferred in this
-//! order: the state's own timestep (no override) first; then the smaller safety factor (the
-//! finer, more accurate Δt); a fixed timestep after every automatic one. A check takes the
-//! first step at which **every** run it needs exists, and there the first such run in list
-//! order: so its runs are all at the state's own timestep when they can be, else all at one
-//! overridden safety, and an overridden run is never compared with one at the state's own
-//! timestep while a set at one step exists. Only when no step has them all does it take each
-//! run at its own preferred step, and its detail then says that the safeties differ and gives
-//! each run's. A check whose runs share an overridden safety names it and the runs in its
+//! several runs of one test, variant and rate that differ in their timestep: in its safety
+//! factor (lab key `timestep_safety`, e.g. a convergence check or a coarse probe) or in how
+//! often it is recomputed (lab key `timestep_interval`). Each run is then at a *step*: its
+//! effective safety factor ([`LabSummary::timestep_safety`]), its effective recompute interval
+//! ([`LabSummary::timestep_interval`]; read as 1 in a summary written before it was recorded)
+//! and whether either was an override ([`LabSummary::timestep_safety_overridden`],
+//! [`LabSummary::timestep_interval_overridden`]). Steps are preferred in this order: the
+//! state's own timestep (no override of either) first; then the smaller safety factor (the
+//! finer, more accurate Δt); then the smaller interval (1, every cycle, first); a fixed
+//! timestep after every automatic one. A check takes the first step at which **every** run it
+//! needs exists, and there the first such run in list order: so its runs are all at the
+//! state's own timestep when they can be, else all at one overridden safety and interval, and
+//! an overridden run (safety or interval) is never compared with one at the state's own
+//! timestep, nor with one at another safety or interval, while a set at one step exists. Only
+//! when no step has them all does it take each run at its own preferred step, and its detail
+//! then says that the timesteps differ and gives each run's. A check whose runs share an
+//! overridden timestep names it (the interval too when it is not 1) and the runs in its
 //! detail. The `triax` check takes the first step with two or more `triax` runs of the
 //! variant, else the preferred run of each confinement. The `ucs2` bracket takes the first
 //! step with a `ucs2` run and `ucs` runs at two platen frictions.
@@ -51,30 +56,49 @@ pub struct Consistency {
 /// Relative tolerance of "the two tension (compression) methods agree" on the peak.
 pub const METHOD_AGREEMENT: f64 = 0.10;
 
-/// The timestep a run was made at, as the checks tell runs apart: whether its safety factor
-/// was an override ([`LabSummary::timestep_safety_overridden`]) and the effective safety
-/// ([`LabSummary::timestep_safety`], `None` for a fixed timestep).
+/// The timestep a run was made at, as the checks tell runs apart: whether it was an override
+/// of the state's own (of the safety factor, [`LabSummary::timestep_safety_overridden`], or of
+/// the recompute interval, [`LabSummary::timestep_interval_overridden`]), the effective safety
+/// ([`LabSummary::timestep_safety`], `None` for a fixed timestep) and the effective recompute
+/// interval ([`LabSummary::timestep_interval`]; `None` for a fixed timestep, and 1 for an
+/// automatic one in a summary written before the interval was recorded: every state a scene
+/// could make then recomputed every cycle).
 #[derive(Debug, Clone, Copy)]
 struct Step {
     overridden: bool,
     safety: Option<f64>,
+    interval: Option<u32>,
 }
 
 fn step(r: &LabSummary) -> Step {
     Step {
-        overridden: r.timestep_safety_overridden,
+        overridden: r.timestep_safety_overridden || r.timestep_interval_overridden,
         safety: r.timestep_safety,
+        interval: effective_interval(r),
     }
 }
 
-/// The preference order of [`Step`]s: the state's own timestep before an override; then the
-/// smaller safety factor (the smaller Δt, the more accurate integration); a fixed timestep
-/// after every automatic one.
+/// [`LabSummary::timestep_interval`], 1 where an automatic timestep's was not recorded.
+fn effective_interval(r: &LabSummary) -> Option<u32> {
+    r.timestep_interval
+        .or_else(|| r.timestep_safety.is_some().then_some(1))
+}
+
+/// The preference order of [`Step`]s: the state's own timestep (neither its safety nor its
+/// interval overridden) before an override; then the smaller safety factor (the smaller Δt,
+/// the more accurate integration); then the smaller recompute interval (1, every cycle,
+/// first: Δt never lags the contacts); a fixed timestep after every automatic one.
 fn step_order(a: &Step, b: &Step) -> Ordering {
     a.overridden
         .cmp(&b.overridden)
         .then_with(|| match (a.safety, b.safety) {
             (Some(x), Some(y)) => x.total_cmp(&y),
+            (Some(_), None) => Ordering::Less,
+            (None, Some(_)) => Ordering::Greater,
+            (None, None) => Ordering::Equal,
+        })
+        .then_with(|| match (a.interval, b.interval) {
+            (Some(x), Some(y)) => x.cmp(&y),
             (Some(_), None) => Ordering::Less,
             (None, Some(_)) => Ordering::Greater,
             (None, None) => Ordering::Equal,
@@ -164,19 +188,28 @@ fn pick<'a>(roles: &[Vec<&'a LabSummary>]) -> Option<Picked<'a>> {
     })
 }
 
-/// A run's safety factor as the details show it: `0.5 (override)`, `0.8 (state's own)` or
-/// `fixed timestep`.
+/// A run's timestep as the details show it: `0.5 (override)`, `0.8 (state's own)`,
+/// `0.8 every 10 cycles (override)` (the interval only when it is not 1 or was an override)
+/// or `fixed timestep`.
 fn safety_text(r: &LabSummary) -> String {
-    match (r.timestep_safety, r.timestep_safety_overridden) {
-        (Some(f), true) => format!("{f} (override)"),
-        (Some(f), false) => format!("{f} (state's own)"),
-        (None, _) => "fixed timestep".into(),
-    }
+    let Some(f) = r.timestep_safety else {
+        return "fixed timestep".into();
+    };
+    let every = match effective_interval(r) {
+        Some(n) if n != 1 || r.timestep_interval_overridden => format!(" every {n} cycles"),
+        _ => String::new(),
+    };
+    let whose = if step(r).overridden {
+        "override"
+    } else {
+        "state's own"
+    };
+    format!("{f}{every} ({whose})")
 }
 
 /// What a check's detail says of the timesteps of its runs: nothing when they are all at one
-/// [`Step`] without an override; the common safety when they share an overridden one; each
-/// run's safety when they differ (no set of runs at one step existed).
+/// [`Step`] without an override; the common timestep when they share an overridden one; each
+/// run's when they differ (no set of runs at one step existed).
 fn step_note(runs: &[&LabSummary], same_step: bool) -> String {
     let names = || {
         runs.iter()
@@ -186,17 +219,28 @@ fn step_note(runs: &[&LabSummary], same_step: bool) -> String {
     };
     match runs.first() {
         None => String::new(),
-        Some(r) if same_step && !r.timestep_safety_overridden => String::new(),
+        Some(r) if same_step && !step(r).overridden => String::new(),
         Some(r) if same_step => {
             format!("; timestep safety {} for {}", safety_text(r), names())
         }
-        Some(_) => format!(
-            "; timestep safety differs, no runs at one safety: {}",
-            runs.iter()
+        Some(_) => {
+            let each = runs
+                .iter()
                 .map(|r| format!("{} {}", r.name, safety_text(r)))
                 .collect::<Vec<_>>()
-                .join(", ")
-        ),
+                .join(", ");
+            let one_interval = runs
+                .windows(2)
+                .all(|w| effective_interval(w[0]) == effective_interval(w[1]));
+            if one_interval {
+                format!("; timestep safety differs, no runs at one safety: {each}")
+            } else {
+                format!(
+                    "; timestep safety or recompute interval differs, no runs at one timestep: \
+                     {each}"
+                )
+            }
+        }
     }
 }
 
@@ -284,9 +328,10 @@ fn ratio(c: &LabSummary, t: &LabSummary) -> f64 {
 
 /// Compression/tension strength ratio of a variant: |peak of `ucs2`| / |peak of `tt2`| at rate
 /// 1.0 (the same loading method both ways; -, dimensionless). With several runs of a test
-/// (runs differing in timestep safety) the two are picked by the rule of the module docs: at
-/// the state's own timestep where both have one, else both at one overridden safety (the
-/// smallest such), else each test's preferred run. `None` without both runs.
+/// (runs differing in timestep safety or recompute interval) the two are picked by the rule of
+/// the module docs: at the state's own timestep where both have one, else both at one
+/// overridden safety and interval (the smallest such), else each test's preferred run. `None`
+/// without both runs.
 pub fn compression_tension_ratio(runs: &[LabSummary], variant: &str) -> Option<f64> {
     let p = pick(&ratio_roles(runs, variant))?;
     Some(ratio(p.runs[0], p.runs[1]))
@@ -315,10 +360,10 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
 ///
 /// Every run that did not reach its stop condition is a failed check of its own.
 ///
-/// Where several runs could serve (runs differing only in timestep safety), the runs of a
-/// check are chosen by the rule of the module docs: all at the state's own timestep where
-/// possible, else all at one overridden safety (the smallest), and the detail names the
-/// safety whenever an override is involved.
+/// Where several runs could serve (runs differing only in timestep safety or recompute
+/// interval), the runs of a check are chosen by the rule of the module docs: all at the
+/// state's own timestep where possible, else all at one overridden safety and interval (the
+/// smallest), and the detail names the timestep whenever an override is involved.
 pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
     let mut out = Vec::new();
     for r in runs.iter().filter(|r| !r.reached) {
@@ -459,12 +504,14 @@ fn zones(r: &LabSummary) -> String {
 
 /// The summary table in Markdown: test, variant, rate, confinement, platen friction (`ucs`),
 /// timestep safety factor (-, marked `(override)` when the run set it,
-/// [`LabSummary::timestep_safety_overridden`]) and timestep at the start of loading (s), peak,
+/// [`LabSummary::timestep_safety_overridden`]), timestep recompute interval (cycles, marked
+/// the same way, [`LabSummary::timestep_interval_overridden`]) and timestep at the start of
+/// loading (s), peak,
 /// strain at peak, E, ν, compression/tension ratio (on `ucs2` rows), bonds broken
 /// (tension/shear of total, and end quarters/middle half), cycles, wall time, stop.
 pub fn markdown_table(runs: &[LabSummary]) -> String {
     let mut s = String::from(
-        "| run | test | variant | rate (1/s) | p (Pa) | platen fric | dt safety | dt (s) | peak szz (Pa) | e_zz at peak | E (Pa) | nu | C/T | bonds broken t/s of total | broken ends/middle (to peak) | cycles | wall (s) | stop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| run | test | variant | rate (1/s) | p (Pa) | platen fric | dt safety | dt interval | dt (s) | peak szz (Pa) | e_zz at peak | E (Pa) | nu | C/T | bonds broken t/s of total | broken ends/middle (to peak) | cycles | wall (s) | stop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in runs {
         let ct = if r.test == "ucs2" {
@@ -474,7 +521,7 @@ pub fn markdown_table(runs: &[LabSummary]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {ct} | {}/{} of {} | {} | {} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {ct} | {}/{} of {} | {} | {} | {:.1} | {} |",
             r.name,
             r.test,
             r.variant,
@@ -484,6 +531,11 @@ pub fn markdown_table(runs: &[LabSummary]) -> String {
             match (r.timestep_safety, r.timestep_safety_overridden) {
                 (Some(f), true) => format!("{f} (override)"),
                 (Some(f), false) => format!("{f}"),
+                (None, _) => "-".into(),
+            },
+            match (r.timestep_interval, r.timestep_interval_overridden) {
+                (Some(n), true) => format!("{n} (override)"),
+                (Some(n), false) => format!("{n}"),
                 (None, _) => "-".into(),
             },
             num(r.timestep_s),
@@ -796,6 +848,8 @@ mod tests {
             platen_friction: (test == "ucs").then_some(0.5),
             timestep_safety: Some(0.8),
             timestep_safety_overridden: false,
+            timestep_interval: Some(1),
+            timestep_interval_overridden: false,
             timestep_s: 1e-7,
             cycles: 10,
             servo_cycles: None,
@@ -920,6 +974,14 @@ mod tests {
         r.timestep_s *= f / 0.8;
         r.timestep_safety = Some(f);
         r.timestep_safety_overridden = true;
+        r
+    }
+
+    /// `r` made with the lab key `timestep_interval = n` (the state's own safety, 0.8).
+    fn every(mut r: LabSummary, n: u32) -> LabSummary {
+        r.name = format!("{}-interval{n}", r.name);
+        r.timestep_interval = Some(n);
+        r.timestep_interval_overridden = true;
         r
     }
 
@@ -1058,6 +1120,124 @@ mod tests {
         );
         let r = compression_tension_ratio(&runs, "S0").unwrap();
         assert!((r - 31.6 / 5.3).abs() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn an_interval_override_is_a_timestep_of_its_own_for_the_checks() {
+        // A tt2 recomputing Δt every 200 cycles (listed first, 20 % off), then the state's
+        // own: the check takes the state's own, and the probe forms no check of its own.
+        let runs = vec![
+            every(summary("tt2", "S0", 1.0, None, 6.4e6), 200),
+            summary("tt", "S0", 1.0, None, 5e6),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+        ];
+        let c = consistency(&runs);
+        assert_eq!(c.len(), 1, "{c:?}");
+        let tt = check("tt vs tt2 peak (S0)", &c);
+        assert_eq!(
+            tt.detail, "5.0000e6 vs 5.3000e6 Pa: 5.7 % (allowed 10 %)",
+            "{tt:?}"
+        );
+        // The interval given explicitly as the state's own 1 is still an override: not
+        // paired with a run at the state's own timestep while an own pair exists.
+        let runs = vec![
+            every(summary("tt", "S0", 1.0, None, 7e6), 1),
+            summary("tt", "S0", 1.0, None, 5e6),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+        ];
+        let tt = check("tt vs tt2 peak (S0)", &consistency(&runs)).clone();
+        assert!(
+            tt.passed && tt.detail.starts_with("5.0000e6 vs 5.3000e6"),
+            "{tt:?}"
+        );
+        // Overridden runs only: compared at equal interval (50, where both tests have one),
+        // not tt's finer 10 listed first; the detail names safety and interval.
+        let mut runs = vec![
+            every(summary("tt", "S0", 1.0, None, 4e6), 10),
+            every(summary("tt", "S0", 1.0, None, 6e6), 50),
+            every(summary("tt2", "S0", 1.0, None, 6.1e6), 50),
+        ];
+        let tt = check("tt vs tt2 peak (S0)", &consistency(&runs)).clone();
+        assert_eq!(
+            tt.detail,
+            "6.0000e6 vs 6.1000e6 Pa: 1.6 % (allowed 10 %); timestep safety 0.8 every 50 \
+             cycles (override) for tt-S0-1-None-interval50, tt2-S0-1-None-interval50",
+            "{tt:?}"
+        );
+        // A safety override at interval 1 and an interval override at the same safety are
+        // different timesteps too: with no pair at one step, each test's preferred run, and
+        // the detail says what differs.
+        runs = vec![
+            every(summary("tt", "S0", 1.0, None, 5e6), 50),
+            overridden(summary("tt2", "S0", 1.0, None, 5.2e6), 0.8),
+        ];
+        let tt = check("tt vs tt2 peak (S0)", &consistency(&runs)).clone();
+        assert_eq!(
+            tt.detail,
+            "5.0000e6 vs 5.2000e6 Pa: 3.8 % (allowed 10 %); timestep safety or recompute \
+             interval differs, no runs at one timestep: tt-S0-1-None-interval50 0.8 every 50 \
+             cycles (override), tt2-S0-1-None-safety0.8 0.8 (override)",
+            "{tt:?}"
+        );
+        // Among overrides the smaller safety comes first, then the smaller interval.
+        let a = step(&every(summary("tt", "S0", 1.0, None, 5e6), 10));
+        let b = step(&every(summary("tt", "S0", 1.0, None, 5e6), 50));
+        let c = step(&overridden(summary("tt", "S0", 1.0, None, 5e6), 0.5));
+        let d = step(&summary("tt", "S0", 1.0, None, 5e6));
+        assert_eq!(step_order(&a, &b), Ordering::Less);
+        assert_eq!(step_order(&c, &a), Ordering::Less);
+        assert_eq!(step_order(&d, &c), Ordering::Less);
+        // The table shows the interval beside the safety, marked when overridden.
+        let md = markdown_table(&[
+            every(summary("tt", "S0", 1.0, None, 5e6), 50),
+            summary("tt2", "S0", 1.0, None, 5.3e6),
+        ]);
+        let lines: Vec<&str> = md.lines().collect();
+        assert!(
+            lines[0].contains("| dt safety | dt interval | dt (s) |"),
+            "{md}"
+        );
+        assert!(
+            lines[2].contains("| 0.8 | 50 (override) | 1.0000e-7 |"),
+            "{md}"
+        );
+        assert!(lines[3].contains("| 0.8 | 1 | 1.0000e-7 |"), "{md}");
+    }
+
+    #[test]
+    fn a_summary_written_before_the_interval_reads_as_interval_1_of_the_states_own() {
+        let dir = std::env::temp_dir().join(format!("bondlab-old-interval-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("summary.json");
+        let mut json =
+            serde_json::to_value(every(summary("tt2", "S0", 1.0, None, 5e6), 10)).unwrap();
+        std::fs::write(&path, json.to_string()).unwrap();
+        let back = super::super::output::read_summary(&path).unwrap();
+        assert_eq!(
+            (back.timestep_interval, back.timestep_interval_overridden),
+            (Some(10), true)
+        );
+        let obj = json.as_object_mut().unwrap();
+        for k in ["timestep_interval", "timestep_interval_overridden"] {
+            assert!(obj.remove(k).is_some(), "{k}");
+        }
+        std::fs::write(&path, json.to_string()).unwrap();
+        let mut old = super::super::output::read_summary(&path).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(
+            (old.timestep_interval, old.timestep_interval_overridden),
+            (None, false)
+        );
+        assert_eq!(old.timestep_safety, Some(0.8));
+        // An old run pairs with a new one at the state's own timestep (interval 1): same step,
+        // so the check forms without a timestep note.
+        old.name = "tt2-old".into();
+        old.peak_stress_pa = 5.3e6;
+        let runs = vec![summary("tt", "S0", 1.0, None, 5e6), old];
+        let tt = check("tt vs tt2 peak (S0)", &consistency(&runs)).clone();
+        assert_eq!(tt.detail, "5.0000e6 vs 5.3000e6 Pa: 5.7 % (allowed 10 %)");
+        // Its table cell says the interval was not recorded.
+        assert!(markdown_table(&runs[1..]).contains("| 0.8 | - | 1.0000e-7 |"));
     }
 
     #[test]

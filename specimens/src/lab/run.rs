@@ -46,6 +46,9 @@ pub fn run_test<M: ContactModel>(
         // Before the set-up, whose timestep recompute then already uses it.
         s.set_timestep_safety(f)?;
     }
+    if let Some(n) = params.timestep_interval {
+        s.set_timestep_interval(n)?;
+    }
     let (rows, facts, snaps) = match spec.test {
         LabTest::Triax => triax::run(&mut s, spec, params, dir.as_deref())?,
         _ => {
@@ -56,6 +59,7 @@ pub fn run_test<M: ContactModel>(
     let mut facts = facts;
     facts.wall_seconds = t0.elapsed().as_secs_f64();
     facts.timestep_safety_overridden = params.timestep_safety.is_some();
+    facts.timestep_interval_overridden = params.timestep_interval.is_some();
     let summary = summarise(spec, &rows, &facts);
     if let Some(d) = &dir {
         output::write_run(d, spec, &rows, &summary, &snaps, params.vtk)?;
@@ -427,8 +431,10 @@ fn brick<M: ContactModel>(
         platen_friction: plates.map(|p| p.friction),
         timestep_s: timestep,
         timestep_safety: super::record::auto_safety(s),
+        timestep_interval: super::record::auto_interval(s),
         // Set by `run_test`, which knows the parameters.
         timestep_safety_overridden: false,
+        timestep_interval_overridden: false,
     };
     Ok((rows, facts, snaps))
 }

@@ -48,6 +48,7 @@ pub(crate) fn run<M: ContactModel>(
     let balls = s.balls().len();
     let timestep = s.timestep();
     let timestep_safety = super::record::auto_safety(s);
+    let timestep_interval = super::record::auto_interval(s);
     let mut snaps = Vec::new();
     if dir.is_some() {
         snaps.push(Snapshot::of("start", s));
@@ -94,8 +95,10 @@ pub(crate) fn run<M: ContactModel>(
         platen_friction: None,
         timestep_s: timestep,
         timestep_safety,
+        timestep_interval,
         // Set by `run_test`, which knows the parameters.
         timestep_safety_overridden: false,
+        timestep_interval_overridden: false,
     };
     if r.reason != crate::solver::StopReason::Callback {
         s.domain_mut().set_strain_rate(Vector3::zeros())?;

@@ -68,13 +68,20 @@
 //!                               #   the state's own, the genesis `safety`); an error on a
 //!                               #   state with a fixed timestep; default name gets
 //!                               #   `-safety<s>` (e.g. tt2-S0-safety0.5)
+//! timestep_interval = 10        # recompute the automatic timestep every this many cycles,
+//!                               #   an integer >= 1 (default: the state's own, 1 for every
+//!                               #   genesis); an error on a state with a fixed timestep;
+//!                               #   default name gets `-interval<n>` (after `-safety<s>`)
 //!
 //! [[steps]]
-//! kind = "safety_sweep"         # the timestep safety sweep (scene::safety), from ONE state
+//! kind = "safety_sweep"         # the timestep sweep (scene::safety), from ONE state
 //! from = "bonded-S0"            # saved state (default: the current state)
 //! name = "safety"               # output folder DIR/<name>/ (default "safety")
 //! safeties = [0.25, 0.5, 0.8, 1.0]  # each in (0, 1], distinct (default these); the
 //!                               #   smallest is the reference of the relative differences
+//! intervals = [1, 10, 50]       # timestep recompute intervals (cycles), integers >= 1,
+//!                               #   distinct (default [1]); rows: every (safety, interval)
+//!                               #   pair; reference: smallest safety at smallest interval
 //! tests = ["tt2", "ucs2"]       # tension then unconfined compression (default these)
 //! rate = 1.0                    # 1/s (default 1.0)
 //! ```
@@ -197,8 +204,9 @@ pub enum Step {
         /// What to run.
         spec: sweep::SweepSpec,
     },
-    /// The timestep safety sweep ([`safety`]): from one bonded state, a tension and a
-    /// compression test per safety factor; a table of the differences from the smallest.
+    /// The timestep sweep ([`safety`]): from one bonded state, a tension and a compression
+    /// test per (safety factor, recompute interval) pair; a table of the differences from the
+    /// smallest safety at the smallest interval.
     SafetySweep {
         /// The state it starts from (`DIR/<from>.ckpt`); `None`: the current state.
         from: Option<String>,
@@ -343,6 +351,10 @@ struct RawStep {
     platen_friction: Option<f64>,
     timestep_safety: Option<f64>,
     safeties: Option<Vec<f64>>,
+    // Any TOML value, checked by `interval_value` (so a negative or fractional interval gets
+    // the key's range in its error, not the deserializer's "expected u32").
+    timestep_interval: Option<toml::Value>,
+    intervals: Option<Vec<toml::Value>>,
 }
 
 /// Reads and validates a scene file.
@@ -551,6 +563,8 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("platen_friction", s.platen_friction.is_some()),
         ("timestep_safety", s.timestep_safety.is_some()),
         ("safeties", s.safeties.is_some()),
+        ("timestep_interval", s.timestep_interval.is_some()),
+        ("intervals", s.intervals.is_some()),
     ];
     let allowed: &[&str] = match s.kind {
         Kind::Genesis => &["state"],
@@ -572,9 +586,10 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             "seating",
             "platen_friction",
             "timestep_safety",
+            "timestep_interval",
         ],
         Kind::Sweep => &["name", "resolutions", "seeds", "variants", "tests", "rate"],
-        Kind::SafetySweep => &["from", "name", "safeties", "tests", "rate"],
+        Kind::SafetySweep => &["from", "name", "safeties", "intervals", "tests", "rate"],
     };
     for (key, set) in given {
         if set && !allowed.contains(&key) {
@@ -767,6 +782,37 @@ fn spec_error(
     cx.at(sp, &key, msg)
 }
 
+/// A timestep recompute interval (cycles) written as `key`: a TOML integer from 1 to
+/// `u32::MAX`; 0, a negative, a larger one, a float (even `10.0`) or another type is an error
+/// naming the key and the allowed range.
+fn interval_value(
+    cx: &Ctx,
+    sp: Option<Range<usize>>,
+    key: &str,
+    v: &toml::Value,
+) -> Result<u32, SceneError> {
+    let allowed = crate::solver::TIMESTEP_INTERVAL_ALLOWED;
+    match v {
+        toml::Value::Integer(n) => u32::try_from(*n)
+            .ok()
+            .filter(|&n| n >= 1)
+            .ok_or_else(|| cx.at(sp, key, range_msg(n, allowed))),
+        toml::Value::Float(f) => Err(cx.at(
+            sp,
+            key,
+            format!("{f:?} is not an integer (allowed: {allowed})"),
+        )),
+        other => Err(cx.at(
+            sp,
+            key,
+            format!(
+                "{} {other} is not an integer (allowed: {allowed})",
+                other.type_str()
+            ),
+        )),
+    }
+}
+
 fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
     let from = match s.from.as_deref() {
         Some(v) if !valid_name(v) => {
@@ -788,6 +834,12 @@ fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<
     }
     if let Some(v) = s.safeties {
         spec.safeties = v;
+    }
+    if let Some(v) = &s.intervals {
+        spec.intervals = v
+            .iter()
+            .map(|x| interval_value(cx, sp.clone(), "intervals", x))
+            .collect::<Result<_, _>>()?;
     }
     if let Some(r) = s.rate {
         spec.rate = r;
@@ -916,6 +968,12 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         }
         params.timestep_safety = Some(f);
     }
+    let interval = s
+        .timestep_interval
+        .as_ref()
+        .map(|v| interval_value(cx, sp.clone(), "timestep_interval", v))
+        .transpose()?;
+    params.timestep_interval = interval;
     if let Some(m) = s.max_cycles {
         if m == 0 {
             return Err(cx.at(sp, "max_cycles", range_msg(0, ">= 1")));
@@ -957,6 +1015,9 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
             }
             if let Some(f) = s.timestep_safety {
                 n.push_str(&format!("-safety{f}"));
+            }
+            if let Some(k) = interval {
+                n.push_str(&format!("-interval{k}"));
             }
             n
         }

@@ -695,7 +695,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     &format!(
                         "safety sweep {}: {} run(s)",
                         spec.name,
-                        2 * spec.safeties.len()
+                        2 * spec.pairs().len()
                     ),
                     None,
                 );

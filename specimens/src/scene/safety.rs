@@ -1,31 +1,40 @@
-//! The timestep-safety sweep: the speed/accuracy trade of the automatic timestep's safety
-//! factor (Δt = safety × the stable estimate, [`crate::solver::Timestep::Auto`]).
+//! The timestep sweep: the speed/accuracy trade of the automatic timestep's safety factor
+//! (Δt = safety × the stable estimate, [`crate::solver::Timestep::Auto`]) and of its recompute
+//! interval (Δt recomputed every `interval` cycles, 1 = every cycle, PFC's behaviour).
 //!
 //! From **one** bonded state (no new genesis or bonding: only the timestep changes between
 //! rows) the step runs a tension and a compression test (default `tt2` and `ucs2` at
-//! 1.0 s⁻¹) for each safety factor of its list, each with
-//! [`LabParams::timestep_safety`](crate::lab::LabParams::timestep_safety) set. Per safety it
+//! 1.0 s⁻¹) for each (safety factor, recompute interval) pair of its lists, each with
+//! [`LabParams::timestep_safety`](crate::lab::LabParams::timestep_safety) and
+//! [`LabParams::timestep_interval`](crate::lab::LabParams::timestep_interval) set (the
+//! intervals default to `[1]`: a plain safety sweep at every-cycle recomputes). Per row it
 //! reports the timestep at the start of loading (s), the cycles of both tests, their wall
 //! time, E and ν (tension test, secant at half the peak), the tensile and compressive peaks,
-//! and the relative difference `(x − x_ref)/|x_ref|` of E, ν and both peaks from the run at
-//! the **smallest** safety (the reference: the most accurate integration of the list).
+//! and the relative difference `(x − x_ref)/|x_ref|` of E, ν and both peaks from the
+//! reference row: the **smallest** safety at the **smallest** interval (the most accurate
+//! integration of the lists).
 //!
 //! The runs are independent and go through [`crate::lab::run_list`], `jobs` at a time; every
 //! number but the wall times is bit-identical whatever `jobs` or the thread count. The wall
 //! time of a row is the sum of its two tests' wall times while they shared the cores with the
-//! other runs, so it is comparable between the rows of one sweep (cycles scale as 1/safety)
-//! rather than an absolute cost.
+//! other runs, so it is comparable between the rows of one sweep (cycles scale as 1/safety; a
+//! longer interval saves the per-cycle cost of the recompute) rather than an absolute cost.
 //!
 //! Why a step of its own rather than `safeties = [...]` in the resolution sweep
 //! ([`super::sweep`]): that sweep makes a new specimen per sample (genesis and bonding with
 //! `resolution` and `seed` replaced) and averages over seeds, while this one starts every run
 //! from the same saved state (a `from` key, like a `lab` step) and compares against a
-//! reference row; their keys would be mutually exclusive.
+//! reference row; their keys would be mutually exclusive. Why the interval is a key of this
+//! step rather than a step `interval_sweep` of its own: both knobs are the same timestep's,
+//! measured the same way from one state against one reference, and the pairs show how they
+//! combine (a smaller safety leaves more room for a lagging Δt).
 //!
-//! Files, under `DIR/<step name>/`: `<test>-<variant>[-r<rate>]-safety<s>/…` (every lab
-//! output, `summary.json` recording the safety and the timestep), `samples.csv` (one row per
-//! safety), `safety.md` (the table) and `safety.svg` (the relative differences, and the wall
-//! time, against the safety factor).
+//! Files, under `DIR/<step name>/`: `<test>-<variant>[-r<rate>]-safety<s>[-interval<n>]/…`
+//! (every lab output, `summary.json` recording the safety, the interval and the timestep; the
+//! `-interval<n>` part whenever `intervals` is not the default `[1]`), `samples.csv` (one row
+//! per pair), `safety.md` (the table) and `safety.svg` (the relative differences, and the wall
+//! time, against the safety factor, one line per interval; against the interval when there is
+//! one safety and several intervals).
 
 use std::path::Path;
 
@@ -40,6 +49,17 @@ use contact_api::ContactModel;
 /// The default safety factors of a sweep.
 pub const DEFAULT_SAFETIES: [f64; 4] = [0.25, 0.5, 0.8, 1.0];
 
+/// The default recompute intervals of a sweep (cycles): every cycle only.
+pub const DEFAULT_INTERVALS: [u32; 1] = [1];
+
+fn default_intervals() -> Vec<u32> {
+    DEFAULT_INTERVALS.to_vec()
+}
+
+fn one() -> u32 {
+    1
+}
+
 /// What a safety sweep step runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SafetySpec {
@@ -48,6 +68,11 @@ pub struct SafetySpec {
     /// Safety factors (-), each in (0, 1], distinct, at least one; the smallest is the
     /// reference.
     pub safeties: Vec<f64>,
+    /// Recompute intervals of the automatic timestep (cycles), each ≥ 1, distinct, at least
+    /// one; default [`DEFAULT_INTERVALS`]. The rows are every (safety, interval) pair; the
+    /// smallest interval (with the smallest safety) is the reference.
+    #[serde(default = "default_intervals")]
+    pub intervals: Vec<u32>,
     /// Tension test (`tt` or `tt2`) then compression test (`ucs` or `ucs2`).
     pub tests: [LabTest; 2],
     /// Strain rate of both tests (1/s), in [1e-9, 1e3].
@@ -72,11 +97,15 @@ pub struct SafetyDiffs {
     pub compression_peak: f64,
 }
 
-/// One safety factor's results.
+/// One (safety factor, recompute interval) pair's results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SafetyRow {
     /// Safety factor (-).
     pub safety: f64,
+    /// Recompute interval of the automatic timestep (cycles); 1 in rows written before it
+    /// was swept.
+    #[serde(default = "one")]
+    pub interval: u32,
     /// Timestep at the start of the tension test's loading (s).
     pub timestep_s: f64,
     /// Cycles of the tension and the compression test.
@@ -93,17 +122,19 @@ pub struct SafetyRow {
     pub compression_peak_pa: f64,
     /// Both tests reached their stop condition.
     pub reached: bool,
-    /// Relative differences from the reference row (the smallest safety).
+    /// Relative differences from the reference row (the smallest safety at the smallest
+    /// interval).
     pub diff: SafetyDiffs,
 }
 
 impl SafetySpec {
-    /// A spec with the defaults: [`DEFAULT_SAFETIES`], `tt2` and `ucs2` at 1 s⁻¹, step name
-    /// `safety`, `jobs` 0.
+    /// A spec with the defaults: [`DEFAULT_SAFETIES`], [`DEFAULT_INTERVALS`], `tt2` and
+    /// `ucs2` at 1 s⁻¹, step name `safety`, `jobs` 0.
     pub fn new(variant: &str) -> SafetySpec {
         SafetySpec {
             name: "safety".into(),
             safeties: DEFAULT_SAFETIES.to_vec(),
+            intervals: default_intervals(),
             tests: [LabTest::Tt2, LabTest::Ucs2],
             rate: 1.0,
             variant: variant.into(),
@@ -133,6 +164,29 @@ impl SafetySpec {
                 ));
             }
         }
+        if self.intervals.is_empty() {
+            return Err(invalid(
+                "safety sweep `intervals`",
+                "[]",
+                "at least one recompute interval",
+            ));
+        }
+        for (i, &n) in self.intervals.iter().enumerate() {
+            if n == 0 {
+                return Err(invalid(
+                    "safety sweep `intervals`",
+                    0,
+                    crate::solver::TIMESTEP_INTERVAL_ALLOWED,
+                ));
+            }
+            if self.intervals[..i].contains(&n) {
+                return Err(invalid(
+                    "safety sweep `intervals`",
+                    format!("{n} twice"),
+                    "distinct recompute intervals",
+                ));
+            }
+        }
         if !(self.rate.is_finite() && (1e-9..=1e3).contains(&self.rate)) {
             return Err(invalid("safety sweep `rate`", self.rate, "[1e-9, 1e3] 1/s"));
         }
@@ -154,17 +208,44 @@ impl SafetySpec {
         Ok(())
     }
 
-    /// The run name of `test` at safety `f`: [`LabSpec::default_name`] then `-safety<f>`.
-    pub fn run_name(&self, test: LabTest, f: f64) -> String {
-        format!(
+    /// The run name of `test` at safety `f` and recompute interval `n`:
+    /// [`LabSpec::default_name`] then `-safety<f>`, then `-interval<n>` unless the sweep's
+    /// intervals are the default `[1]` (a plain safety sweep keeps its names).
+    pub fn run_name(&self, test: LabTest, f: f64, n: u32) -> String {
+        let base = format!(
             "{}-safety{f}",
             LabSpec::default_name(test, self.rate, None, &self.variant)
-        )
+        );
+        if self.sweeps_intervals() {
+            format!("{base}-interval{n}")
+        } else {
+            base
+        }
+    }
+
+    /// Whether the intervals are anything but the default `[1]` (then the run names, the
+    /// figure and its title show them).
+    pub fn sweeps_intervals(&self) -> bool {
+        self.intervals != DEFAULT_INTERVALS
+    }
+
+    /// The (safety, interval) pairs of the rows, in their order: each safety of the list with
+    /// each interval of its list.
+    pub fn pairs(&self) -> Vec<(f64, u32)> {
+        self.safeties
+            .iter()
+            .flat_map(|&f| self.intervals.iter().map(move |&n| (f, n)))
+            .collect()
     }
 
     /// The smallest safety factor (the reference row's).
     pub fn reference(&self) -> f64 {
         self.safeties.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The smallest recompute interval (the reference row's; 1 for an empty list).
+    pub fn reference_interval(&self) -> u32 {
+        self.intervals.iter().copied().min().unwrap_or(1)
     }
 }
 
@@ -173,17 +254,19 @@ fn rel(x: f64, r: f64) -> f64 {
     if x == r { 0.0 } else { (x - r) / r.abs() }
 }
 
-/// The rows, in the spec's order, from every run's summary (`summaries[2k]` the tension and
-/// `summaries[2k + 1]` the compression test of `spec.safeties[k]`).
+/// The rows, in the spec's order ([`SafetySpec::pairs`]), from every run's summary
+/// (`summaries[2k]` the tension and `summaries[2k + 1]` the compression test of the k-th
+/// pair).
 pub fn rows(spec: &SafetySpec, summaries: &[LabSummary]) -> Vec<SafetyRow> {
     let mut rows: Vec<SafetyRow> = spec
-        .safeties
-        .iter()
+        .pairs()
+        .into_iter()
         .zip(summaries.chunks_exact(2))
-        .map(|(&safety, pair)| {
+        .map(|((safety, interval), pair)| {
             let (t, c) = (&pair[0], &pair[1]);
             SafetyRow {
                 safety,
+                interval,
                 timestep_s: t.timestep_s,
                 cycles: [t.cycles, c.cycles],
                 wall_seconds: t.wall_seconds + c.wall_seconds,
@@ -201,8 +284,12 @@ pub fn rows(spec: &SafetySpec, summaries: &[LabSummary]) -> Vec<SafetyRow> {
             }
         })
         .collect();
-    let reference = spec.reference();
-    if let Some(r) = rows.iter().find(|r| r.safety == reference).cloned() {
+    let (reference, ref_interval) = (spec.reference(), spec.reference_interval());
+    if let Some(r) = rows
+        .iter()
+        .find(|r| r.safety == reference && r.interval == ref_interval)
+        .cloned()
+    {
         for x in &mut rows {
             x.diff = SafetyDiffs {
                 youngs_modulus: rel(x.youngs_modulus_pa, r.youngs_modulus_pa),
@@ -218,7 +305,8 @@ pub fn rows(spec: &SafetySpec, summaries: &[LabSummary]) -> Vec<SafetyRow> {
 }
 
 /// Runs the sweep from `state` (a bonded state with an automatic timestep: a fixed one is an
-/// error naming `timestep_safety`), writing under `out/<spec.name>/`; `done` sees every
+/// error naming `timestep_safety`; every run sets the safety and the interval, so the state's
+/// own interval plays no part), writing under `out/<spec.name>/`; `done` sees every
 /// run's summary as it finishes (any order). Returns the rows in the spec's order.
 pub fn run_safety_sweep<M: ContactModel>(
     state: &Solver<M>,
@@ -229,17 +317,20 @@ pub fn run_safety_sweep<M: ContactModel>(
     spec.validate()?;
     let dir = out.join(&spec.name);
     // Runs in the order of `summaries` for [`rows`]; the workers take them smallest safety
-    // first (the longest runs), compression before tension (more cycles).
+    // first (the longest runs), then smallest interval (the dearest cycles), compression
+    // before tension (more cycles).
+    let pairs = spec.pairs();
     let mut list: Vec<LabJob> = Vec::new();
-    for &f in &spec.safeties {
+    for &(f, n) in &pairs {
         for test in spec.tests {
             let mut lab = LabSpec::new(test, spec.rate, None, &spec.variant);
-            lab.name = spec.run_name(test, f);
+            lab.name = spec.run_name(test, f, n);
             list.push(LabJob {
                 state: 0,
                 spec: lab,
                 params: LabParams {
                     timestep_safety: Some(f),
+                    timestep_interval: Some(n),
                     ..LabParams::default()
                 },
             });
@@ -247,8 +338,10 @@ pub fn run_safety_sweep<M: ContactModel>(
     }
     let mut order: Vec<usize> = (0..list.len()).collect();
     order.sort_by(|&a, &b| {
-        let (fa, fb) = (spec.safeties[a / 2], spec.safeties[b / 2]);
-        fa.total_cmp(&fb).then((b % 2).cmp(&(a % 2)))
+        let ((fa, na), (fb, nb)) = (pairs[a / 2], pairs[b / 2]);
+        fa.total_cmp(&fb)
+            .then(na.cmp(&nb))
+            .then((b % 2).cmp(&(a % 2)))
     });
     let ordered: Vec<LabJob> = order.iter().map(|&k| list[k].clone()).collect();
     let jobs = if spec.jobs == 0 {
@@ -280,15 +373,16 @@ pub fn run_safety_sweep<M: ContactModel>(
 /// `samples.csv`, `safety.md` and `safety.svg`.
 fn write_files(spec: &SafetySpec, rows: &[SafetyRow], dir: &Path) -> Result<()> {
     let mut csv = String::from(
-        "safety,timestep_s,tension_cycles,compression_cycles,wall_seconds,youngs_modulus_pa,poisson_ratio,tension_peak_pa,compression_peak_pa,reached,rel_youngs_modulus,rel_poisson_ratio,rel_tension_peak,rel_compression_peak\n",
+        "safety,timestep_s,tension_cycles,compression_cycles,interval,wall_seconds,youngs_modulus_pa,poisson_ratio,tension_peak_pa,compression_peak_pa,reached,rel_youngs_modulus,rel_poisson_ratio,rel_tension_peak,rel_compression_peak\n",
     );
     for r in rows {
         csv += &format!(
-            "{},{:e},{},{},{:.3},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e}\n",
+            "{},{:e},{},{},{},{:.3},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e}\n",
             r.safety,
             r.timestep_s,
             r.cycles[0],
             r.cycles[1],
+            r.interval,
             r.wall_seconds,
             r.youngs_modulus_pa,
             r.poisson_ratio,
@@ -312,44 +406,90 @@ fn write_files(spec: &SafetySpec, rows: &[SafetyRow], dir: &Path) -> Result<()> 
 }
 
 /// Two panels in one SVG, stacked: the relative differences (%) and the wall time (s) against
-/// the safety factor (their scales differ by orders of magnitude, so one axis would flatten
-/// the differences).
+/// the safety factor, one line per quantity and interval (their scales differ by orders of
+/// magnitude, so one axis would flatten the differences); against the interval (cycles)
+/// instead when the sweep has one safety and several intervals.
 fn svg(spec: &SafetySpec, rows: &[SafetyRow], dir: &Path) -> Result<String> {
-    let pts = |f: &dyn Fn(&SafetyRow) -> f64| -> Vec<(f64, f64)> {
-        rows.iter().map(|r| (r.safety, f(r))).collect()
+    let by_interval = spec.safeties.len() == 1 && spec.intervals.len() > 1;
+    // The lines: one per interval against the safety, or one against the interval.
+    let groups: Vec<(String, Vec<&SafetyRow>)> = if by_interval {
+        vec![(String::new(), rows.iter().collect())]
+    } else {
+        spec.intervals
+            .iter()
+            .map(|&n| {
+                let tag = if spec.sweeps_intervals() {
+                    format!(", interval {n}")
+                } else {
+                    String::new()
+                };
+                (tag, rows.iter().filter(|r| r.interval == n).collect())
+            })
+            .collect()
+    };
+    let x = |r: &SafetyRow| {
+        if by_interval {
+            f64::from(r.interval)
+        } else {
+            r.safety
+        }
     };
     let [t, c] = spec.tests.map(LabTest::name);
-    let diffs = vec![
-        (
-            format!("{t} peak (%)"),
-            pts(&|r| 100.0 * r.diff.tension_peak),
-        ),
-        (
-            format!("|{c} peak| (%)"),
-            pts(&|r| 100.0 * r.diff.compression_peak),
-        ),
-        ("E (%)".to_string(), pts(&|r| 100.0 * r.diff.youngs_modulus)),
+    type Of = fn(&SafetyRow) -> f64;
+    let quantities: [(String, Of); 3] = [
+        (format!("{t} peak (%)"), |r| 100.0 * r.diff.tension_peak),
+        (format!("|{c} peak| (%)"), |r| {
+            100.0 * r.diff.compression_peak
+        }),
+        ("E (%)".to_string(), |r| 100.0 * r.diff.youngs_modulus),
     ];
-    let wall = vec![(
-        "wall time, both tests (s)".to_string(),
-        pts(&|r| r.wall_seconds),
-    )];
+    let mut diffs = Vec::new();
+    let mut wall = Vec::new();
+    for (tag, g) in &groups {
+        for (label, f) in &quantities {
+            diffs.push((
+                format!("{label}{tag}"),
+                g.iter().map(|r| (x(r), f(r))).collect::<Vec<_>>(),
+            ));
+        }
+        wall.push((
+            format!("wall time, both tests (s){tag}"),
+            g.iter().map(|r| (x(r), r.wall_seconds)).collect::<Vec<_>>(),
+        ));
+    }
+    let reference = if spec.sweeps_intervals() {
+        format!(
+            "safety {} at interval {}",
+            spec.reference(),
+            spec.reference_interval()
+        )
+    } else {
+        format!("safety {}", spec.reference())
+    };
+    let (what, x_label) = if by_interval {
+        (
+            format!("timestep interval sweep (safety {})", spec.reference()),
+            "timestep recompute interval (cycles)",
+        )
+    } else {
+        (
+            "timestep safety sweep".to_string(),
+            "timestep safety factor",
+        )
+    };
     let err = |e| plot_err(&dir.join("safety.svg"), e);
     let (w, h) = (900u32, 500u32);
     let top = harness::report::plot::svg_xy(
-        &format!(
-            "timestep safety sweep: relative difference from safety {}",
-            spec.reference()
-        ),
-        "timestep safety factor",
+        &format!("{what}: relative difference from {reference}"),
+        x_label,
         "relative difference (%)",
         (w, h),
         &diffs,
     )
     .map_err(err)?;
     let bottom = harness::report::plot::svg_xy(
-        "timestep safety sweep: wall time",
-        "timestep safety factor",
+        &format!("{what}: wall time"),
+        x_label,
         "wall time (s)",
         (w, h),
         &wall,
@@ -369,7 +509,8 @@ fn svg(spec: &SafetySpec, rows: &[SafetyRow], dir: &Path) -> Result<String> {
     ))
 }
 
-/// The per-safety table; differences in % from the reference row (the smallest safety).
+/// The per-pair table (safety, then the recompute interval in cycles); differences in % from
+/// the reference row (the smallest safety at the smallest interval).
 pub fn markdown(spec: &SafetySpec, rows: &[SafetyRow]) -> String {
     let [t, c] = spec.tests.map(LabTest::name);
     let pct = |x: f64| {
@@ -380,14 +521,15 @@ pub fn markdown(spec: &SafetySpec, rows: &[SafetyRow]) -> String {
         }
     };
     let mut md = format!(
-        "| safety | Δt (s) | cycles {t} | cycles {c} | wall s | E (GPa) | ν | {t} peak (MPa) | {c} peak (MPa) | ΔE % | Δν % | Δ{t} peak % | Δ\\|{c} peak\\| % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| safety | Δt (s) | interval | cycles {t} | cycles {c} | wall s | E (GPa) | ν | {t} peak (MPa) | {c} peak (MPa) | ΔE % | Δν % | Δ{t} peak % | Δ\\|{c} peak\\| % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         md += &format!(
-            "| {}{} | {:.3e} | {} | {} | {:.1} | {:.3} | {:.4} | {:.3} | {:.3} | {} | {} | {} | {} |\n",
+            "| {}{} | {:.3e} | {} | {} | {} | {:.1} | {:.3} | {:.4} | {:.3} | {:.3} | {} | {} | {} | {} |\n",
             r.safety,
             if r.reached { "" } else { " (cap)" },
             r.timestep_s,
+            r.interval,
             r.cycles[0],
             r.cycles[1],
             r.wall_seconds,
@@ -441,6 +583,35 @@ mod tests {
             ..ok.clone()
         };
         assert!(s.validate().unwrap_err().to_string().contains("`tests`"));
-        assert_eq!(ok.run_name(LabTest::Ucs2, 0.5), "ucs2-S0-safety0.5");
+        assert_eq!(ok.run_name(LabTest::Ucs2, 0.5, 1), "ucs2-S0-safety0.5");
+        // An interval sweep names the interval of every run, 1 included.
+        let iv = SafetySpec {
+            intervals: vec![1, 10],
+            ..ok.clone()
+        };
+        assert!(iv.validate().is_ok());
+        assert_eq!(
+            iv.run_name(LabTest::Tt2, 0.8, 1),
+            "tt2-S0-safety0.8-interval1"
+        );
+        assert_eq!(
+            iv.run_name(LabTest::Tt2, 0.8, 10),
+            "tt2-S0-safety0.8-interval10"
+        );
+        assert_eq!(iv.pairs().len(), 8);
+        assert_eq!(iv.pairs()[..2], [(0.25, 1), (0.25, 10)]);
+        assert_eq!((iv.reference(), iv.reference_interval()), (0.25, 1));
+        for (bad, allowed) in [
+            (vec![], "at least one"),
+            (vec![1, 0], "from 1 to"),
+            (vec![10, 10], "distinct"),
+        ] {
+            let s = SafetySpec {
+                intervals: bad,
+                ..ok.clone()
+            };
+            let e = s.validate().unwrap_err().to_string();
+            assert!(e.contains("`intervals`") && e.contains(allowed), "{e}");
+        }
     }
 }
