@@ -10,7 +10,8 @@
 //! * `bondlab run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis,
 //!   bonding, …) with a progress bar, checkpoints, history.csv and VTK snapshots.
 //! * `bondlab bench [--packing FILE.csv]... [--checkpoint FILE.ckpt]... [--brick RES]...
-//!   [--tile N] [--threads 1,2] [--steps N] [--rounds R] [--genesis]` times the stepping loop,
+//!   [--tile N] [--threads 1,2] [--steps N] [--rounds R] [--genesis]
+//!   [--timestep-interval N]` times the stepping loop,
 //!   the thread counts interleaved in R rounds (median and best ns per contact-step, speed-up
 //!   as the ratio of medians, peak memory, cost per step vs balls, a whole genesis).
 //!
@@ -124,6 +125,11 @@ enum Command {
         /// Also time a whole A10 genesis (protocols.md §1.1; minutes).
         #[arg(long)]
         genesis: bool,
+        /// Recompute the automatic timestep of the bricks and checkpoints every N cycles while
+        /// timed (N >= 1; the packings have a fixed timestep) [default: the state's own, 1 for
+        /// the bricks].
+        #[arg(long, value_name = "N")]
+        timestep_interval: Option<u32>,
     },
 }
 
@@ -167,6 +173,7 @@ fn main() -> ExitCode {
             brick,
             tile,
             genesis,
+            timestep_interval,
         } => commands::bench::run(&commands::bench::BenchArgs {
             packings: packing,
             checkpoints: checkpoint,
@@ -176,6 +183,7 @@ fn main() -> ExitCode {
             bricks: brick,
             tile,
             genesis,
+            timestep_interval,
         }),
     };
     match result {

@@ -344,6 +344,48 @@ fn bench_times_a_packing_and_rejects_bad_files() {
     );
     let e = one_line_error(&bondlab(&["bench", "--brick", "0.5"]));
     assert!(e.contains("--brick") && e.contains("0.5"), "{e}");
+    // The brick's timestep recomputed every 4 cycles while timed, named in its row.
+    let out = bondlab(&[
+        "bench",
+        "--brick",
+        "3",
+        "--threads",
+        "1",
+        "--steps",
+        "8",
+        "--timestep-interval",
+        "4",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.contains("soft-bond S0, timestep every 4 cycles") && l.contains("8 steps")),
+        "{text}"
+    );
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--brick",
+        "3",
+        "--timestep-interval",
+        "0",
+    ]));
+    assert!(e.contains("--timestep-interval") && e.contains("0"), "{e}");
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--timestep-interval",
+        "10",
+    ]));
+    assert!(
+        e.contains("--timestep-interval") && e.contains("fixed timestep"),
+        "{e}"
+    );
     let e = one_line_error(&bondlab(&[
         "bench",
         "--packing",

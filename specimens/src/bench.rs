@@ -404,14 +404,28 @@ pub fn peak_memory_bytes() -> Option<u64> {
 
 /// Times a saved state (any model a scene writes) on each of `threads` as [`bench_solver`]
 /// does.
+///
+/// With `timestep_interval`, the state's automatic timestep is recomputed every that many
+/// cycles while timed ([`Solver::set_timestep_interval`]; an error on a fixed timestep).
 pub fn bench_checkpoint(
     path: &std::path::Path,
     threads: &[usize],
     timing: Timing,
+    timestep_interval: Option<u32>,
 ) -> Result<Vec<BenchResult>> {
     match crate::scene::load_state(path)? {
-        crate::scene::AnyState::Linear(s) => bench_solver(&*s, threads, timing),
-        crate::scene::AnyState::SoftBond(s) => bench_solver(&*s, threads, timing),
+        crate::scene::AnyState::Linear(mut s) => {
+            if let Some(n) = timestep_interval {
+                s.set_timestep_interval(n)?;
+            }
+            bench_solver(&*s, threads, timing)
+        }
+        crate::scene::AnyState::SoftBond(mut s) => {
+            if let Some(n) = timestep_interval {
+                s.set_timestep_interval(n)?;
+            }
+            bench_solver(&*s, threads, timing)
+        }
     }
 }
 
@@ -425,6 +439,10 @@ pub struct BrickBench {
     pub relax_cycles: u64,
     /// Compressive strain rate on z while timed (1/s), ≥ 0 (applied as `−rate`).
     pub strain_rate: f64,
+    /// Recompute interval of the automatic timestep while timed (cycles, ≥ 1; 1 = every
+    /// cycle, PFC's and every scene's default), set after bonding
+    /// ([`Solver::set_timestep_interval`]); the build itself recomputes every cycle.
+    pub timestep_interval: u32,
 }
 
 impl BrickBench {
@@ -434,6 +452,7 @@ impl BrickBench {
             resolution: 10.0,
             relax_cycles: 500,
             strain_rate: 0.1,
+            timestep_interval: 1,
         }
     }
 
@@ -491,6 +510,7 @@ pub fn bonded_brick(b: &BrickBench) -> Result<Solver<SoftBond>> {
     let (mut s, _) = bond_variant(s, &BondVariant::default())?;
     s.domain_mut()
         .set_strain_rate(Vector3::new(0.0, 0.0, -b.strain_rate))?;
+    s.set_timestep_interval(b.timestep_interval)?;
     Ok(s)
 }
 
@@ -611,6 +631,7 @@ mod tests {
             resolution: 3.0,
             relax_cycles: 50,
             strain_rate: 0.1,
+            timestep_interval: 1,
         })
         .unwrap();
         let bonded = s
@@ -634,6 +655,25 @@ mod tests {
         assert_eq!(r.steps, 5);
         assert!(r.active > 0);
         assert!(bonded_brick(&BrickBench::with_resolution(0.5)).is_err());
+        // The recompute interval applies to the timed cycles, not to the build.
+        let every = |n| BrickBench {
+            resolution: 3.0,
+            relax_cycles: 50,
+            strain_rate: 0.1,
+            timestep_interval: n,
+        };
+        let ten = bonded_brick(&every(10)).unwrap();
+        assert_eq!(
+            ten.params().timestep,
+            Timestep::Auto {
+                safety: 0.8,
+                interval: 10
+            }
+        );
+        assert_eq!(ten.balls().pos(), s.balls().pos());
+        assert_eq!(ten.timestep(), s.timestep());
+        let e = bonded_brick(&every(0)).unwrap_err().to_string();
+        assert!(e.contains("timestep_interval"), "{e}");
     }
 
     #[test]

@@ -152,6 +152,9 @@ pub struct BenchArgs {
     pub tile: Option<usize>,
     /// Also time a whole A10 genesis.
     pub genesis: bool,
+    /// Recompute interval (cycles) of the automatic timestep of the bricks and checkpoints
+    /// while timed; `None`: the state's own (1 for the bricks).
+    pub timestep_interval: Option<u32>,
 }
 
 /// A scaling row: a timing and where it comes from.
@@ -231,6 +234,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         bricks,
         tile,
         genesis,
+        timestep_interval,
     } = args;
     let (steps, rounds) = (*steps, *rounds);
     if threads.is_empty() || threads.contains(&0) {
@@ -251,6 +255,16 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         }
     }
     let defaults = packings.is_empty() && checkpoints.is_empty() && bricks.is_empty();
+    if let Some(n) = *timestep_interval {
+        if n == 0 {
+            bail!("--timestep-interval: 0 (allowed: 1 to {})", u32::MAX);
+        }
+        if !defaults && bricks.is_empty() && checkpoints.is_empty() {
+            bail!(
+                "--timestep-interval: {n} given, but only packings are timed, and they run at a fixed timestep (add --brick RES or --checkpoint FILE)"
+            );
+        }
+    }
     // (path, steps, copies along z for the scaling rows)
     let mut jobs: Vec<(PathBuf, u64, Option<usize>)> = packings
         .iter()
@@ -313,16 +327,30 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
     }
     for &res in &brick_list {
         let t = Instant::now();
-        let s = bonded_brick(&BrickBench::with_resolution(res))?;
+        let every = timestep_interval.unwrap_or(1);
+        let s = bonded_brick(&BrickBench {
+            timestep_interval: every,
+            ..BrickBench::with_resolution(res)
+        })?;
         let built = t.elapsed().as_secs_f64();
         let n = steps.unwrap_or(if res <= 10.0 { 1_000 } else { 200 });
         let runs = bench_solver(&s, threads, timing(n, rounds)?)?;
-        let label = format!("brick resolution {res} soft-bond S0 (built in {built:.1} s)");
+        let dt = if every > 1 {
+            format!(", timestep every {every} cycles")
+        } else {
+            String::new()
+        };
+        let label = format!("brick resolution {res} soft-bond S0{dt} (built in {built:.1} s)");
         print_interleaved(&label, &runs);
         check_same(&label, &runs)?;
     }
     for path in checkpoints {
-        let runs = bench_checkpoint(path, threads, timing(steps.unwrap_or(1_000), rounds)?)?;
+        let runs = bench_checkpoint(
+            path,
+            threads,
+            timing(steps.unwrap_or(1_000), rounds)?,
+            *timestep_interval,
+        )?;
         print_interleaved(&path.display().to_string(), &runs);
         check_same(&path.display().to_string(), &runs)?;
     }
