@@ -258,6 +258,44 @@ fn restored_run_continues_bit_identically() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// With the timestep recomputed every 7 cycles, a state saved between two recomputes (and one
+/// saved on the cycle before a recompute, whose force pass has already prepared the fused
+/// estimate) continues bit for bit: the interval and the cycle count travel with the state.
+#[test]
+fn restored_run_with_a_timestep_interval_continues_bit_identically() {
+    let dir = std::env::temp_dir().join(format!("bondlab-ck-iv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for saved_at in [150, 153] {
+        let mut a = random_scene(7, 4.0);
+        a.set_timestep_interval(7).unwrap();
+        a.domain_mut()
+            .set_strain_rate(Vector3::new(-0.5, 0.2, -1.0))
+            .unwrap();
+        a.cycle(saved_at).unwrap();
+        let path = dir.join(format!("state-{saved_at}.ck"));
+        a.save(&path).unwrap();
+        let mut b = Solver::<Linear>::load(&path).unwrap();
+        assert_eq!(b.params().timestep, a.params().timestep);
+        assert_eq!(bits(&a), bits(&b));
+        let mut dts = Vec::new();
+        for _ in 0..30 {
+            a.cycle(1).unwrap();
+            b.cycle(1).unwrap();
+            assert_eq!(
+                bits(&a),
+                bits(&b),
+                "saved at {saved_at}, cycle {}",
+                a.cycle_count()
+            );
+            dts.push(a.timestep());
+        }
+        // The timestep is held between recomputes and changes at them.
+        let changes = dts.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!((1..=5).contains(&changes), "{changes} changes in {dts:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
