@@ -45,6 +45,29 @@ fn err(text: &str) -> String {
         .to_string()
 }
 
+/// Row `reference` of a sweep's table is its reference (every difference 0), and every row
+/// reached its stop with a tensile and a compressive peak and finite differences.
+fn assert_reference_and_reached(rows: &[specimens::scene::safety::SafetyRow], reference: usize) {
+    let r = &rows[reference];
+    assert_eq!(
+        [
+            r.diff.youngs_modulus,
+            r.diff.poisson_ratio,
+            r.diff.tension_peak,
+            r.diff.compression_peak
+        ],
+        [0.0; 4]
+    );
+    for x in rows {
+        assert!(x.reached, "{x:?}");
+        assert!(
+            x.tension_peak_pa > 0.0 && x.compression_peak_pa < 0.0,
+            "{x:?}"
+        );
+        assert!(x.diff.tension_peak.is_finite() && x.diff.compression_peak.is_finite());
+    }
+}
+
 const LAB: &str = "[[steps]]\nkind = \"genesis\"\n\n[[steps]]\nkind = \"lab\"\ntest = \"tt2\"\n";
 
 #[test]
@@ -288,24 +311,7 @@ fn a_tiny_safety_sweep_writes_its_files_and_the_same_numbers_on_one_and_two_jobs
     );
     // Rows in the spec's order; the reference is the smallest safety, wherever it is listed.
     assert_eq!(one.iter().map(|r| r.safety).collect::<Vec<_>>(), [1.0, 0.5]);
-    let r = &one[1];
-    assert_eq!(
-        [
-            r.diff.youngs_modulus,
-            r.diff.poisson_ratio,
-            r.diff.tension_peak,
-            r.diff.compression_peak
-        ],
-        [0.0; 4]
-    );
-    for x in &one {
-        assert!(x.reached, "{x:?}");
-        assert!(
-            x.tension_peak_pa > 0.0 && x.compression_peak_pa < 0.0,
-            "{x:?}"
-        );
-        assert!(x.diff.tension_peak.is_finite() && x.diff.compression_peak.is_finite());
-    }
+    assert_reference_and_reached(&one, 1);
     assert!((one[0].timestep_s / one[1].timestep_s - 2.0).abs() < 1e-14);
     // Half the timestep, about twice the cycles to the same strains.
     for k in 0..2 {
@@ -677,24 +683,7 @@ fn a_tiny_interval_sweep_records_the_interval_and_matches_a_plain_sweep_at_inter
             .collect::<Vec<_>>(),
         [(1.0, 5), (1.0, 1)]
     );
-    let r = &rows[1];
-    assert_eq!(
-        [
-            r.diff.youngs_modulus,
-            r.diff.poisson_ratio,
-            r.diff.tension_peak,
-            r.diff.compression_peak
-        ],
-        [0.0; 4]
-    );
-    for x in &rows {
-        assert!(x.reached, "{x:?}");
-        assert!(
-            x.tension_peak_pa > 0.0 && x.compression_peak_pa < 0.0,
-            "{x:?}"
-        );
-        assert!(x.diff.tension_peak.is_finite() && x.diff.compression_peak.is_finite());
-    }
+    assert_reference_and_reached(&rows, 1);
     // One fresh estimate at the start of loading; the cycles to the same strains are of the
     // same order (Δt held between recomputes, not scaled).
     assert_eq!(rows[0].timestep_s.to_bits(), rows[1].timestep_s.to_bits());

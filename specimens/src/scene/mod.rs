@@ -607,11 +607,7 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         if valid_name(v) {
             Ok(v.to_string())
         } else {
-            Err(cx.at(
-                sp.clone(),
-                key,
-                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
-            ))
+            Err(name_error(cx, sp.clone(), key, v))
         }
     };
     let required = |key: &str| cx.at(sp.clone(), "kind", format!("a `{kind}` step needs `{key}`"));
@@ -813,17 +809,30 @@ fn interval_value(
     }
 }
 
+/// The error for a state or step name `v` of `key` that [`valid_name`] refuses.
+fn name_error(cx: &Ctx, sp: Option<Range<usize>>, key: &str, v: &str) -> SceneError {
+    cx.at(
+        sp,
+        key,
+        format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
+    )
+}
+
+/// An optional name key (e.g. `from`), checked by [`valid_name`].
+fn optional_name(
+    cx: &Ctx,
+    sp: Option<Range<usize>>,
+    key: &str,
+    v: Option<&str>,
+) -> Result<Option<String>, SceneError> {
+    match v {
+        Some(v) if !valid_name(v) => Err(name_error(cx, sp, key, v)),
+        other => Ok(other.map(str::to_string)),
+    }
+}
+
 fn check_safety_sweep(cx: &Ctx, s: RawStep, sp: Option<Range<usize>>) -> Result<Step, SceneError> {
-    let from = match s.from.as_deref() {
-        Some(v) if !valid_name(v) => {
-            return Err(cx.at(
-                sp,
-                "from",
-                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
-            ));
-        }
-        other => other.map(str::to_string),
-    };
+    let from = optional_name(cx, sp.clone(), "from", s.from.as_deref())?;
     let variant = from
         .as_deref()
         .map(|f| f.strip_prefix("bonded-").unwrap_or(f).to_string())
@@ -878,16 +887,7 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
             format!("{test_name:?} is not a lab test (allowed: tt, tt2, ucs, ucs2, triax)"),
         )
     })?;
-    let from = match s.from.as_deref() {
-        Some(v) if !valid_name(v) => {
-            return Err(cx.at(
-                sp,
-                "from",
-                format!("{v:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
-            ));
-        }
-        other => other.map(str::to_string),
-    };
+    let from = optional_name(cx, sp.clone(), "from", s.from.as_deref())?;
     let rate = s.rate.unwrap_or(1.0);
     if !(rate.is_finite() && (1e-9..=1e3).contains(&rate)) {
         return Err(cx.at(sp, "rate", range_msg(rate, "[1e-9, 1e3] 1/s")));
@@ -1000,13 +1000,7 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         .map(|f| f.strip_prefix("bonded-").unwrap_or(f).to_string())
         .unwrap_or_else(|| "current".to_string());
     let name = match s.name.as_deref() {
-        Some(n) if !valid_name(n) => {
-            return Err(cx.at(
-                sp,
-                "name",
-                format!("{n:?} is not a valid name (letters, digits, `-`, `_`, `.`)"),
-            ));
-        }
+        Some(n) if !valid_name(n) => return Err(name_error(cx, sp, "name", n)),
         Some(n) => n.to_string(),
         None => {
             let mut n = LabSpec::default_name(test, rate, s.confinement, &variant);
