@@ -91,6 +91,7 @@ pub mod geometry;
 pub mod method;
 pub mod model;
 pub mod property;
+pub mod requirements;
 pub mod step;
 pub mod stiffness;
 pub mod textspan;
@@ -104,5 +105,6 @@ pub use model::{BondStatus, ContactModel};
 pub use property::{
     Access, PropertySpec, PropertyValue, integer_in, known_names, scalar_in, scalar_or_infinity,
 };
+pub use requirements::Requirements;
 pub use step::{ContactResponse, Events, StepInput};
 pub use stiffness::{EffectiveStiffness, dashpot_corrected};

@@ -2,7 +2,7 @@
 
 use crate::{
     ContactError, ContactGeometry, ContactResponse, EffectiveStiffness, Energies, Method,
-    PropertySpec, PropertyValue, StepInput,
+    PropertySpec, PropertyValue, Requirements, StepInput,
 };
 use serde::{Serialize, de::DeserializeOwned};
 use std::fmt::Debug;
@@ -130,6 +130,14 @@ pub trait ContactModel:
     /// The last force and moment the law returned, without stepping (for reports and for the
     /// kernel after a restore).
     fn current_response(&self, state: &Self::State) -> ContactResponse;
+
+    /// What [`ContactModel::step`] reads and returns with these parameters (see
+    /// [`Requirements`]): a driver computes no input the law does not read. The default
+    /// declares everything, which is always correct; a model that declares less must honour
+    /// it bit for bit (the conformance suite checks it with the undeclared inputs poisoned).
+    fn requirements(&self) -> Requirements {
+        Requirements::ALL
+    }
 
     /// Whether a contact at this gap needs the law evaluated at all (PFC's activity distance:
     /// `gap <= rgap`, or bonded). Inactive contacts carry no force.

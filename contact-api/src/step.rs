@@ -25,6 +25,11 @@ pub struct StepInput {
     /// When true, every non-linear limit (slip, bond failure, softening) is suspended: the
     /// "solve elastic" switch of PFC.
     pub elastic_only: bool,
+    /// When false, the law may skip its dissipation bookkeeping (the running totals of
+    /// [`crate::Energies`]): PFC's `model energy off`, the assembly's default unless a scene
+    /// asks for energies. Forces, moments, events and every other part of the state must be
+    /// bit-identical either way (the conformance suite checks it). The harness keeps it on.
+    pub energies: bool,
 }
 
 impl StepInput {
@@ -37,6 +42,7 @@ impl StepInput {
             inertial_mass: 1.0,
             dt,
             elastic_only: false,
+            energies: true,
         }
     }
 }

@@ -396,6 +396,7 @@ impl<M: ContactModel> Live<M> {
             inertial_mass: cfg.inertial_mass,
             dt: cfg.dt,
             elastic_only: cfg.elastic_only,
+            energies: true,
         };
         let was_bonded = self.model.bond_status(&self.state).is_bonded();
         let resp = self.model.step(&mut self.state, &input, ctx);

@@ -50,8 +50,8 @@ use crate::common::activation::contact_fraction;
 use crate::common::{Dashpot, cap_vector, props, slip_work};
 use contact_api::{
     Access, BondStatus, ContactError, ContactGeometry, ContactModel, ContactResponse,
-    EffectiveStiffness, Energies, Events, Method, PropertySpec, PropertyValue, StepInput,
-    dashpot_corrected, integer_in, scalar_in,
+    EffectiveStiffness, Energies, Events, Method, PropertySpec, PropertyValue, Requirements,
+    StepInput, dashpot_corrected, integer_in, scalar_in,
 };
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -369,7 +369,7 @@ impl ContactModel for Linear {
         if overlap < 0.0 {
             if s.active {
                 // Separation: the stored shear spring energy is lost with the force.
-                if self.ks > 0.0 {
+                if self.ks > 0.0 && input.energies {
                     let fs2 = s.force.y * s.force.y + s.force.z * s.force.z;
                     s.dissipated.breakage += fs2 / (2.0 * self.ks);
                 }
@@ -408,7 +408,7 @@ impl ContactModel for Linear {
         } else {
             cap_vector(&mut fs, -self.fric * fn_new)
         };
-        if s.slipping {
+        if s.slipping && input.energies {
             // On an elastic step the plastic slip is zero: nothing to book.
             s.dissipated.slip += slip_work(&fs_old, &fs, &dus, self.ks);
         }
@@ -430,7 +430,9 @@ impl ContactModel for Linear {
                 fn_new,
                 s.slipping,
             );
-            s.dissipated.dashpot += fd.dot(du);
+            if input.energies {
+                s.dissipated.dashpot += fd.dot(du);
+            }
             fd
         } else {
             Vector3::zeros()
@@ -440,6 +442,14 @@ impl ContactModel for Linear {
             moment: Vector3::zeros(),
             active: true,
             events,
+        }
+    }
+
+    /// A point contact: no rotation in, no moment out; the inertial mass only with a dashpot.
+    fn requirements(&self) -> Requirements {
+        Requirements {
+            inertial_mass: self.dashpot.is_on(),
+            ..Requirements::NONE
         }
     }
 

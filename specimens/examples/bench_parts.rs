@@ -33,6 +33,7 @@ fn main() {
                 inertial_mass: 1e-5,
                 dt: 1e-6,
                 elastic_only: false,
+                energies: true,
             };
             let out = m.step(s, &inp, &());
             acc += out.force.x;

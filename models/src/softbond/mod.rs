@@ -141,7 +141,8 @@ pub use state::{BondState, SoftBondState};
 use crate::common::{BondSection, MomentLimitLaw, unbonded};
 use contact_api::{
     BondStatus, ContactError, ContactGeometry, ContactModel, ContactResponse, EffectiveStiffness,
-    Energies, Events, Method, PropertySpec, PropertyValue, StepInput, dashpot_corrected,
+    Energies, Events, Method, PropertySpec, PropertyValue, Requirements, StepInput,
+    dashpot_corrected,
 };
 
 const NAME: &str = "softbond";
@@ -190,6 +191,17 @@ impl ContactModel for SoftBond {
     #[inline(always)]
     fn step(&self, state: &mut SoftBondState, input: &StepInput, _: &()) -> ContactResponse {
         self.law(state, input)
+    }
+
+    /// Bonded and unbonded moments: rotation in, moments out; the inertial mass only with a
+    /// dashpot; no context. The energy bookkeeping runs only on slip, softening and breakage
+    /// steps, so it is kept whatever `StepInput::energies` says.
+    fn requirements(&self) -> Requirements {
+        Requirements {
+            inertial_mass: self.dashpot.is_on(),
+            context: false,
+            ..Requirements::ALL
+        }
     }
 
     fn effective_stiffness(

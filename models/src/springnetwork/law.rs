@@ -11,7 +11,8 @@ use crate::common::{
 use crate::linear::NormalUpdate;
 use contact_api::{
     BondStatus, ContactError, ContactGeometry, ContactModel, ContactResponse, EffectiveStiffness,
-    Energies, Events, Method, PropertySpec, PropertyValue, StepInput, dashpot_corrected,
+    Energies, Events, Method, PropertySpec, PropertyValue, Requirements, StepInput,
+    dashpot_corrected,
 };
 use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
@@ -516,6 +517,17 @@ impl ContactModel for SpringNetwork {
             self.step_bonded(s, input, ctx, &sec, &k)
         } else {
             self.step_unbonded(s, input, &sec, &k)
+        }
+    }
+
+    /// Moments, rotations and the block-stress context (Poisson correction); the inertial
+    /// mass only with a dashpot. The energy bookkeeping runs only on slip, softening and
+    /// breakage steps, so it is kept whatever `StepInput::energies` says.
+    fn requirements(&self) -> Requirements {
+        Requirements {
+            inertial_mass: self.dashpot.is_on(),
+            context: true,
+            ..Requirements::ALL
         }
     }
 

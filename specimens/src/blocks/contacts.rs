@@ -209,6 +209,7 @@ impl<M: BlockModel> BlockContacts<M> {
                     inertial_mass: ma * mb / (ma + mb),
                     dt,
                     elastic_only,
+                    energies: true,
                 };
                 m.step(state, &input, &ctx)
             } else {

@@ -23,7 +23,7 @@
 //! `len` (the others hold values of an earlier block, or zeros: their results are unused).
 
 use super::frame_store::{FrameBlock, LANES, Lanes, V3};
-use super::{ContactOutput, ForceKernel};
+use super::{ContactOutput, ForceKernel, caps};
 use crate::cycle::StiffnessTerms;
 use crate::domain::image_axis;
 use contact_api::{ContactEnds, ContactGeometry, ContactModel, Events, StepInput};
@@ -150,7 +150,7 @@ thread_local! {
 /// Stage 2a: minimum image, distance, normal, gap, lever arms, twist, inertial mass; flags
 /// far images and coincident centres as cold.
 #[inline(always)]
-fn geometry(b: &mut Block, len: [f64; 3], reach: [f64; 3], dt: f64) {
+fn geometry<const K: u8>(b: &mut Block, len: [f64; 3], reach: [f64; 3], dt: f64) {
     let far = [3.0 * reach[0], 3.0 * reach[1], 3.0 * reach[2]];
     for l in 0..LANES {
         let (dx, dy, dz) = (b.d.x[l], b.d.y[l], b.d.z[l]);
@@ -182,8 +182,10 @@ fn geometry(b: &mut Block, len: [f64; 3], reach: [f64; 3], dt: f64) {
             b.wi.z[l] + b.wj.z[l],
         );
         b.twist[l] = 0.5 * (sx * nx + sy * ny + sz * nz) * dt;
-        let (m1, m2) = (b.mi[l], b.mj[l]);
-        b.mass[l] = m1 * m2 / (m1 + m2);
+        if caps::mass(K) {
+            let (m1, m2) = (b.mi[l], b.mj[l]);
+            b.mass[l] = m1 * m2 / (m1 + m2);
+        }
         // The per-contact code takes `frame.normal` when `dist ≤ 1e-300` (or NaN).
         b.cold[l] = u64::from(is_far | (dist <= 1e-300) | dist.is_nan());
     }
@@ -246,7 +248,7 @@ fn transport(b: &mut Block, stored: &FrameBlock) {
 /// Stage 2c: relative velocity at the contact point and the increments `du = v_rel·Δt`,
 /// `dθ = (ω2 − ω1)·Δt` in the transported frame.
 #[inline(always)]
-fn kinematics(b: &mut Block, image_vel: [f64; 3], dt: f64) {
+fn kinematics<const K: u8>(b: &mut Block, image_vel: [f64; 3], dt: f64) {
     for l in 0..LANES {
         let (nx, ny, nz) = (b.n.x[l], b.n.y[l], b.n.z[l]);
         let (a1, a2) = (b.a1[l], b.a2[l]);
@@ -272,23 +274,25 @@ fn kinematics(b: &mut Block, image_vel: [f64; 3], dt: f64) {
         let ex = (v2x + c2x - b.vi.x[l] - c1x) * dt;
         let ey = (v2y + c2y - b.vi.y[l] - c1y) * dt;
         let ez = (v2z + c2z - b.vi.z[l] - c1z) * dt;
-        let (rx, ry, rz) = ((w2x - w1x) * dt, (w2y - w1y) * dt, (w2z - w1z) * dt);
         let (fx, fy, fz) = (b.fnorm.x[l], b.fnorm.y[l], b.fnorm.z[l]);
         let (sx, sy, sz) = (b.ft1.x[l], b.ft1.y[l], b.ft1.z[l]);
         let (tx, ty, tz) = (b.ft2.x[l], b.ft2.y[l], b.ft2.z[l]);
         b.du.x[l] = fx * ex + fy * ey + fz * ez;
         b.du.y[l] = sx * ex + sy * ey + sz * ez;
         b.du.z[l] = tx * ex + ty * ey + tz * ez;
-        b.dth.x[l] = fx * rx + fy * ry + fz * rz;
-        b.dth.y[l] = sx * rx + sy * ry + sz * rz;
-        b.dth.z[l] = tx * rx + ty * ry + tz * rz;
+        if caps::rotation(K) {
+            let (rx, ry, rz) = ((w2x - w1x) * dt, (w2y - w1y) * dt, (w2z - w1z) * dt);
+            b.dth.x[l] = fx * rx + fy * ry + fz * rz;
+            b.dth.y[l] = sx * rx + sy * ry + sz * rz;
+            b.dth.z[l] = tx * rx + ty * ry + tz * rz;
+        }
     }
 }
 
 /// Stage 4: force and moment to global components, `n × F`, and the two torques
 /// `(n×F)·a1 + M`, `(n×F)·a2 − M`.
 #[inline(always)]
-fn loads(b: &mut Block) {
+fn loads<const K: u8>(b: &mut Block) {
     for l in 0..LANES {
         let (fx, fy, fz) = (b.fnorm.x[l], b.fnorm.y[l], b.fnorm.z[l]);
         let (sx, sy, sz) = (b.ft1.x[l], b.ft1.y[l], b.ft1.z[l]);
@@ -297,22 +301,32 @@ fn loads(b: &mut Block) {
         let gx = fx * a + sx * bb + tx * c;
         let gy = fy * a + sy * bb + ty * c;
         let gz = fz * a + sz * bb + tz * c;
-        let (a, bb, c) = (b.ml.x[l], b.ml.y[l], b.ml.z[l]);
-        let mx = fx * a + sx * bb + tx * c;
-        let my = fy * a + sy * bb + ty * c;
-        let mz = fz * a + sz * bb + tz * c;
         let (nx, ny, nz) = (b.n.x[l], b.n.y[l], b.n.z[l]);
         let (cx, cy, cz) = (ny * gz - nz * gy, nz * gx - nx * gz, nx * gy - ny * gx);
         let (a1, a2) = (b.a1[l], b.a2[l]);
         b.f.x[l] = gx;
         b.f.y[l] = gy;
         b.f.z[l] = gz;
-        b.tq1.x[l] = cx * a1 + mx;
-        b.tq1.y[l] = cy * a1 + my;
-        b.tq1.z[l] = cz * a1 + mz;
-        b.tq2.x[l] = cx * a2 - mx;
-        b.tq2.y[l] = cy * a2 - my;
-        b.tq2.z[l] = cz * a2 - mz;
+        if caps::rotation(K) {
+            let (a, bb, c) = (b.ml.x[l], b.ml.y[l], b.ml.z[l]);
+            let mx = fx * a + sx * bb + tx * c;
+            let my = fy * a + sy * bb + ty * c;
+            let mz = fz * a + sz * bb + tz * c;
+            b.tq1.x[l] = cx * a1 + mx;
+            b.tq1.y[l] = cy * a1 + my;
+            b.tq1.z[l] = cz * a1 + mz;
+            b.tq2.x[l] = cx * a2 - mx;
+            b.tq2.y[l] = cy * a2 - my;
+            b.tq2.z[l] = cz * a2 - mz;
+        } else {
+            // A momentless law: both torques are the lever arms' alone.
+            b.tq1.x[l] = cx * a1;
+            b.tq1.y[l] = cy * a1;
+            b.tq1.z[l] = cz * a1;
+            b.tq2.x[l] = cx * a2;
+            b.tq2.y[l] = cy * a2;
+            b.tq2.z[l] = cz * a2;
+        }
     }
 }
 
@@ -350,7 +364,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// The lane-batched build of [`ForceKernel::chunk`] (module docs): the same results bit
     /// for bit. A priming step (zero increments) takes the per-contact code.
     #[inline(always)]
-    pub(super) fn chunk_batched<const TS: bool>(
+    pub(super) fn chunk_batched<const TS: bool, const K: u8>(
         &self,
         base: usize,
         states: &mut [M::State],
@@ -360,7 +374,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     ) {
         debug_assert!(base.is_multiple_of(LANES));
         if self.prime {
-            return self.chunk::<TS>(base, states, frames, outputs, terms);
+            return self.chunk::<TS, K>(base, states, frames, outputs, terms);
         }
         // Taken out of the thread-local and put back (a closure would be compiled without
         // the caller's target features); allocated once per thread.
@@ -370,7 +384,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         while start < n {
             let end = n.min(start + LANES);
             let terms = if TS { &mut terms[start..end] } else { &mut [] };
-            self.block::<TS>(
+            self.block::<TS, K>(
                 &mut b,
                 base + start,
                 &mut states[start..end],
@@ -386,7 +400,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// Contacts `c0..c0 + outputs.len()` (at most [`LANES`], the first lanes of `frames`)
     /// through the four stages.
     #[inline(always)]
-    fn block<const TS: bool>(
+    fn block<const TS: bool, const K: u8>(
         &self,
         b: &mut Block,
         c0: usize,
@@ -410,14 +424,16 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             b.wj.set(l, &self.spin[j]);
             b.ri[l] = self.radius[i];
             b.rj[l] = self.radius[j];
-            b.mi[l] = self.mass[i];
-            b.mj[l] = self.mass[j];
+            if caps::mass(K) {
+                b.mi[l] = self.mass[i];
+                b.mj[l] = self.mass[j];
+            }
         }
         // Stage 2: lanes.
         let (len3, reach, image_vel) = self.image.lane_constants();
-        geometry(b, len3, reach, dt);
+        geometry::<K>(b, len3, reach, dt);
         transport(b, frames);
-        kinematics(b, image_vel, dt);
+        kinematics::<K>(b, image_vel, dt);
         // Stage 3: sort the lanes into masks without a branch per lane (which lane is cold,
         // idle or stepped is data-dependent, so per-lane branches mispredict): then each
         // group is walked by its set bits, one loop exit per group and block.
@@ -440,7 +456,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         for l in set_lanes(cold) {
             let mut frame = frames.get(l);
             let (model, state, out) = (&models[l], &mut states[l], &mut outputs[l]);
-            self.contact_cold::<TS>(c0 + l, model, state, &mut frame, out, terms, l);
+            self.contact_cold::<TS, K>(c0 + l, model, state, &mut frame, out, terms, l);
             frames.set(l, &frame);
         }
         // The contract: a contact that was inactive and still is needs no law call and
@@ -461,10 +477,15 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             let input = StepInput {
                 geometry: b.geometry(l),
                 du: b.du.get(l),
-                dtheta: b.dth.get(l),
-                inertial_mass: b.mass[l],
+                dtheta: if caps::rotation(K) {
+                    b.dth.get(l)
+                } else {
+                    caps::UNREAD_VECTOR
+                },
+                inertial_mass: if caps::mass(K) { b.mass[l] } else { f64::NAN },
                 dt,
                 elastic_only: false,
+                energies: self.energies,
             };
             let r = model.step(state, &input, &self.ctx);
             if TS {
@@ -476,13 +497,15 @@ impl<M: ContactModel> ForceKernel<'_, M> {
                 };
             }
             b.fl.set(l, &r.force);
-            b.ml.set(l, &r.moment);
+            if caps::rotation(K) {
+                b.ml.set(l, &r.moment);
+            }
             b.active[l] = r.active;
             b.events[l] = r.events;
         }
         // Stage 4: loads, the transported frames of the stepped lanes (in place, as selects
         // over all lanes: packed), then their outputs.
-        loads(b);
+        loads::<K>(b);
         store_frames(b, frames, stepped);
         for l in set_lanes(stepped) {
             outputs[l] = ContactOutput {
@@ -538,7 +561,7 @@ mod tests {
     /// One step of every contact of `set` with `build`, the list cut into the chunks that
     /// start at `cuts` (block boundaries, as the solver's tasks; the last chunk ends in a short
     /// block); returns the timestep terms (`TS`), formatted.
-    fn step<const TS: bool>(
+    fn step<const TS: bool, const K: u8>(
         set: &mut ContactSet<Linear>,
         balls: &Balls,
         domain: &Domain,
@@ -557,6 +580,7 @@ mod tests {
             prime: false,
             pairs: &set.pairs,
             models: &set.models,
+            energies: true,
         };
         let n = set.pairs.len();
         let mut terms = vec![StiffnessTerms::UNUSED; if TS { n } else { 0 }];
@@ -571,14 +595,14 @@ mod tests {
             );
             let tm = if TS { &mut terms[a..e] } else { &mut [][..] };
             match build {
-                Build::PerContact => k.chunk::<TS>(a, st, fr, out, tm),
-                Build::Batched => k.chunk_batched::<TS>(a, st, fr, out, tm),
+                Build::PerContact => k.chunk::<TS, K>(a, st, fr, out, tm),
+                Build::Batched => k.chunk_batched::<TS, K>(a, st, fr, out, tm),
                 // SAFETY: `builds()` lists these only when the CPU has the feature.
                 #[cfg(target_arch = "x86_64")]
-                Build::Avx2 => unsafe { k.chunk_avx2::<TS>(a, st, fr, out, tm) },
+                Build::Avx2 => unsafe { k.chunk_avx2::<TS, K>(a, st, fr, out, tm) },
                 // SAFETY: as above.
                 #[cfg(target_arch = "x86_64")]
-                Build::Avx512 => unsafe { k.chunk_avx512::<TS>(a, st, fr, out, tm) },
+                Build::Avx512 => unsafe { k.chunk_avx512::<TS, K>(a, st, fr, out, tm) },
             }
         }
         terms.iter().map(|t| format!("{t:?}")).collect()
@@ -681,28 +705,58 @@ mod tests {
         (set, balls, domain)
     }
 
-    /// The batched kernel, in every build, gives the per-contact kernel's bits (outputs,
-    /// frames, states, timestep terms) over several steps of a moving, spinning packing with
-    /// history and inactive pairs, with lanes that take each cold branch and a kept frame,
-    /// in chunks of one and of several blocks, the last ending in a short block.
+    /// The batched kernel, in every build and every capability set, gives the per-contact
+    /// kernel's bits (outputs, frames, states, timestep terms) over several steps of a moving,
+    /// spinning packing with history and inactive pairs, with lanes that take each cold branch
+    /// and a kept frame, in chunks of one and of several blocks, the last ending in a short
+    /// block. The linear law (no dashpot) declares no rotation, moments or mass, so the
+    /// specialised kernel (`K = 0`) also gives the general one's bits, but for the sign of a
+    /// zero torque component (`x + 0.0` of the general kernel's zero moment turns −0 into +0;
+    /// a sum of loads is the same either way).
     #[test]
     fn batched_kernel_is_bit_identical_to_the_per_contact_one() {
         let (set0, balls, domain) = prepared();
         assert_ne!(set0.len() % LANES, 0);
+        assert_eq!(
+            crate::contact::caps::of(set0.clone().requirements()),
+            0,
+            "the linear law without dashpot requires nothing optional"
+        );
         let cuts = [0, 32, 64, 320];
+        let zero_signless = |set: &ContactSet<Linear>| {
+            let mut set = set.clone();
+            for o in &mut set.outputs {
+                o.torque1 = o.torque1.map(|x| x + 0.0);
+                o.torque2 = o.torque2.map(|x| x + 0.0);
+            }
+            bits(&set)
+        };
+        const ALL: u8 = crate::contact::caps::ALL;
         for build in builds() {
-            let (mut a, mut b) = (set0.clone(), set0.clone());
+            let (mut a, mut b, mut c, mut d) =
+                (set0.clone(), set0.clone(), set0.clone(), set0.clone());
             let mut bb = balls.clone();
             for step_no in 0..4 {
                 if step_no % 2 == 0 {
-                    step::<false>(&mut a, &bb, &domain, Build::PerContact, &cuts);
-                    step::<false>(&mut b, &bb, &domain, build, &cuts);
+                    step::<false, ALL>(&mut a, &bb, &domain, Build::PerContact, &cuts);
+                    step::<false, ALL>(&mut b, &bb, &domain, build, &cuts);
+                    step::<false, 0>(&mut c, &bb, &domain, Build::PerContact, &cuts);
+                    step::<false, 0>(&mut d, &bb, &domain, build, &cuts);
                 } else {
-                    let ta = step::<true>(&mut a, &bb, &domain, Build::PerContact, &cuts);
-                    let tb = step::<true>(&mut b, &bb, &domain, build, &cuts);
+                    let ta = step::<true, ALL>(&mut a, &bb, &domain, Build::PerContact, &cuts);
+                    let tb = step::<true, ALL>(&mut b, &bb, &domain, build, &cuts);
+                    let tc = step::<true, 0>(&mut c, &bb, &domain, Build::PerContact, &cuts);
+                    let td = step::<true, 0>(&mut d, &bb, &domain, build, &cuts);
                     assert_eq!(ta, tb, "{build:?}, step {step_no}: timestep terms");
+                    assert_eq!(tc, td, "{build:?}, step {step_no}: timestep terms, K = 0");
+                    assert_eq!(ta, tc, "{build:?}, step {step_no}: timestep terms, K = 0");
                 }
                 assert!(bits(&a) == bits(&b), "{build:?}, step {step_no}");
+                assert!(bits(&c) == bits(&d), "{build:?}, step {step_no}, K = 0");
+                assert!(
+                    zero_signless(&a) == zero_signless(&c),
+                    "{build:?}, step {step_no}: K = 0 against the general kernel"
+                );
                 // Move the balls a little (the normals change, inactive pairs come and go).
                 let v: Vec<_> = bb.vel().to_vec();
                 for (x, v) in bb.pos_mut().iter_mut().zip(&v) {
@@ -710,6 +764,7 @@ mod tests {
                 }
             }
             assert!(a.outputs.iter().any(|o| o.force.norm() > 1e-3));
+            assert!(a.outputs.iter().any(|o| o.torque1.norm() > 0.0));
         }
     }
 }

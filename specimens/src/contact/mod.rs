@@ -42,7 +42,8 @@ use crate::cycle::{StiffnessTerms, add_terms, ball_timestep};
 use crate::domain::{Domain, ImageKernel};
 use crate::error::Result;
 use contact_api::{
-    ContactEnds, ContactFrame, ContactGeometry, ContactModel, Events, Method, StepInput,
+    ContactEnds, ContactFrame, ContactGeometry, ContactModel, Events, Method, Requirements,
+    StepInput,
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -62,6 +63,41 @@ const BLOCKS_PER_TASK: usize = MIN_CONTACTS_PER_TASK / LANES;
 const _: () = assert!(MIN_CONTACTS_PER_TASK.is_multiple_of(LANES));
 /// Smallest parallel work unit of the per-ball loops.
 pub(crate) const MIN_BALLS_PER_TASK: usize = 256;
+
+/// The kernel's capability bits: which optional parts of the step it computes, decided from the
+/// union of the contacts' [`Requirements`] and compiled in as a `const` parameter `K`, so a
+/// scene pays only for what its laws read (a linear packing without dashpots runs no relative
+/// rotation, no moment projection and no inertial mass).
+pub(crate) mod caps {
+    use contact_api::Requirements;
+    use nalgebra::Vector3;
+
+    /// Relative rotation in, moments out (`Requirements::rotational`).
+    pub(crate) const ROTATION: u8 = 1;
+    /// The pair's inertial mass (`Requirements::inertial_mass`).
+    pub(crate) const MASS: u8 = 2;
+    /// Every part: the general kernel.
+    pub(crate) const ALL: u8 = ROTATION | MASS;
+
+    /// The bits a kernel needs to serve laws with requirements `r`.
+    pub(crate) fn of(r: Requirements) -> u8 {
+        (if r.rotational() { ROTATION } else { 0 }) | (if r.inertial_mass { MASS } else { 0 })
+    }
+
+    #[inline(always)]
+    pub(crate) const fn rotation(k: u8) -> bool {
+        k & ROTATION != 0
+    }
+
+    #[inline(always)]
+    pub(crate) const fn mass(k: u8) -> bool {
+        k & MASS != 0
+    }
+
+    /// What an input the law declared it does not read holds: NaN, so a law that reads it
+    /// after all shows it at once instead of running on a plausible zero.
+    pub(crate) const UNREAD_VECTOR: Vector3<f64> = Vector3::new(f64::NAN, f64::NAN, f64::NAN);
+}
 
 /// How a new contact gets its model: a base value and methods applied to it at creation
 /// (e.g. `Method::Deformability` to derive `kn`, `ks` from the contact's radii).
@@ -171,6 +207,14 @@ pub struct ContactSet<M: ContactModel> {
     /// method), so a timestep estimate made in the force pass can tell it is still current.
     #[serde(skip)]
     version: u64,
+    /// Union of the contacts' [`ContactModel::requirements`], `None` when a model changed since
+    /// it was taken (recomputed by the next force computation).
+    #[serde(skip)]
+    requirements: Option<Requirements>,
+    /// Whether the laws book their dissipation ([`StepInput::energies`]); off unless a scene
+    /// asks for energies. A run setting, not part of the saved state.
+    #[serde(skip)]
+    energies: bool,
 }
 
 impl<M: ContactModel> Default for ContactSet<M> {
@@ -187,6 +231,8 @@ impl<M: ContactModel> Default for ContactSet<M> {
             spare: MergeBuffers::default(),
             terms: Vec::new(),
             version: 0,
+            requirements: None,
+            energies: false,
         }
     }
 }
@@ -252,6 +298,7 @@ impl<M: ContactModel> ContactSet<M> {
     /// Model values, mutable (e.g. to change a property at every contact).
     pub fn models_mut(&mut self) -> &mut [M] {
         self.version += 1;
+        self.requirements = None;
         &mut self.models
     }
 
@@ -301,6 +348,7 @@ impl<M: ContactModel> ContactSet<M> {
     #[inline]
     pub(crate) fn model_state_mut(&mut self, c: usize) -> (&mut M, &mut M::State) {
         self.version += 1;
+        self.requirements = None;
         (&mut self.models[c], &mut self.states[c])
     }
 
@@ -318,6 +366,7 @@ impl<M: ContactModel> ContactSet<M> {
         gaps: contact_api::GapInterval,
     ) -> Result<usize> {
         self.version += 1;
+        self.requirements = None;
         let mut n = 0;
         for c in 0..self.pairs.len() {
             if gaps.contains(self.outputs[c].gap) {
@@ -371,6 +420,7 @@ impl<M: ContactModel> ContactSet<M> {
         }
         out.pairs = self.pairs.clone();
         out.frames = self.frames.clone();
+        out.energies = self.energies;
         out.rebuild_adjacency(radius.len());
         Ok(out)
     }
@@ -410,6 +460,7 @@ impl<M: ContactModel> ContactSet<M> {
         sp.outputs.clear();
         let (mut a, mut b) = (0usize, 0usize);
         let n_old = self.pairs.len();
+        self.requirements = None;
         let result = (|| -> Result<()> {
             while a < n_old || b < candidates.len() {
                 let take_old =
@@ -523,6 +574,7 @@ impl<M: ContactModel> ContactSet<M> {
         timestep_terms: bool,
     ) {
         self.version += 1;
+        let k = caps::of(self.requirements());
         let kernel = ForceKernel {
             pos: balls.pos(),
             vel: balls.vel(),
@@ -535,38 +587,55 @@ impl<M: ContactModel> ContactSet<M> {
             prime,
             pairs: &self.pairs,
             models: &self.models,
+            energies: self.energies,
         };
-        let isa = isa::kernel();
-        // Chunks of contacts per rayon task, each a plain sequential loop over zipped slices
-        // (no per-item producer overhead); every contact writes only its own slots.
+        // Every entry is rewritten by the kernel: growing is the only allocation.
         if timestep_terms {
-            // Every entry is rewritten by the kernel: growing is the only allocation.
             self.terms.resize(self.pairs.len(), StiffnessTerms::UNUSED);
-            (
-                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
-                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-                self.terms.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(chunk, (states, frames, outputs, terms))| {
-                    let base = chunk * MIN_CONTACTS_PER_TASK;
-                    kernel.run::<true>(isa, base, states, frames, outputs, terms);
-                });
-        } else {
-            (
-                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
-                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(chunk, (states, frames, outputs))| {
-                    let base = chunk * MIN_CONTACTS_PER_TASK;
-                    kernel.run::<false>(isa, base, states, frames, outputs, &mut []);
-                });
         }
+        let parts = KernelParts {
+            states: &mut self.states,
+            frames: &mut self.frames,
+            outputs: &mut self.outputs,
+            terms: &mut self.terms,
+        };
+        // One kernel per capability set (see [`caps`]), each with and without timestep terms.
+        match (timestep_terms, k) {
+            (false, 0) => parts.run::<false, 0>(&kernel),
+            (false, caps::ROTATION) => parts.run::<false, { caps::ROTATION }>(&kernel),
+            (false, caps::MASS) => parts.run::<false, { caps::MASS }>(&kernel),
+            (false, _) => parts.run::<false, { caps::ALL }>(&kernel),
+            (true, 0) => parts.run::<true, 0>(&kernel),
+            (true, caps::ROTATION) => parts.run::<true, { caps::ROTATION }>(&kernel),
+            (true, caps::MASS) => parts.run::<true, { caps::MASS }>(&kernel),
+            (true, _) => parts.run::<true, { caps::ALL }>(&kernel),
+        }
+    }
+
+    /// The union of the contacts' [`ContactModel::requirements`] (cached until a model
+    /// changes): what the force kernel computes for this set.
+    pub fn requirements(&mut self) -> Requirements {
+        if let Some(r) = self.requirements {
+            return r;
+        }
+        let r = self
+            .models
+            .iter()
+            .fold(Requirements::NONE, |r, m| r.union(m.requirements()));
+        self.requirements = Some(r);
+        r
+    }
+
+    /// Whether the laws book their dissipation ([`StepInput::energies`]).
+    pub fn energies(&self) -> bool {
+        self.energies
+    }
+
+    /// Turns the laws' energy bookkeeping on or off (off by default: PFC's `model energy`).
+    /// Only the contacts' energies depend on it; forces and motion are the same bits.
+    pub fn set_energies(&mut self, on: bool) {
+        self.version += 1;
+        self.energies = on;
     }
 
     /// Sums the contact loads on every ball (fixed order: increasing contact index, see
@@ -620,6 +689,51 @@ impl<M: ContactModel> ContactSet<M> {
     }
 }
 
+/// What the contact kernel writes, split into rayon chunks by [`KernelParts::run`].
+struct KernelParts<'a, M: ContactModel> {
+    states: &'a mut [M::State],
+    frames: &'a mut FrameStore,
+    outputs: &'a mut [ContactOutput],
+    /// Timestep terms (used with `TS` only; then as long as `outputs`).
+    terms: &'a mut [StiffnessTerms],
+}
+
+impl<M: ContactModel> KernelParts<'_, M> {
+    /// Steps every contact with the kernel of capability bits `K`, in chunks of contacts per
+    /// rayon task, each a plain sequential loop over zipped slices (no per-item producer
+    /// overhead); every contact writes only its own slots.
+    fn run<const TS: bool, const K: u8>(self, kernel: &ForceKernel<'_, M>) {
+        let isa = isa::kernel();
+        let n = self.outputs.len();
+        if TS {
+            (
+                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
+                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.terms[..n].par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(chunk, (states, frames, outputs, terms))| {
+                    let base = chunk * MIN_CONTACTS_PER_TASK;
+                    kernel.run::<TS, K>(isa, base, states, frames, outputs, terms);
+                });
+        } else {
+            (
+                self.states.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+                self.frames.blocks_mut().par_chunks_mut(BLOCKS_PER_TASK),
+                self.outputs.par_chunks_mut(MIN_CONTACTS_PER_TASK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(chunk, (states, frames, outputs))| {
+                    let base = chunk * MIN_CONTACTS_PER_TASK;
+                    kernel.run::<TS, K>(isa, base, states, frames, outputs, &mut []);
+                });
+        }
+    }
+}
+
 /// Everything the contact kernel reads, shared by the parallel chunks.
 struct ForceKernel<'a, M: ContactModel> {
     pos: &'a [Vector3<f64>],
@@ -633,6 +747,8 @@ struct ForceKernel<'a, M: ContactModel> {
     prime: bool,
     pairs: &'a [Pair],
     models: &'a [M],
+    /// [`StepInput::energies`]: whether the laws book their dissipation.
+    energies: bool,
 }
 
 impl<M: ContactModel> ForceKernel<'_, M> {
@@ -640,7 +756,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// AVX-512, for AVX2 or for the baseline target, or the per-contact one (all give the same
     /// bits).
     #[inline(always)]
-    fn run<const TS: bool>(
+    fn run<const TS: bool, const K: u8>(
         &self,
         isa: isa::Kernel,
         base: usize,
@@ -653,16 +769,18 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             // SAFETY: `isa::kernel()` returns `Avx512` only when the CPU has AVX-512F.
             #[cfg(target_arch = "x86_64")]
             isa::Kernel::Avx512 => unsafe {
-                self.chunk_avx512::<TS>(base, states, frames, outputs, terms)
+                self.chunk_avx512::<TS, K>(base, states, frames, outputs, terms)
             },
             // SAFETY: `isa::kernel()` returns `Avx2` only when the CPU has AVX2.
             #[cfg(target_arch = "x86_64")]
             isa::Kernel::Avx2 => unsafe {
-                self.chunk_avx2::<TS>(base, states, frames, outputs, terms)
+                self.chunk_avx2::<TS, K>(base, states, frames, outputs, terms)
             },
-            isa::Kernel::PerContact => self.chunk::<TS>(base, states, frames, outputs, terms),
+            isa::Kernel::PerContact => self.chunk::<TS, K>(base, states, frames, outputs, terms),
             #[cfg(not(target_arch = "x86_64"))]
-            isa::Kernel::Batched => self.chunk_batched::<TS>(base, states, frames, outputs, terms),
+            isa::Kernel::Batched => {
+                self.chunk_batched::<TS, K>(base, states, frames, outputs, terms)
+            }
         }
     }
 
@@ -672,7 +790,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn chunk_avx2<const TS: bool>(
+    unsafe fn chunk_avx2<const TS: bool, const K: u8>(
         &self,
         base: usize,
         states: &mut [M::State],
@@ -680,7 +798,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
-        self.chunk_batched::<TS>(base, states, frames, outputs, terms)
+        self.chunk_batched::<TS, K>(base, states, frames, outputs, terms)
     }
 
     /// [`ForceKernel::chunk_batched`] compiled for AVX-512F (same operations, same bits).
@@ -689,7 +807,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// The CPU must support AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn chunk_avx512<const TS: bool>(
+    unsafe fn chunk_avx512<const TS: bool, const K: u8>(
         &self,
         base: usize,
         states: &mut [M::State],
@@ -697,7 +815,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         outputs: &mut [ContactOutput],
         terms: &mut [StiffnessTerms],
     ) {
-        self.chunk_batched::<TS>(base, states, frames, outputs, terms)
+        self.chunk_batched::<TS, K>(base, states, frames, outputs, terms)
     }
 
     /// One step of contacts `base..base + outputs.len()` (see the module docs), one contact at
@@ -705,7 +823,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     /// The reference of the lane-batched build ([`ForceKernel::chunk_batched`]) and its path
     /// for priming steps.
     #[inline(always)]
-    fn chunk<const TS: bool>(
+    fn chunk<const TS: bool, const K: u8>(
         &self,
         base: usize,
         states: &mut [M::State],
@@ -723,7 +841,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         for (k, ((model, state), out)) in items {
             let block = &mut frames[k / LANES];
             let mut frame = block.get(k % LANES);
-            self.contact::<TS>(base + k, model, state, &mut frame, out, terms, k);
+            self.contact::<TS, K>(base + k, model, state, &mut frame, out, terms, k);
             block.set(k % LANES, &frame);
         }
     }
@@ -733,7 +851,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     #[cold]
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
-    fn contact_cold<const TS: bool>(
+    fn contact_cold<const TS: bool, const K: u8>(
         &self,
         c: usize,
         model: &M,
@@ -743,14 +861,14 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         terms: &mut [StiffnessTerms],
         k: usize,
     ) {
-        self.contact::<TS>(c, model, state, frame, out, terms, k)
+        self.contact::<TS, K>(c, model, state, frame, out, terms, k)
     }
 
     /// One step of contact `c` (see the module docs); with `TS`, its timestep terms into
     /// `terms[k]`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn contact<const TS: bool>(
+    fn contact<const TS: bool, const K: u8>(
         &self,
         c: usize,
         model: &M,
@@ -804,19 +922,27 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             frame::transport(frame, &n, 0.5 * (w1 + w2).dot(&n) * dt);
             let v2 = vel[j] + kernel.image_velocity_f(&shift);
             let vrel = v2 + w2.cross(&(n * -a2)) - vel[i] - w1.cross(&(n * a1));
-            (
-                frame.to_local(&(vrel * dt)),
-                frame.to_local(&((w2 - w1) * dt)),
-            )
+            let dtheta = if caps::rotation(K) {
+                frame.to_local(&((w2 - w1) * dt))
+            } else {
+                caps::UNREAD_VECTOR
+            };
+            (frame.to_local(&(vrel * dt)), dtheta)
         };
-        let (m1, m2) = (mass[i], mass[j]);
+        let inertial_mass = if caps::mass(K) {
+            let (m1, m2) = (mass[i], mass[j]);
+            m1 * m2 / (m1 + m2)
+        } else {
+            f64::NAN
+        };
         let input = StepInput {
             geometry,
             du,
             dtheta,
-            inertial_mass: m1 * m2 / (m1 + m2),
+            inertial_mass,
             dt,
             elastic_only: false,
+            energies: self.energies,
         };
         let r = model.step(state, &input, &self.ctx);
         if TS {
@@ -829,13 +955,18 @@ impl<M: ContactModel> ForceKernel<'_, M> {
             };
         }
         let f = frame.to_global(&r.force);
-        let m = frame.to_global(&r.moment);
         // Both lever arms lie along n: xc − x1 = a1·n, xc − x2 = −a2·n.
         let nxf = n.cross(&f);
+        let (torque1, torque2) = if caps::rotation(K) {
+            let m = frame.to_global(&r.moment);
+            (nxf * a1 + m, nxf * a2 - m)
+        } else {
+            (nxf * a1, nxf * a2)
+        };
         *out = ContactOutput {
             force: f,
-            torque1: nxf * a1 + m,
-            torque2: nxf * a2 - m,
+            torque1,
+            torque2,
             branch: d,
             gap,
             active: r.active,
@@ -1036,11 +1167,12 @@ mod tests {
                 prime: false,
                 pairs: &set.pairs,
                 models: &set.models,
+                energies: true,
             };
             if avx2 {
                 // SAFETY: checked above.
                 unsafe {
-                    k.chunk_avx2::<false>(
+                    k.chunk_avx2::<false, { caps::ALL }>(
                         0,
                         &mut set.states,
                         set.frames.blocks_mut(),
@@ -1049,7 +1181,7 @@ mod tests {
                     )
                 };
             } else {
-                k.chunk::<false>(
+                k.chunk::<false, { caps::ALL }>(
                     0,
                     &mut set.states,
                     set.frames.blocks_mut(),

@@ -118,6 +118,9 @@ pub struct WallContactSet<M: ContactModel> {
     ball_start: Vec<u32>,
     #[serde(skip)]
     spare: Spare<M>,
+    /// Whether the laws book their dissipation (`StepInput::energies`); a run setting.
+    #[serde(skip)]
+    energies: bool,
 }
 
 impl<M: ContactModel> Default for WallContactSet<M> {
@@ -131,6 +134,7 @@ impl<M: ContactModel> Default for WallContactSet<M> {
             templates: Vec::new(),
             ball_start: Vec::new(),
             spare: Spare::default(),
+            energies: false,
         }
     }
 }
@@ -379,6 +383,11 @@ impl<M: ContactModel> WallContactSet<M> {
         Ok(())
     }
 
+    /// Turns the laws' energy bookkeeping on or off (see `ContactSet::set_energies`).
+    pub fn set_energies(&mut self, on: bool) {
+        self.energies = on;
+    }
+
     /// One force–displacement step of every contact (of wall `only`, when given), in parallel
     /// into per-contact slots. With `prime`, the increments are zero.
     pub(crate) fn compute_forces(
@@ -394,6 +403,7 @@ impl<M: ContactModel> WallContactSet<M> {
         let spin = balls.spin();
         let radius = balls.radius();
         let mass = balls.mass();
+        let energies = self.energies;
         let ctx = M::Context::default();
         (
             self.keys.par_iter(),
@@ -448,6 +458,7 @@ impl<M: ContactModel> WallContactSet<M> {
                     inertial_mass: mass[b],
                     dt,
                     elastic_only: false,
+                    energies,
                 };
                 let res = model.step(state, &input, &ctx);
                 let f = frame.to_global(&res.force);
