@@ -54,3 +54,16 @@ impl Energies {
         ]
     }
 }
+
+impl std::ops::AddAssign for Energies {
+    /// Field by field: the energies of several contacts together.
+    fn add_assign(&mut self, o: Energies) {
+        self.strain += o.strain;
+        self.slip += o.slip;
+        self.bending += o.bending;
+        self.twisting += o.twisting;
+        self.dashpot += o.dashpot;
+        self.softening += o.softening;
+        self.breakage += o.breakage;
+    }
+}

@@ -25,6 +25,10 @@ mod bug {
     pub const ACCEPTS_NAN: u8 = 10;
     pub const GLOBAL: u8 = 11;
     pub const PANIC: u8 = 12;
+    /// Declares no inertial mass but reads it in its dashpot.
+    pub const UNDECLARED_MASS: u8 = 13;
+    /// Lets the energy switch leak into the force.
+    pub const ENERGY_SWITCH: u8 = 14;
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -201,7 +205,10 @@ impl ContactModel for Toy {
         if self.bug == bug::GLOBAL {
             kn *= 1.0 + 0.5 * ctx[2] * ctx[2];
         }
-        let fn_ = kn * g.gap; // absolute, compression negative
+        let mut fn_ = kn * g.gap; // absolute, compression negative
+        if self.bug == bug::ENERGY_SWITCH && !input.energies {
+            fn_ *= 1.0 + 1e-9;
+        }
         let old = self.spring(s);
         let old_s = nalgebra::Vector2::new(old.y, old.z);
         let kz = if self.bug == bug::ANISOTROPIC {
@@ -249,6 +256,13 @@ impl ContactModel for Toy {
             force: self.spring(s) + fd,
             active: true,
             ..Default::default()
+        }
+    }
+    fn requirements(&self) -> Requirements {
+        Requirements {
+            inertial_mass: self.dp_ratio > 0.0 && self.bug != bug::UNDECLARED_MASS,
+            context: true,
+            ..Requirements::NONE
         }
     }
     fn effective_stiffness(&self, _: &ToyState, _: &ContactGeometry) -> EffectiveStiffness {
@@ -362,6 +376,8 @@ fn every_planted_defect_is_caught_by_its_property() {
         (bug::ACCEPTS_NAN, "static_contract"),
         (bug::GLOBAL, "objectivity_rigid_rotation"),
         (bug::PANIC, "extreme_inputs"),
+        (bug::UNDECLARED_MASS, "declared_requirements"),
+        (bug::ENERGY_SWITCH, "declared_requirements"),
     ];
     let config = SuiteConfig::default();
     let mut missed = Vec::new();

@@ -10,27 +10,40 @@
 //! end 1 (ball `i`), ball `j` gets the opposite.
 //!
 //! ## Layout
+//! Two engines, each in its own room, and the application over them.
+//!
+//! **The ball engine**, [`balls`] (data flows down the table, once per cycle):
+//!
 //! | module | what |
 //! |---|---|
-//! | [`body`] | [`Balls`] in struct-of-arrays storage, per-component [`Fixity`] |
-//! | [`domain`] | [`Domain`]: box, per-axis [`Boundary`], strain rate, minimum image |
-//! | [`broadphase`] | linked-cell list, deterministic pair order |
-//! | [`contact`] | [`ContactSet<M>`] (pairs, frames, models, states, outputs), [`ContactTemplate`], kernel frame transport; [`contact::wall`]: ball–facet contacts [`WallContactSet<M>`] |
-//! | [`wall`] | [`Wall`]: kinematic planar walls (triangular facets, prescribed velocity, closest point) |
-//! | [`cycle`] | law of motion, local damping, stable timestep |
-//! | [`solver`] | [`Solver<M>`]: cycle, run/solve with callbacks, calm, model replacement |
-//! | [`measure`] | cell and sphere stress, porosity, coordination, [`Servo`] |
-//! | [`genesis`] | overlapping placement and the §1.1 brick genesis |
-//! | [`checkpoint`] | versioned, atomic save/restore (bit-identical continuation) |
-//! | [`vtk`] | VTU/PVD writers for ParaView and a minimal reader |
-//! | [`packing`] | the shared benchmark CSV packings |
-//! | [`bench`](mod@bench) | timing of the stepping loop (ns per contact-step, peak memory) |
-//! | [`bonding`] | the §1.2 bonding variants (soft-bond, per-contact strength draws) |
-//! | [`history`] | cell histories to CSV |
-//! | [`lab`] | the brick lab tests of protocols.md §1.3–1.4 (`tt`, `tt2`, `ucs`, `ucs2`, `triax`), their files and reports |
+//! | [`balls::body`] | [`Balls`] in struct-of-arrays storage, per-component [`Fixity`] |
+//! | [`balls::domain`] | [`Domain`]: box, per-axis [`Boundary`], strain rate, minimum image |
+//! | [`balls::broadphase`] | linked-cell list, deterministic pair order |
+//! | [`balls::contact`] | [`ContactSet<M>`] (pairs, frames, models, states, outputs), [`ContactTemplate`], the force kernel specialised by the laws' requirements; [`balls::contact::wall`]: ball–facet contacts [`WallContactSet<M>`] |
+//! | [`balls::wall`] | [`Wall`]: kinematic planar walls (triangular facets, prescribed velocity, closest point) |
+//! | [`balls::cycle`] | law of motion, local damping, stable timestep |
+//! | [`balls::solver`] | [`Solver<M>`]: cycle, run/solve with callbacks, calm, model replacement |
+//! | [`balls::measure`] | cell and sphere stress, porosity, coordination, contact energies, [`Servo`] |
+//! | [`balls::checkpoint`] | versioned, atomic save/restore (bit-identical continuation) |
+//! | [`balls::history`] | cell histories to CSV |
+//! | [`balls::vtk`] | VTU/PVD writers for ParaView and a minimal reader |
+//!
+//! Its modules are re-exported at the crate root under their own names (`specimens::solver`).
+//!
+//! **The rigid-block engine**: [`geometry`] (convex polyhedra, tet mesh, Laguerre cells,
+//! cylinder trim, face contacts, polyhedral VTU) and [`blocks`] (quaternion bodies, face contacts
+//! for any model, block stress, density scaling, cylinder squeeze, patch test, the hole).
+//!
+//! **Builders and the application**:
+//!
+//! | module | what |
+//! |---|---|
+//! | [`genesis`] | overlapping placement and the brick genesis |
+//! | [`bonding`] | the bonding variants (soft-bond, per-contact strength draws) |
+//! | [`packing`] | benchmark CSV packings |
+//! | [`lab`] | the brick lab tests (`tt`, `tt2`, `ucs`, `ucs2`, `triax`), their files and reports |
 //! | [`scene`] | scenes in TOML (genesis parameters and steps) and their runner |
-//! | [`geometry`] | rigid-block geometry: convex polyhedra, tet mesh, Laguerre cells, cylinder trim, face contacts, polyhedral VTU |
-//! | [`blocks`] | rigid-block dynamics: quaternion bodies, face contacts for any model, block stress, density scaling, cylinder squeeze, patch test |
+//! | [`bench`](mod@bench) | timing of the stepping loop (ns per contact-step, peak memory) |
 //!
 //! ## Determinism
 //! Per-contact work runs in parallel into per-contact slots; each ball then gathers its
@@ -61,21 +74,20 @@
 
 #![deny(missing_docs)]
 
-pub mod body;
-pub mod broadphase;
-pub mod checkpoint;
-pub mod domain;
+pub mod balls;
 pub mod error;
+
+// The ball engine's modules at the crate root too, where scenes, lab tests and users have
+// always named them (`specimens::solver::Solver`).
+#[doc(no_inline)]
+pub use balls::{
+    body, broadphase, checkpoint, contact, cycle, domain, history, measure, solver, vtk, wall,
+};
 
 pub use body::{Balls, Fixity};
 pub use broadphase::{BroadPhase, Pair};
 pub use domain::{Boundary, Domain};
 pub use error::{Result, SpecimenError};
-pub mod contact;
-pub mod cycle;
-pub mod solver;
-pub mod vtk;
-pub mod wall;
 
 pub use wall::{ClosestPoint, FacetRegion, Wall};
 
@@ -85,7 +97,6 @@ pub use solver::{PhaseTimes, RunOptions, RunReport, Solver, SolverParams, StopRe
 pub mod blocks;
 pub mod genesis;
 pub mod geometry;
-pub mod measure;
 pub mod packing;
 
 pub use genesis::{
@@ -94,7 +105,6 @@ pub use genesis::{
 };
 pub mod bench;
 pub mod bonding;
-pub mod history;
 pub mod lab;
 pub mod scene;
 #[cfg(test)]

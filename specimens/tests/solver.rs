@@ -716,3 +716,29 @@ fn fixed_velocity_components_follow_the_affine_field_under_a_strain_rate() {
     assert_eq!(v[1].x, 0.0);
     assert!(v[1].y > 0.0);
 }
+
+/// Energy bookkeeping is opt-in (`Solver::set_energies`): with it off the laws book no
+/// dissipation, and nothing else moves by a bit. A compressed frictional packing slips, so the
+/// run with bookkeeping on must show slip dissipation, the run with it off none; the stored
+/// strain energy (read from the forces) is the same in both.
+#[test]
+fn energies_off_changes_only_the_energies() {
+    let run = |energies: bool| {
+        let mut s = random_scene(5, 5.0);
+        s.set_energies(energies);
+        assert_eq!(s.energies(), energies);
+        s.domain_mut()
+            .set_strain_rate(Vector3::new(-1.0, -1.0, -1.0))
+            .unwrap();
+        s.cycle(300).unwrap();
+        (bits(&s), s.cell_stress(), s.contact_energies())
+    };
+    let (off, on) = (run(false), run(true));
+    assert_eq!(off.0, on.0, "positions, velocities and spins");
+    assert_eq!(off.1, on.1, "cell stress");
+    let (e_off, e_on) = (off.2, on.2);
+    assert!(e_on.slip > 0.0, "{e_on:?}");
+    assert_eq!(e_off.total_dissipated(), 0.0, "{e_off:?}");
+    assert_eq!(e_off.strain.to_bits(), e_on.strain.to_bits());
+    assert!(e_on.strain > 0.0);
+}

@@ -40,7 +40,7 @@ use super::drive::{Case, GeometryKind, Run, V3, cases, dist, rot_yz, show};
 use super::{Outcome, Subject, SuiteConfig};
 use contact_api::{
     Access, ContactEnds, ContactError, ContactFrame, ContactModel, ContactResponse, Energies,
-    Method, PropertyValue,
+    Method, PropertyValue, Requirements,
 };
 use nalgebra::Rotation3;
 use proptest::prelude::*;
@@ -53,7 +53,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 pub(crate) type Check<M> = fn(&Subject<M>, &SuiteConfig, u8) -> (u32, Outcome);
 
 /// Names of every property, in run order.
-pub(crate) const NAMES: [&str; 10] = [
+pub(crate) const NAMES: [&str; 11] = [
     "static_contract",
     "open_contact_is_force_free",
     "coulomb_envelope",
@@ -64,10 +64,11 @@ pub(crate) const NAMES: [&str; 10] = [
     "dashpot_energy",
     "save_restore",
     "extreme_inputs",
+    "declared_requirements",
 ];
 
 /// Every check, in the order of [`NAMES`].
-pub(crate) fn all<M: ContactModel>() -> [Check<M>; 10] {
+pub(crate) fn all<M: ContactModel>() -> [Check<M>; 11] {
     [
         static_contract::<M>,
         open_contact::<M>,
@@ -79,6 +80,7 @@ pub(crate) fn all<M: ContactModel>() -> [Check<M>; 10] {
         dashpot_energy::<M>,
         save_restore::<M>,
         extreme_inputs::<M>,
+        declared_requirements::<M>,
     ]
 }
 
@@ -1026,6 +1028,76 @@ fn extreme_inputs<M: ContactModel>(s: &Subject<M>, c: &SuiteConfig, i: u8) -> (u
                     })?;
                 }
                 Ok(())
+            })?;
+        }
+        Ok(())
+    })
+}
+
+/// `declared_requirements`: a law that declares it does not read an input gives the same bits
+/// with that input poisoned (NaN), a law that declares no moments returns exactly zero
+/// moments, and `StepInput::energies = false` changes no response and no effective stiffness.
+/// Half the cases switch dashpots on (when the subject has the hook), since a dashpot adds the
+/// inertial mass to what the law reads.
+fn declared_requirements<M: ContactModel>(
+    s: &Subject<M>,
+    c: &SuiteConfig,
+    i: u8,
+) -> (u32, Outcome) {
+    let strategy = cases(&s.params, s.geometries.clone(), c.max_steps, s.can_bond);
+    let damp = s.with_dashpots.clone();
+    run_cases(c, i, strategy, |case: &Case<M>| {
+        let model = match &damp {
+            Some(d) if case.aux[1] < 0.5 => d(&case.model, 0.05 + 0.9 * case.aux[2]),
+            _ => case.model.clone(),
+        };
+        let req: Requirements = model.requirements();
+        let fresh = || -> Result<Run<'_, M>, String> {
+            let mut r = Run::at_touch(s, model.clone(), case.ends);
+            if case.bonded {
+                r.bond()?;
+            }
+            Ok(r)
+        };
+        let (mut full, mut lean) = (fresh()?, fresh()?);
+        for r in [&mut full, &mut lean] {
+            r.mass = 10f64.powf(-3.0 + 6.0 * case.aux[0]);
+        }
+        let nan = V3::repeat(f64::NAN);
+        for k in 0..case.steps.len() {
+            let (du, dth) = case.motion(k, -0.35);
+            let want = full.step(du, dth);
+            let mut input = lean.input(du, if req.rotation { dth } else { nan });
+            if !req.inertial_mass {
+                input.inertial_mass = f64::NAN;
+            }
+            input.energies = false;
+            let ctx = (s.context)(&lean.frame, &input);
+            let got = lean.model.step(&mut lean.state, &input, &ctx);
+            lean.last = got;
+            ensure(bits(&got) == bits(&want), || {
+                format!(
+                    "step {k}: declared {:?}; with the undeclared inputs NaN and energies off the \
+                     law gave {} ({:?}), with every input {} ({:?})",
+                    req.names(),
+                    show(&got),
+                    got.events,
+                    show(&want),
+                    want.events
+                )
+            })?;
+            ensure(req.moments || want.moment.iter().all(|m| *m == 0.0), || {
+                format!(
+                    "step {k}: declares no moments but returned moment {:?}",
+                    want.moment.as_slice()
+                )
+            })?;
+            let (kf, kl) = (
+                full.model.effective_stiffness(&full.state, &full.geometry),
+                lean.model.effective_stiffness(&lean.state, &lean.geometry),
+            );
+            ensure(format!("{kf:?}") == format!("{kl:?}"), || {
+                format!("step {k}: effective stiffness {kl:?} with energies off, {kf:?} with")
             })?;
         }
         Ok(())

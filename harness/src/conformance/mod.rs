@@ -29,6 +29,7 @@
 //! | `dashpot_energy` | with dashpots on, at constant velocity, the dashpot energy grows by `F_d·du` each step (`F_d` = force difference to the same run without dashpots) and never decreases | `energy_tol` × `|F_d||du|` |
 //! | `save_restore` | `(model, state)` through postcard and serde_json mid-run restores equal, and the continuation is bit-for-bit identical (every response component, final energies, final state bytes); `current_response` after the restore equals the last response | exact (bits) |
 //! | `extreme_inputs` | stiffness, friction, strength, timestep, mass and radius over many decades: no panic, every output finite | exact |
+//! | `declared_requirements` | the law gives the same bits with the inputs its [`ContactModel::requirements`] leave out set to NaN (`dtheta`, `inertial_mass`) and with `StepInput::energies` off; a law that declares no moments returns exactly zero moments; half the cases with dashpots on | exact (bits) |
 //!
 //! ## What the suite assumes about a subject (the contract of [`Subject`])
 //! * `params` draws **valid** parameter sets with **dashpots off**, in a range where forces and
