@@ -26,7 +26,10 @@
 //! ## Kernels
 //! The step runs in the lane-batched kernel (module `batch`: stages over blocks of contacts, the
 //! arithmetic in SIMD lanes) on CPUs with AVX2 or AVX-512, and one contact at a time
-//! otherwise; both give the same bits (`isa::kernel`).
+//! otherwise; both give the same bits (`isa::kernel`). Each is compiled once per capability set
+//! (`caps`): the union of the contacts' [`Requirements`] decides whether the step computes the
+//! relative rotation and moments and the pair's inertial mass, so a law that reads neither (a
+//! linear packing without dashpots) pays for neither.
 //!
 //! ## Persistence
 //! Contacts are kept sorted by `(i, j)`. When the Verlet list is rebuilt the old and new sorted
