@@ -122,7 +122,7 @@ enum Command {
         /// [default: 5 for bench-20000 when nothing else is given].
         #[arg(long, value_name = "N")]
         tile: Option<usize>,
-        /// Also time a whole A10 genesis (protocols.md §1.1; minutes).
+        /// Also time a whole A10 genesis (docs/protocols.md §1.1; minutes).
         #[arg(long)]
         genesis: bool,
         /// Recompute the automatic timestep of the bricks and checkpoints every N cycles while

@@ -6,7 +6,7 @@
 //! every step: when the normal turns from `n_old` to `n_new`, the shear axes are turned by the
 //! smallest rotation that takes `n_old` onto `n_new`, then spun about `n_new` by the twist of the
 //! contact pair. Because the stored shear force and moments are kept in local components, they
-//! rotate with the frame for free; this is the "large strain always on" rule of decisions.md.
+//! rotate with the frame for free; this is why large strain is always on (docs/conventions.md §2).
 
 use nalgebra::{Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};

@@ -59,7 +59,7 @@ impl BondStatus {
 /// * [`ContactModel::Context`] carries extra per-step input for models that need it (the
 ///   spring network's block stresses); models that need none use `()`.
 ///
-/// Conventions (decisions.md): tension positive; contact frame `(n, t1, t2)` with `n` from end
+/// Conventions (docs/conventions.md §1–3): tension positive; contact frame `(n, t1, t2)` with `n` from end
 /// 1 to end 2; forces reported on end 1; the kernel transports the frame, so stored shear
 /// forces and moments (kept in frame components) turn with it.
 pub trait ContactModel:

@@ -119,7 +119,7 @@ impl std::ops::BitOr for Events {
 
 /// What one step of the law returns.
 ///
-/// Sign convention (decisions.md): `force` is the force **on end 1** exerted by end 2, in
+/// Sign convention (docs/conventions.md §3): `force` is the force **on end 1** exerted by end 2, in
 /// contact-frame components, so `force.x > 0` is **tension** and `force.x < 0` compression.
 /// End 2 receives `-force`. `moment` is the internal moment on end 1 (twist about `n`, bending
 /// about `t1`, `t2`); end 2 receives `-moment`. The kernel adds the lever-arm torques of the force

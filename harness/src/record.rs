@@ -2,7 +2,7 @@
 //!
 //! One [`Record`] is a snapshot of one contact at the end of a step. Vectors are contact-frame
 //! components: `_t1`/`_t2` are the shear axes, `twist` is about `n`, `bending_*` about `t1`/`t2`.
-//! Signs follow decisions.md: forces are those **on end 1**, tension positive; displacements are
+//! Signs follow docs/conventions.md §1–3: forces are those **on end 1**, tension positive; displacements are
 //! those of end 2 relative to end 1, opening positive.
 
 use contact_api::{BondStatus, Energies, Events};

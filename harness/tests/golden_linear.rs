@@ -1,4 +1,4 @@
-//! Golden closed-form checks of the PFC linear law (background note §2, decisions.md "Linear").
+//! Golden closed-form checks of the PFC linear law (docs/models/linear.md §1–4).
 //!
 //! Every expected value is derived in a comment from the law itself, independently of the model's
 //! code. Sign convention: tension positive, force on end 1, `du` = motion of end 2 relative to

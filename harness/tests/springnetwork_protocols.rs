@@ -1,4 +1,4 @@
-//! The spring-network decks of protocols.md §2 through the protocol framework.
+//! The spring-network decks of docs/protocols.md §2 through the protocol framework.
 
 mod common;
 

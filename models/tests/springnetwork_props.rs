@@ -163,7 +163,7 @@ fn scalar_properties_check_their_ranges_and_read_back() {
     assert_eq!(m.area(&g), Some(0.25));
     assert!(
         SpringNetwork::default().non_diag,
-        "decisions.md: sn_non_diag = 1 by default"
+        "docs/models/springnetwork.md §4: sn_non_diag = 1 by default"
     );
 }
 

@@ -1,4 +1,4 @@
-//! protocols.md §2.2, step for step: six bonded contacts under σn = −1e6 Pa (applied, then held
+//! docs/protocols.md §2.2, step for step: six bonded contacts under σn = −1e6 Pa (applied, then held
 //! by fixing the normal motion), slid 2000 steps, held 200, slid 2000 at 1e-4 m/s with
 //! dt = 1.5e-4 s (kn = ks = 1e11 Pa/m, A = 0.25 m², φ = 15°, fric = tan 10°).
 //!

@@ -1,4 +1,4 @@
-//! protocols.md §2.1, step for step: three bonded contacts opened 1000 steps, closed 200,
+//! docs/protocols.md §2.1, step for step: three bonded contacts opened 1000 steps, closed 200,
 //! reopened 2500 at 1e-4 m/s with dt = 1.5e-4 s (kn = 1e11 Pa/m, κ = 1, A = 0.25 m²,
 //! σt = 1e6 Pa, cohesion 1e100).
 //!

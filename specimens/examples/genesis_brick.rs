@@ -1,4 +1,4 @@
-//! Runs the brick genesis of protocols.md §1.1 and prints what it reached.
+//! Runs the brick genesis of docs/protocols.md §1.1 and prints what it reached.
 //! `cargo run --release -p specimens --example genesis_brick -- [RESOLUTION] [THREADS]`
 use specimens::{BrickParams, brick_genesis};
 use std::time::Instant;

@@ -1,4 +1,4 @@
-//! Builds the protocols.md §3 cylinder specimens and prints timings and counts.
+//! Builds the docs/protocols.md §3 cylinder specimens and prints timings and counts.
 //!
 //! `cargo run -p specimens --release --example geometry_specimens [out_dir]`; with `out_dir`,
 //! writes `cylinder-tet.vtu` and `cylinder-laguerre.vtu` there.

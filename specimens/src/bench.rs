@@ -8,7 +8,7 @@
 //! ([`BenchRound::ns_per_contact_step`]); a [`BenchResult`] reports the median and the best
 //! round, and the speed-up is the ratio of the medians of one run ([`BenchResult::speed_up`]).
 //!
-//! * Packings (`../shared/data/*.csv`): the [`benchmark_law`] at [`BENCH_DT`], balls in Morton
+//! * Packings (the benchmark packings, docs/performance.md §3): the [`benchmark_law`] at [`BENCH_DT`], balls in Morton
 //!   order, [`WARMUP`] cycles, then the timed cycles.
 //! * Bonded bricks ([`bonded_brick`]): a quick stand-in for the §1.1–1.2 brick, not the full
 //!   servo: placement of [`crate::genesis::distribute`] with the brick parameters at the given
@@ -34,7 +34,7 @@ use rand_pcg::Pcg64;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-/// The benchmark law of `../shared/data/README.md`: linear kn 1e5 N/m, ks 4e4 N/m, friction 0.5.
+/// The benchmark law (docs/performance.md §3): linear kn 1e5 N/m, ks 4e4 N/m, friction 0.5.
 pub fn benchmark_law() -> Linear {
     Linear {
         kn: 1e5,
@@ -432,7 +432,7 @@ pub fn bench_checkpoint(
 /// How [`bonded_brick`] builds its brick (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrickBench {
-    /// Balls across the lateral width (protocols.md §1.1 resolution; 10 is the A10 brick), in
+    /// Balls across the lateral width (docs/protocols.md §1.1 resolution; 10 is the A10 brick), in
     /// [1, 100].
     pub resolution: f64,
     /// Relaxation cycles of the linear genesis law before bonding, ≥ 1.
@@ -552,7 +552,7 @@ pub fn tile_packing(p: &Packing, copies: usize, axis: usize) -> Result<Packing> 
     Ok(Packing { balls, domain })
 }
 
-/// Wall time (s) of the whole protocols.md §1.1 genesis with `p` on `threads` threads, and its
+/// Wall time (s) of the whole docs/protocols.md §1.1 genesis with `p` on `threads` threads, and its
 /// report.
 pub fn time_genesis(p: &BrickParams, threads: usize) -> Result<(f64, GenesisReport, u64)> {
     let p = *p;

@@ -1,4 +1,4 @@
-//! The bonding step of protocols.md §1.2 with its variants: from an "iso" state, soft-bond at
+//! The bonding step of docs/protocols.md §1.2 with its variants: from an "iso" state, soft-bond at
 //! every contact (deformability E*, κ*, friction), bonds at gaps up to g, tensile strength and
 //! cohesion optionally drawn per contact from a normal distribution truncated at zero, softening
 //! factor ζ and cut γ per variant.
@@ -160,7 +160,7 @@ pub fn truncated_normal(rng: &mut Pcg64, mean: f64, std: f64) -> f64 {
     0.0
 }
 
-/// Bonds a copy of `iso` with `variant` (protocols.md §1.2): model replaced at every contact
+/// Bonds a copy of `iso` with `variant` (docs/protocols.md §1.2): model replaced at every contact
 /// (forces, moments, velocities and spins zeroed), bonds at gap ≤ g, then, where a standard
 /// deviation is set, σc and c drawn per contact in contact order from the solver's stream.
 /// Returns the bonded solver and the number of bonds made.

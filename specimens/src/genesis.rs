@@ -1,4 +1,4 @@
-//! Genesis of the brick specimen (protocols.md §1.1): overlapping random placement, relaxation
+//! Genesis of the brick specimen (docs/protocols.md §1.1): overlapping random placement, relaxation
 //! with a stiff frictionless linear law, and the isotropic servo.
 
 use crate::body::Balls;
@@ -62,7 +62,7 @@ pub fn distribute(
     Ok(balls)
 }
 
-/// Parameters of the brick genesis; `Default` is protocols.md §1.1 (resolution 10).
+/// Parameters of the brick genesis; `Default` is docs/protocols.md §1.1 (resolution 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrickParams {
     /// Balls across the lateral width (-), > 0.
@@ -195,7 +195,7 @@ pub enum GenesisPhase {
     Servo,
 }
 
-/// Runs protocols.md §1.1 and returns the solver at the "iso" state (strain rates zeroed).
+/// Runs docs/protocols.md §1.1 and returns the solver at the "iso" state (strain rates zeroed).
 /// After the placement the balls are renumbered in Morton order ([`Balls::spatial_order`]).
 pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)> {
     brick_genesis_observed(p, |_, _| {})
@@ -301,7 +301,7 @@ fn not_converged(phase: &str, cycles: u64, ratio: f64) -> SpecimenError {
     )
 }
 
-/// The bonding step of protocols.md §1.2, generic over the bonded model `N` (soft-bond):
+/// The bonding step of docs/protocols.md §1.2, generic over the bonded model `N` (soft-bond):
 /// from a solver at its "iso" state, replace the model at every existing contact by `template`
 /// (its methods, e.g. deformability, applied with each contact's geometry; contact forces,
 /// moments and history reset; ball velocities and spins zeroed), then bond every contact whose

@@ -5,7 +5,7 @@
 //! local damping, automatic timestep, periodic strain-controlled domain, servo, measurements,
 //! genesis of the brick specimen, checkpoints and VTK output.
 //!
-//! Conventions (decisions.md): SI units; **tension positive** for contact forces and stresses;
+//! Conventions (docs/conventions.md): SI units; **tension positive** for contact forces and stresses;
 //! contact normal from end 1 to end 2 (ball ids `i < j`); the force a contact reports acts on
 //! end 1 (ball `i`), ball `j` gets the opposite.
 //!

@@ -1,4 +1,4 @@
-//! Reading ball packings in the shared benchmark CSV format (`../shared/data/README.md`):
+//! Reading ball packings in the shared benchmark CSV format (docs/performance.md §3):
 //! `#` comment lines (the first gives the cube edge as `[0, L]^3`), a header line, then
 //! `x,y,z,radius,vx,vy,vz` per ball (SI units).
 

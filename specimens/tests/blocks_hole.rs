@@ -1,4 +1,4 @@
-//! The hole of protocols.md §4 (coarse version) and its plane-strain Kirsch reference.
+//! The hole of docs/protocols.md §4 (coarse version) and its plane-strain Kirsch reference.
 
 use specimens::blocks::hole::{HoleOptions, hole_test, kirsch_displacement};
 
@@ -76,7 +76,7 @@ fn coarse_hole_the_zero_poisson_copy_moves_more_and_both_follow_kirsch() {
     assert!(c25.hole_blocks > 0 && c25.hole_blocks == c0.hole_blocks);
     // Crown opens (z tension), sides close (x compression).
     assert!(c25.u_top > 0.0 && c0.u_top > 0.0 && c25.u_side > 0.0 && c0.u_side > 0.0);
-    // protocols.md: the ν = 0 copy shows the larger vertical displacement near the hole; Kirsch
+    // docs/protocols.md §4: the ν = 0 copy shows the larger vertical displacement near the hole; Kirsch
     // says ×1.2 at the wall.
     let ratio = c0.u_top / c25.u_top;
     let kr = c0.u_top_kirsch / c25.u_top_kirsch;

@@ -1,4 +1,4 @@
-//! Cylinder squeeze (protocols.md §3) on block specimens.
+//! Cylinder squeeze (docs/protocols.md §3) on block specimens.
 
 use contact_api::Method;
 use nalgebra::{Point3, Vector3};
@@ -46,7 +46,7 @@ fn protocol_spec(laguerre: bool) -> (Specimen, CylinderSpecimenOptions) {
     (spec, opts)
 }
 
-/// The full protocols.md §3 runs (both geometries, soft-bond; run with `--ignored --nocapture`).
+/// The full docs/protocols.md §3 runs (both geometries, soft-bond; run with `--ignored --nocapture`).
 #[test]
 #[ignore = "protocol-size run, tens of seconds"]
 fn protocol_cylinders_softbond() {
@@ -102,7 +102,7 @@ const SN_METHOD: Method = Method::ComputeStiffness {
     poisson: 0.25,
 };
 
-/// The full protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag,
+/// The full docs/protocols.md §3 spring-network runs (`--ignored --nocapture`; BLOCKS_GEOM=tet|lag,
 /// BLOCKS_HRULE=dist, BLOCKS_SMOOTH, BLOCKS_NU, BLOCKS_SAFETY, BLOCKS_STEPS).
 #[test]
 #[ignore = "protocol-size run, tens of seconds"]

@@ -73,7 +73,7 @@ fn a_zero_poisson_laguerre_lattice_carries_e_eps_n_and_relaxes_to_e() {
 
 /// The same patch test on tetrahedra: exact on the unjittered BCC lattice (every face a mirror
 /// plane of its two blocks, so node lines are normal to faces), and far from exact on the Kuhn
-/// lattice with the decisions.md centroid rule (neighbour centroid lines oblique to faces).
+/// lattice with the centroid rule of docs/models/springnetwork.md §1 (neighbour centroid lines oblique to faces).
 mod tetrahedra {
     use super::*;
     use specimens::geometry::BlockSet;
@@ -88,7 +88,7 @@ mod tetrahedra {
         .unwrap();
         let mut set = mesh.blocks().unwrap();
         if lattice == TetLattice::Kuhn {
-            // The decisions.md rule for seedless blocks is the projected centroid distance:
+            // The rule of docs/models/springnetwork.md §1 for seedless blocks is the projected centroid distance:
             // seeds at the centroids make the patch test use exactly that rule.
             for b in &mut set.blocks {
                 let c = b

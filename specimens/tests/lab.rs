@@ -222,7 +222,7 @@ fn triax_servo_reaches_confinement_and_the_cycle_cap_is_reported() {
     assert_eq!(spec.name, "triax-S0-p1000kPa");
     let o = run_test(bonded(), &spec, &params, None).expect("triax");
     let s = &o.summary;
-    // The isotropic stage met protocols.md's tolerance 1e-5 on every axis.
+    // The isotropic stage met the tolerance 1e-5 of docs/protocols.md §1.4 on every axis.
     let first = o.rows[0];
     for k in 0..3 {
         assert!(
@@ -381,7 +381,7 @@ fn platen_friction_zero_gives_no_platen_shear_and_bad_values_name_the_key() {
     for mu in [Some(0.0), None] {
         let (mut s, st) = st0.clone();
         let p = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, mu).expect("platens");
-        // None: protocols.md's "same fric", the bonded template's 0.5.
+        // None: the "same fric" of docs/protocols.md §1.4, the bonded template's 0.5.
         assert_eq!(p.friction, mu.unwrap_or(0.5));
         // Elastic loading to |e_zz| ~ 1.7e-4: the specimen widens under the platens.
         s.cycle(2000).expect("cycles");

@@ -20,7 +20,7 @@ fn a_softening_brick_restores_and_continues_bit_for_bit_on_one_and_two_threads()
         ..Default::default()
     })
     .expect("genesis");
-    // S10 of protocols.md §1.2: softening bonds (ζ = 10) that break at zero strength.
+    // S10 of docs/protocols.md §1.2: softening bonds (ζ = 10) that break at zero strength.
     let variant = BondVariant {
         tag: "S10".into(),
         soft: 10.0,

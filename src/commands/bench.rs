@@ -1,5 +1,5 @@
 //! `bondlab bench`: ns per contact-step of the stepping loop on the shared benchmark packings
-//! (linear benchmark law, `../shared/data/README.md`), any packing in that CSV format, or any
+//! (linear benchmark law, docs/performance.md §3), any packing in that CSV format, or any
 //! saved state (`--checkpoint`, e.g. a bonded soft-bond brick), and bonded soft-bond S0 bricks
 //! built on the spot (`--brick RES`, see `specimens::bench`), on each thread count given, with
 //! the speed-up, steps/s and the process's peak memory so far, next to the other codes'
@@ -29,7 +29,8 @@ use std::time::Instant;
 /// The default packings and their steps (README: 10,000 for 2k, 2,000 for 20k).
 const DEFAULTS: [(&str, u64); 2] = [("bench-2000.csv", 10_000), ("bench-20000.csv", 2_000)];
 
-/// ns per contact-step, single core, from `../shared/data/README.md` (2k, 20k columns).
+/// ns per contact-step, single core, of other codes on the same packings (docs/performance.md §3;
+/// 2k, 20k columns).
 const REFERENCE: [(&str, f64, f64); 5] = [
     ("LAMMPS gran/hooke/history", 34.0, 41.0),
     ("LAMMPS pair granular", 49.0, 54.0),
@@ -61,7 +62,7 @@ fn reference_line(balls: usize) -> Option<String> {
         .map(|(code, a, b)| format!("{code} {}", if col == 0 { a } else { b }))
         .collect();
     Some(format!(
-        "  reference, ns/contact-step on 1 core (../shared/data/README.md): {}",
+        "  reference, ns/contact-step on 1 core (docs/performance.md §3): {}",
         figs.join(", ")
     ))
 }
@@ -358,7 +359,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         let t = *threads.iter().max().unwrap_or(&1);
         let (wall, r, cycles) = time_genesis(&BrickParams::default(), t)?;
         println!(
-            "genesis A10 (protocols.md 1.1), {t} thread(s), single run: {wall:.1} s, {cycles} cycles ({} relaxation, {} servo), {} balls, {:.0} cycles/s",
+            "genesis A10 (docs/protocols.md §1.1), {t} thread(s), single run: {wall:.1} s, {cycles} cycles ({} relaxation, {} servo), {} balls, {:.0} cycles/s",
             r.relax_cycles,
             r.servo_cycles,
             r.balls,

@@ -10,7 +10,7 @@ use std::time::Instant;
 /// Runs the block rows (`quick`: small specimens) with their files under `OUT/blocks/`.
 pub fn run(out: &Path, quick: bool) -> Result<usize> {
     let t = Instant::now();
-    println!("\nrigid blocks (protocols.md §3 cylinder squeeze, §4 hole)");
+    println!("\nrigid blocks (docs/protocols.md §3 cylinder squeeze, §4 hole)");
     let rows = specimens::blocks::verify::run(quick, out)?;
     let table = rows_table(&rows);
     print!("{table}");
@@ -21,7 +21,7 @@ pub fn run(out: &Path, quick: bool) -> Result<usize> {
         t.elapsed().as_secs_f64()
     );
     let md = format!(
-        "# rigid blocks\n\nE and ν: middle-half (bulk) measure, protocols.md's literal rule in brackets; spring network judged, soft-bond reported.\n\n{table}"
+        "# rigid blocks\n\nE and ν: middle-half (bulk) measure, the literal rule of docs/protocols.md §3 in brackets; spring network judged, soft-bond reported.\n\n{table}"
     );
     harness::report::ensure_dir(out)?;
     harness::report::write_atomic(&out.join("blocks.md"), md.as_bytes())?;

@@ -1,15 +1,16 @@
-//! The brick part of `bondlab verify`: genesis, bonding and the lab tests of protocols.md
-//! §1.1–1.4 ([`specimens::lab`]), a table and the §1.4 internal-consistency checks.
+//! The brick part of `bondlab verify`: genesis, bonding and the lab tests of
+//! docs/protocols.md §1.1–1.4 ([`specimens::lab`]), a table and the internal-consistency
+//! checks of docs/protocols.md §1.6.
 //!
-//! * default: resolution 10, protocols.md §1.4's list; S0: `tt` and `ucs` at ε̇ = 1.0 and 0.1,
+//! * default: resolution 10, the run list of docs/protocols.md §1.5; S0: `tt` and `ucs` at ε̇ = 1.0 and 0.1,
 //!   `tt2`, `ucs2`, `triax` at 1.0 with p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and
 //!   S20-COH: `tt2` and `ucs2`.
 //! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0
 //!   (checks: tt vs tt2, ucs vs ucs2, S10's compression/tension ratio above S0's, every run
 //!   reaching its stop).
 //! * Both also run S0 `ucs` at 1.0 with frictionless platens (`ucs-S0-mu0`, not in
-//!   protocols.md): the "ucs2 between smooth and rough platens" check shows that the gap between
-//!   `ucs` and `ucs2` is end restraint ([`specimens::lab::report::consistency`]).
+//!   the example, docs/protocols.md §1.7): the "ucs2 between smooth and rough platens" check
+//!   shows that the gap between `ucs` and `ucs2` is end restraint ([`specimens::lab::report::consistency`]).
 //!
 //! The runs are independent and run `jobs` at a time ([`specimens::lab::run_list`]; `--jobs`,
 //! default the number of cores), one line each as they finish; the table keeps the list order.
@@ -111,7 +112,7 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usiz
         ..Default::default()
     };
     println!(
-        "\nbrick (protocols.md §1.1-1.4), resolution {}: genesis ...",
+        "\nbrick (docs/protocols.md §1.1-1.4), resolution {}: genesis ...",
         params.resolution
     );
     let (iso, g) = brick_genesis(&params)?;
@@ -170,7 +171,7 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usiz
         }
         Err(e) => println!("  {:<22} failed: {e}", list[k].spec.name),
     })?;
-    // The table in protocols.md's order whatever the run order: by variant, test, rate 1.0
+    // The table in the order of docs/protocols.md §1.5 whatever the run order: by variant, test, rate 1.0
     // before 0.1, rising confinement.
     let mut runs = Vec::new();
     for (job, r) in list.iter().zip(results) {

@@ -201,7 +201,7 @@ pub fn softbond() -> Subject<SoftBond> {
         })
 }
 
-/// The softening table of protocols.md §2, rows `[multiplier, distance]`, scaled in distance.
+/// The softening table of docs/protocols.md §2, rows `[multiplier, distance]`, scaled in distance.
 fn sn_table(scale: f64) -> PropertyValue {
     PropertyValue::Table(vec![
         [0.64, 0.2 * scale],

@@ -59,7 +59,7 @@ pub fn model_defaults(model: &str) -> ModelDefaults {
             ],
             ..generic
         },
-        // protocols.md §2: per-area stiffness kn = 1e11 Pa/m, κ = 1 (assign-stiffness, no
+        // docs/protocols.md §2: per-area stiffness kn = 1e11 Pa/m, κ = 1 (assign-stiffness, no
         // Poisson correction) on a 0.5 m × 0.5 m block face (A = 0.25 m², lattice length 0.5 m),
         // dt = 1.5e-4 s and 1e-4 m/s (scale/1000 per step); the seed's strengths: σt = 1e6 Pa,
         // bond friction angle 15°, residual friction tan 10°.
@@ -79,7 +79,7 @@ pub fn model_defaults(model: &str) -> ModelDefaults {
             displacement_scale: 1.5e-5,
             ..generic
         },
-        // The brick's soft-bond (protocols.md §1.2): deformability E* = 50e9 Pa, κ* = 2.5
+        // The brick's soft-bond (docs/protocols.md §1.2): deformability E* = 50e9 Pa, κ* = 2.5
         // (kn = 2e13 Pa/m), σc = 20e6 Pa, c = 100e6 Pa, fric 0.5. The elastic opening at the
         // tensile peak is σc/kn = 1e-6 m.
         "softbond" => ModelDefaults {

@@ -56,12 +56,12 @@ pub const PROTOCOLS: &[(&str, &str)] = &[
     ),
     (
         "sn-tension",
-        "protocols.md 2.1 (spring network): three bonded contacts (brittle, sn_tendc, sn_tentab) \
+        "docs/protocols.md §2.1 (spring network): three bonded contacts (brittle, sn_tendc, sn_tentab) \
          opened 1000 steps, closed 200, reopened 2500; normal stress vs opening",
     ),
     (
         "sn-shear",
-        "protocols.md 2.2 (spring network): six bonded contacts under -1e6 Pa slid 2000 steps, \
+        "docs/protocols.md §2.2 (spring network): six bonded contacts under -1e6 Pa slid 2000 steps, \
          held 200, slid 2000 (slip weakening, healing, cohesion); shear stress vs displacement",
     ),
 ];

@@ -1,4 +1,4 @@
-//! Shared parts of the spring-network decks `sn-tension` and `sn-shear` (protocols.md §2):
+//! Shared parts of the spring-network decks `sn-tension` and `sn-shear` (docs/protocols.md §2):
 //! per-contact parameter sets, the every-step check run, and closed-form helpers.
 
 use super::Prepared;

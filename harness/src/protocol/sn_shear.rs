@@ -1,4 +1,4 @@
-//! `sn-shear`: protocols.md §2.2, step for step (slide – hold – slide).
+//! `sn-shear`: docs/protocols.md §2.2, step for step (slide – hold – slide).
 //!
 //! Six bonded spring-network contacts (kn = ks = 1e11 Pa/m, A = 0.25 m², bond friction angle
 //! 15°, residual friction tan 10°) under a normal stress of −1e6 Pa, applied by feedback over
@@ -76,7 +76,7 @@ pub fn run<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessEr
         histories,
         checks,
         plot: PlotSpec::new(
-            "sn-shear (protocols.md 2.2): shear stress vs shear displacement",
+            "sn-shear (docs/protocols.md §2.2): shear stress vs shear displacement",
             "shear_displacement",
             "shear_stress",
         ),

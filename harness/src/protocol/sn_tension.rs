@@ -1,4 +1,4 @@
-//! `sn-tension`: protocols.md §2.1, step for step.
+//! `sn-tension`: docs/protocols.md §2.1, step for step.
 //!
 //! Three bonded spring-network contacts (kn = 1e11 Pa/m, κ = 1, A = 0.25 m², σt = 1e6 Pa,
 //! cohesion 1e100): `brittle` (no softening), `tendc` (linear softening over sn_tendc = 1e-5 m)
@@ -70,7 +70,7 @@ pub fn run<M: ContactModel>(p: &Prepared<M>) -> Result<ProtocolOutput, HarnessEr
         histories,
         checks,
         plot: PlotSpec::new(
-            "sn-tension (protocols.md 2.1): normal stress vs opening",
+            "sn-tension (docs/protocols.md §2.1): normal stress vs opening",
             "normal_displacement",
             "normal_stress",
         ),

@@ -2,7 +2,7 @@
 //! `shear-bond`, `bend`, `twist`, with closed-form checks.
 //!
 //! The protocols are generic (any model with the same property names and an area runs them),
-//! but the checks are written for `softbond` (decisions.md) and are empty for other models.
+//! but the checks are written for `softbond` (docs/models/softbond.md) and are empty for other models.
 //! Default contact: two balls of radius 1.25e-3 m, deformability E* = 50e9 Pa, κ* = 2.5
 //! (kn = 2e13 Pa/m), σc = 20e6 Pa, c = 100e6 Pa, fric 0.5, bonded at gap 0.
 //!

@@ -2,7 +2,7 @@
 //! compression only, `|Fs| ≤ μ·|Fn|`, `|Mb| ≤ M_b*`, `|Mt| ≤ M_t*`.
 //!
 //! The two moment limits sit behind [`MomentLimitLaw`], one small swappable function, because
-//! PFC's exact expressions are not documented (decisions.md picks [`MomentLimitLaw::Jiang`]).
+//! PFC's exact expressions are not documented (bondlab picks [`MomentLimitLaw::Jiang`], docs/models/softbond.md §9).
 
 use super::friction::{cap_vector, slip_work, slip_work_scalar};
 use contact_api::Energies;
@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// How the bending and twisting limits scale with the normal force.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MomentLimitLaw {
-    /// Uniform springs over a disk of radius R̄ (decisions.md default):
+    /// Uniform springs over a disk of radius R̄ (the default, docs/models/softbond.md §4):
     /// bending `λb·|Fn|·R̄/4` (one edge of the disk unloads), twisting `λt·(2/3)·μ·|Fn|·R̄`
     /// (uniform-pressure Coulomb friction over the disk).
     #[default]

@@ -10,7 +10,7 @@
 //! (N·m; twist about `n`, bending about `t1`, `t2`). `du` is the motion of end 2 relative to
 //! end 1 (`du.x > 0` opens), `dtheta` its rotation. The springs read `F = +k·u`, `M = +k·θ`.
 //!
-//! ## Cross-section and stiffness (decisions.md)
+//! ## Cross-section and stiffness (docs/models/softbond.md §1)
 //! * `R̄ = λ·min(R1, R2)` (`sb_rmul` = λ), ball–facet `λ·R_ball`; faces: the face area
 //!   (`R̄ = √(A/π)`); a positive `user_area` overrides all of them (`R̄ = √(A_u/π)`).
 //!   `A = πR̄²`, `I = πR̄⁴/4`, `J = πR̄⁴/2`, the same bonded or not ([`BondSection::of`]).
@@ -48,7 +48,7 @@
 //!    and a reload meets the envelope where it left it. The bond breaks in tension once
 //!    `σ_env(e_max) ≤ γ·σc`. With pure normal loading the peak force is `σc·A` at opening
 //!    `σc/kn`, and the bond breaks at opening `σc/kn·(1 + ζ·(1 − γ))`.
-//! 5. **The cap when σ includes bending** (bondlab's choice; decisions.md is silent): when
+//! 5. **The cap when σ includes bending** (bondlab's choice, docs/models/softbond.md §9): when
 //!    `σ_trial > σ_env(e_max)`, if `Fn ≥ 0` (tension) the normal force and the bending moment
 //!    are scaled **together** by `σ_env/σ_trial` (the linear stress distribution over the
 //!    section keeps its shape, only its magnitude drops); if `Fn < 0` (compression) the

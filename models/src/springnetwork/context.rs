@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 ///
 /// The driver (assembly solver or single-contact harness) fills it each step with the block
 /// stresses of the previous step (`σ = (1/V)·Σ (x_c − x_b) ⊗ F_c` over the block's contacts and
-/// applied facet loads, symmetrised; decisions.md), rotated into the contact frame with
+/// applied facet loads, symmetrised; docs/models/springnetwork.md §4), rotated into the contact frame with
 /// [`PoissonInput::from_global`]. The default is zero stress, i.e. no correction. The contact
 /// frame is used (not the global one) because the law sees only frame components, and only four
 /// of the six components matter: `σ̄_{t1t1}`, `σ̄_{t2t2}` (normal part) and `σ̄_{n t1}`, `σ̄_{n t2}`

@@ -7,8 +7,8 @@
 //! `ν < 0.5`. The bond fails in tension (brittle or with a softening envelope) and in shear
 //! (brittle, or sliding with slip weakening and optional healing); a fully failed bond becomes a
 //! new frictional surface that follows the unbonded friction-limited law shared with soft-bond
-//! ([`crate::common::unbonded`]). Every choice below is bondlab's binding decision
-//! (`decisions.md`) or, where that page is silent, the one written here.
+//! ([`crate::common::unbonded`]). The law and every choice below are written out, with the
+//! reasons, in docs/models/springnetwork.md.
 //!
 //! ## Conventions
 //! Contact frame `(n, t1, t2)`, `n` from end 1 to end 2; forces and moments are on end 1, in
@@ -64,7 +64,7 @@
 //!    `sn_cohres = 0`); otherwise it **slides**: strength
 //!    `S(s) = S_res + m_c(s)·(S_peak − S_res)`, `S_res = max(0, c_res − σ̄n'·μ)`, `μ = fric` or
 //!    `tan φ` when `fric = 0`, `s` the accumulated plastic slip, `m_c` from `sn_cohtab`/`sn_cohdc`
-//!    like the tension table. *Where decisions.md is silent:* with `sn_cohres > 0` but neither
+//!    like the tension table. *Where PFC is silent (docs/models/springnetwork.md §10):* with `sn_cohres > 0` but neither
 //!    table nor distance, `m_c ≡ 0` (the strength drops to the residual at once). The return map
 //!    solves `τ_trial − ks·Δs = S(s + Δs)` exactly on the piecewise-linear curve (so the weakening
 //!    curve is followed without a one-step lag), then scales the total shear force
@@ -108,7 +108,7 @@
 //! `3` broken in tension, `4` broken in shear, `5` sliding (slip weakening; takes precedence over
 //! 2 when a bond is both).
 //!
-//! ## Decisions taken here where decisions.md is silent
+//! ## Decisions taken here where PFC is silent (docs/models/springnetwork.md §10)
 //! * The [`PoissonInput`] context is the mean stress **in contact-frame components** (the law
 //!   sees nothing global); [`PoissonInput::from_global`] rotates it. The driver supplies the
 //!   previous step's block stresses; zero by default.
@@ -172,7 +172,7 @@ use serde::{Deserialize, Serialize};
 pub(crate) const NAME: &str = "springnetwork";
 
 /// Parameters of one spring-network contact. `Default` gives PFC's defaults except
-/// `sn_non_diag = 1` (decisions.md) and `sn_dilzero = 0` meaning "no limit".
+/// `sn_non_diag = 1` (docs/models/springnetwork.md §10) and `sn_dilzero = 0` meaning "no limit".
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SpringNetwork {
     /// Normal stiffness per unit area `kn` (Pa/m), ≥ 0.

@@ -7,7 +7,7 @@ use contact_api::{
 use models::{PoissonInput, SpringNetwork, SpringNetworkState};
 use nalgebra::Vector3;
 
-/// protocols.md §2: per-area stiffness, area, velocity, timestep.
+/// docs/protocols.md §2: per-area stiffness, area, velocity, timestep.
 pub const KN: f64 = 1e11;
 pub const AREA: f64 = 0.25;
 pub const H: f64 = 0.5;
@@ -109,7 +109,7 @@ pub fn s(x: f64) -> PropertyValue {
     PropertyValue::Scalar(x)
 }
 
-/// The softening table of protocols.md §2 (multiplier, distance).
+/// The softening table of docs/protocols.md §2 (multiplier, distance).
 pub fn table() -> PropertyValue {
     PropertyValue::Table(vec![[0.64, 2e-6], [0.36, 4e-6], [0.16, 6e-6], [0.04, 8e-6]])
 }

@@ -6,7 +6,7 @@
 //! * `Stop` axes: a ball whose centre leaves the box has its free velocity and spin zeroed.
 //! * A strain rate `ε̇` (1/s, diagonal, positive = extension) changes each length as
 //!   `L ← L·(1 + ε̇·Δt)` about the fixed centre, every cycle, and defines the affine velocity
-//!   field `v = ε̇·(x − centre)` that fixed velocity components follow (decisions.md). Free bodies
+//!   field `v = ε̇·(x − centre)` that fixed velocity components follow (docs/assembly.md §4). Free bodies
 //!   are not moved affinely: the strain reaches them through the periodic images and contacts.
 
 use crate::error::{Result, check_range, invalid};

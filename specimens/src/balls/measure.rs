@@ -1,5 +1,5 @@
 //! Measurements on a solver: cell stress, porosity, coordination number, and the stress servo
-//! of protocols.md §1.1.
+//! of docs/protocols.md §1.1.
 
 use crate::error::{Result, check_range};
 use crate::solver::Solver;
@@ -27,7 +27,7 @@ impl<M: ContactModel> Solver<M> {
         s / self.domain.volume()
     }
 
-    /// Measurement-sphere stress (Pa, tension positive; decisions.md): over the balls whose
+    /// Measurement-sphere stress (Pa, tension positive; docs/assembly.md §6): over the balls whose
     /// centre lies inside the sphere (centre `c`, radius `radius`, minimum image),
     /// `σ = ((1 − n)/ΣV_b)·Σ_b Σ_c (x_c − x_b) ⊗ F_c`, with `F_c` the force on ball b and `n`
     /// the sphere's porosity from the exact ball–sphere intersection volumes (overlaps between
@@ -174,7 +174,7 @@ pub fn sphere_volume(r: f64) -> f64 {
     4.0 / 3.0 * PI * r * r * r
 }
 
-/// The isotropic/axial stress servo of protocols.md §1.1: the domain is the loading device.
+/// The isotropic/axial stress servo of docs/protocols.md §1.1: the domain is the loading device.
 ///
 /// Every call measures the cell stress and sets each axial strain rate of a *controlled* axis to
 /// `ε̇_k = gain·(target_k − σ_kk)` (1/s; gain in 1/(Pa·s)). Targets are tension positive, so a

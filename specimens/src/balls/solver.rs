@@ -722,7 +722,7 @@ impl<M: ContactModel> Solver<M> {
     }
 
     /// Replaces the contact model at every existing contact, and for contacts created later, by
-    /// `template` (protocols.md §1.2): pairs and frames are kept, each contact gets a model made
+    /// `template` (docs/protocols.md §1.2): pairs and frames are kept, each contact gets a model made
     /// from its current geometry and a fresh state (forces, moments and history zero); ball
     /// velocities, spins and forces are zeroed. Typically followed by `apply_method(Bond …)`,
     /// then [`Solver::refresh_forces`]`(true)` and [`Solver::recompute_timestep`].
@@ -800,7 +800,7 @@ impl<M: ContactModel> Solver<M> {
     }
 
     /// Average mechanical ratio: `Σ|F_unbalanced| / Σ(Σ_c|F_c| + |F_applied| + m|g|)` over the
-    /// balls with no fixed translational component (decisions.md); ball–facet contacts count
+    /// balls with no fixed translational component (docs/assembly.md §7); ball–facet contacts count
     /// like contacts (once: the wall is never free). 0 when nothing is loaded.
     /// Computed on demand, sequentially (one pass over balls and one over contacts).
     pub fn average_ratio(&self) -> f64 {

@@ -2,7 +2,7 @@
 //!
 //! One cycle: (1) law of motion ([`super::motion::integrate`]) from the last resultants;
 //! (2) every contact model steps with the new motion and the **previous** cycle's block
-//! stresses (Jacobi lag, decisions.md); (3) resultants and block stresses are gathered.
+//! stresses (Jacobi lag, docs/assembly.md §10); (3) resultants and block stresses are gathered.
 //! A fresh assembly has zero forces and stresses.
 
 use contact_api::Method;
@@ -30,7 +30,7 @@ pub struct BlockParams {
 }
 
 impl Default for BlockParams {
-    /// ρ = 2670, α = 0.7, density scaling with safety 0.5 (protocols.md §3).
+    /// ρ = 2670, α = 0.7, density scaling with safety 0.5 (docs/protocols.md §3).
     fn default() -> Self {
         BlockParams {
             density: 2670.0,

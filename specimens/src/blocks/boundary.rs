@@ -3,7 +3,7 @@
 //! * **Facet traction** ([`apply_facet_traction`]): each selected exposed face `f` of a block
 //!   gets the force `σ·n_f·A_f` (N; `n_f` the face's outward normal, `A_f` its area, σ in Pa,
 //!   tension positive, so a tensile σ pulls the face outward) applied at the face's area
-//!   centroid. It enters the block's resultant force and moment and, as decisions.md asks, its
+//!   centroid. It enters the block's resultant force and moment and, as docs/assembly.md §10 says, its
 //!   `r ⊗ F` enters the block stress of the Poisson correction. The load is a *dead* load: its
 //!   direction and lever arm `r = x_f − x_b` (global components, taken when applied) do not
 //!   follow the block's rotation, which is consistent with the small-strain decks it serves.

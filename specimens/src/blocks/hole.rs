@@ -1,4 +1,4 @@
-//! The hole of protocols.md §4: the Poisson effect around an opening in a pre-stressed plate.
+//! The hole of docs/protocols.md §4: the Poisson effect around an opening in a pre-stressed plate.
 //!
 //! ## Set-up
 //! * Plate [`PlateSpecimenOptions::protocol`]: tetrahedral blocks (edge 10/3) of
@@ -44,7 +44,7 @@
 //! With σxx + σzz = 0 Kirsch's induced field is purely deviatoric, and its size at the hole
 //! wall is `(σzz − σxx)·a·(3 − 4ν)/(4G)` with `G = E/(2(1+ν))`: `∝ (1+ν)(3−4ν)`, 3 for ν = 0
 //! against 2.5 for ν = 0.25. The ν = 0 copy therefore moves more (×1.2 at the wall), which is
-//! protocols.md's expectation.
+//! the expectation of docs/protocols.md §4.
 
 use std::path::Path;
 use std::time::Instant;
@@ -85,7 +85,7 @@ pub struct HoleOptions {
 }
 
 impl HoleOptions {
-    /// protocols.md §4: the protocol plate and copy, E = 80e9, ν = 0.25 / 0, σxx = σyy = −10e6,
+    /// docs/protocols.md §4: the protocol plate and copy, E = 80e9, ν = 0.25 / 0, σxx = σyy = −10e6,
     /// σzz = +10e6, density scaling (ρ 2670, α 0.7), ratio 1e-6, settle 1e-4 per 200 steps,
     /// at most 40 000 steps per solve.
     pub fn protocol() -> Self {

@@ -1,4 +1,4 @@
-//! The cylinder squeeze of protocols.md §3 (and the same in tension).
+//! The cylinder squeeze of docs/protocols.md §3 (and the same in tension).
 //!
 //! * **Platens**: blocks with a face on the cylinder's bottom or top cap (tags
 //!   `Clip(facets)`, `Clip(facets + 1)` of [`Cylinder::planes`]); velocity and spin fixed, moving
@@ -13,19 +13,19 @@
 //! * **ν**: over the outer-surface blocks (a face on a side facet) with centroid
 //!   `−1 < z − z_0 < 1`, the radial displacement `u_r = Δx·e_r` (e_r from the axis to the initial
 //!   centroid). `nu_measured = −mean(u_r/r_b)/ε` with `r_b` each block's initial radial distance
-//!   (the radial strain at the block); protocols.md's literal `−mean(u_r)/(R·ε)` (R the cylinder
+//!   (the radial strain at the block); the example's literal `−mean(u_r)/(R·ε)` (docs/protocols.md §3) (R the cylinder
 //!   radius) is reported as `nu_protocol`: it is biased low by the ratio of the blocks'
 //!   centroid radius to R (about −8 % for edge-3 tetrahedra).
 //!
 //! ## Measures
-//! Besides protocols.md's literal ones (`e_measured`, `nu_protocol`) the result carries the
+//! Besides the example's literal ones (docs/protocols.md §3) (`e_measured`, `nu_protocol`) the result carries the
 //! **bulk** measures judged by `bondlab verify` (see `blocks::scene_run`): axial strain
 //! `strain_interior` and lateral strain `lateral_interior`, least-squares slopes over the free
 //! blocks of the middle half of the height; stress `stress_interior`, the platen force over the
 //! mid-height section `section_area`; `e_interior` and `nu_lateral` from them.
 //!
 //! ## Measured (protocol size, 1600 scaled steps, density scaling s = 0.5, α = 0.7, ν_in 0.25)
-//! E/E_in and ν/ν_in, bulk measures; rough = protocols.md platens, smooth = lateral motion of
+//! E/E_in and ν/ν_in, bulk measures; rough = the example's platens, smooth = lateral motion of
 //! the platen blocks free. The lattices: Kuhn (6 tetrahedra per cube) and BCC (12 disphenoids
 //! per cube, [`crate::geometry::bcc`]), jitter J as a fraction of the spacing.
 //!
@@ -47,13 +47,13 @@
 //! (cap faces miss the sections of the slivers deleted at the cut ends, and the rigid platen
 //! layer), ν 1.014.
 //!
-//! ## Why the Kuhn lattice misses (decisions.md's centroid rule)
+//! ## Why the Kuhn lattice misses (the centroid rule, docs/models/springnetwork.md §1)
 //! * Its neighbour centroid lines are oblique to their faces: the patch test's imposed strain
 //!   gives tractions off by 60 % and the relaxed box is 20 % too stiff
 //!   (`tests/blocks_patch.rs`); jittered, `h = (c_j − c_i)·n` gets as small as 0.02 m for edge 3.
 //! * `h = |c_j − c_i|` (`LengthRule::CentroidDistance`) under-stiffens by cos θ instead (E bulk
 //!   0.930 last session), so no length rule on those nodes is exact. The BCC lattice keeps
-//!   decisions.md's rule (its interior nodes are the centroids) and makes it exact.
+//!   the centroid rule (its interior nodes are the centroids) and makes it exact.
 
 //! ## Speed (tests/blocks_lab.rs `squeeze_speed_and_poisson_cost`, 2 shared cores, load ~10)
 //! Protocol tet cylinder, 2520 blocks / 4594 contacts, 3 × 800 steps interleaved in one run:
@@ -92,7 +92,7 @@ pub struct SqueezeOptions {
     /// Pull the platens apart instead (tension test).
     pub tension: bool,
     /// Smooth (lubricated) platens: only the axial velocity and the spin of the platen blocks
-    /// are fixed, their lateral motion is free (no end friction, no barrelling). protocols.md
+    /// are fixed, their lateral motion is free (no end friction, no barrelling). The example
     /// fixes the whole velocity (`false`, rough platens).
     pub smooth_platens: bool,
     /// Loading steps.
@@ -104,7 +104,7 @@ pub struct SqueezeOptions {
 }
 
 impl SqueezeOptions {
-    /// protocols.md §3: the protocol cylinder (radius 8, height 32, 64 facets, centre
+    /// docs/protocols.md §3: the protocol cylinder (radius 8, height 32, 64 facets, centre
     /// (−20, 0, 0)), group 0, platens at 1e-5 each, 1600 scaled steps, ρ = 2670, α = 0.7,
     /// density scaling (safety 0.5), history every 10 steps.
     pub fn protocol() -> Self {
@@ -155,7 +155,7 @@ pub struct SqueezeResult {
     pub e_measured: f64,
     /// Poisson's ratio at the end, from `u_r/r_b` (see the module docs).
     pub nu_measured: f64,
-    /// Poisson's ratio at the end, from `u_r/R` (protocols.md's literal rule).
+    /// Poisson's ratio at the end, from `u_r/R` (the example's literal rule, docs/protocols.md §3).
     pub nu_protocol: f64,
     /// Bulk axial strain: the least-squares slope of `Δz` against `z` over the free blocks in
     /// the middle half of the height (`|z − z_0| < H/4`), free of the rigid platen layers.

@@ -1,9 +1,9 @@
 //! Rigid-block dynamics: convex blocks from [`crate::geometry`] as rigid bodies, their fixed
 //! face contacts driven by any [`BlockModel`] (a [`contact_api::ContactModel`] that can read
 //! block stresses), block stress for the spring network's Poisson correction, and the
-//! protocols.md §3 cylinder squeeze and the lattice patch test.
+//! docs/protocols.md §3 cylinder squeeze and the lattice patch test.
 //!
-//! Conventions (decisions.md): SI or consistent model units; **tension positive** for contact
+//! Conventions (docs/conventions.md): SI or consistent model units; **tension positive** for contact
 //! forces and stresses; contact normal from end 1 (block `i`) to end 2 (block `j`); the
 //! model's force acts on end 1 at the contact point, block `j` gets the opposite; `du` is the
 //! motion of end 2 relative to end 1 at the contact point, in frame components.
@@ -16,11 +16,11 @@
 //! * [`context`]: [`BlockModel`], how a model builds its per-step context from block stresses;
 //! * [`contacts`]: [`BlockContacts<M>`] (frames, kinematics, model step, gather, stress);
 //! * [`assembly`]: [`BlockAssembly<M>`] and [`BlockParams`]: the cycle;
-//! * [`lab`]: [`lab::cylinder_squeeze`] (protocols.md §3) with its stress–strain history;
+//! * [`lab`]: [`lab::cylinder_squeeze`] (docs/protocols.md §3) with its stress–strain history;
 //! * [`patch`]: [`patch::patch_test`], the uniform-strain lattice check (issue 7 item 6);
 //! * [`boundary`]: stress boundary conditions (facet tractions counted in the block stress,
 //!   roller faces);
-//! * [`hole`]: [`hole::hole_test`] (protocols.md §4) and the plane-strain Kirsch reference;
+//! * [`hole`]: [`hole::hole_test`] (docs/protocols.md §4) and the plane-strain Kirsch reference;
 //! * [`output`]: [`output::assembly_vtu`], blocks at their current pose with displacement;
 //! * [`scene`], [`scene_run`]: block scenes in TOML ([`scene::load`],
 //!   [`scene::run_block_scene`]) and their result rows;

@@ -9,7 +9,7 @@
 //! seed line, so `p_j − p_i = h·n` with `h` the seed distance, and `kn = ks = E/h` gives the
 //! traction `(E/h)·ε·h·n = E·ε·n` exactly, in normal and shear alike. With the centroid as
 //! reference point `c_j − c_i` is not parallel to `n` and the traction is only approximate,
-//! which is why decisions.md takes `h` from the seeds for such blocks.
+//! which is why bondlab takes `h` from the seeds (docs/models/springnetwork.md §1) for such blocks.
 //!
 //! ## Relaxed specimen
 //! The uniform state is also an equilibrium: for every block whose faces are all contacts,

@@ -13,7 +13,7 @@
 //!   `I_b = (K_r,b/s²)·1` (isotropic), i.e. the automatic rule solved for the mass with `Δt = 1`.
 //!   A Gershgorin bound on the 6×6 block stiffness (both ends of each contact, force–rotation
 //!   coupling included) keeps the leapfrog stable for `s ≤ 1`; the default `s = 0.5` leaves
-//!   headroom for the Poisson coupling (loop gain `2ν`, background-springnetwork.md §5.4).
+//!   headroom for the Poisson coupling (loop gain `2ν`, docs/models/springnetwork.md §4).
 //!   Physical masses are kept for reports.
 
 use nalgebra::{Matrix3, SymmetricEigen};

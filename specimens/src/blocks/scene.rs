@@ -1,5 +1,5 @@
 //! Block scenes in TOML: a rigid-block specimen, the contact models of its copies and the test
-//! run on it (protocols.md §3 cylinder squeeze, §4 hole).
+//! run on it (docs/protocols.md §3 cylinder squeeze, §4 hole).
 //!
 //! ```toml
 //! kind = "blocks"               # required: marks a block scene (ball scenes have no `kind`)
@@ -7,7 +7,7 @@
 //!
 //! [specimen]
 //! geometry = "cylinder-tet"     # "cylinder-tet", "cylinder-voronoi" (Laguerre) or "plate-hole"
-//! size = "protocol"             # "protocol" (protocols.md) or "quick" (small, for tests)
+//! size = "protocol"             # "protocol" (docs/protocols.md §3, §4) or "quick" (small, for tests)
 //! edge = 3.0                    # optional: tetrahedral edge (m), cylinder-tet and plate-hole
 //! jitter = 0.2                  # optional: tet node jitter, [0, 0.25)
 //! lattice = "bcc"               # optional: tet lattice, "kuhn" (default) or "bcc"
@@ -37,7 +37,7 @@
 //! ```
 //!
 //! Every key except `kind`, `[specimen].geometry`, `[test].kind` and each model's `group` and
-//! `kind` is optional (defaults: protocols.md). Unknown keys, wrong types and out-of-range
+//! `kind` is optional (defaults: docs/protocols.md §3, §4). Unknown keys, wrong types and out-of-range
 //! values are errors naming the file, the line and the key ([`BlockSceneError`]); so is a
 //! hole test whose models are not both spring networks with the same E.
 
@@ -64,11 +64,11 @@ pub struct BlockSceneError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GeometryKind {
-    /// protocols.md §3, tetrahedral variant.
+    /// docs/protocols.md §3, tetrahedral variant.
     CylinderTet,
-    /// protocols.md §3, Voronoi variant (Laguerre cells of a random ball packing).
+    /// docs/protocols.md §3, Voronoi variant (Laguerre cells of a random ball packing).
     CylinderVoronoi,
-    /// protocols.md §4, the tetrahedral plate with its hole blocks.
+    /// docs/protocols.md §4, the tetrahedral plate with its hole blocks.
     PlateHole,
 }
 
@@ -87,7 +87,7 @@ impl GeometryKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SpecimenSize {
-    /// protocols.md sizes.
+    /// The sizes of docs/protocols.md §3 and §4.
     #[default]
     Protocol,
     /// Small specimens for tests and quick checks (see [`super::scene_run`]).
@@ -143,7 +143,7 @@ impl ModelSpec {
 /// The `[test]` table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TestSpec {
-    /// The cylinder squeeze (protocols.md §3).
+    /// The cylinder squeeze (docs/protocols.md §3).
     Squeeze {
         /// Loading steps.
         steps: u64,
@@ -156,7 +156,7 @@ pub enum TestSpec {
         /// History every this many steps.
         history_every: u64,
     },
-    /// The hole (protocols.md §4).
+    /// The hole (docs/protocols.md §4).
     Hole {
         /// σxx, σyy, σzz (Pa, tension positive).
         stress: [f64; 3],

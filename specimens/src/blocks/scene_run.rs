@@ -1,7 +1,7 @@
 //! Running a [`BlockScene`]: build the specimen, run the test on every copy, report rows.
 //!
 //! ## Sizes
-//! * `protocol`: protocols.md §3 cylinders ([`CylinderSpecimenOptions::protocol`], tet edge 3)
+//! * `protocol`: docs/protocols.md §3 cylinders ([`CylinderSpecimenOptions::protocol`], tet edge 3)
 //!   and the §4 plate ([`HoleOptions::protocol`], edge 10/3).
 //! * `quick`: a cylinder of radius 3.2 and height 8 (32 facets) centred at the origin in the
 //!   box ±3.6 × ±3.6 × ±4.6, replica +10 in x (tet edge 1.5 on a Kuhn lattice, 1.2 on a BCC
@@ -13,7 +13,7 @@
 //! `nu_lateral` of [`SqueezeResult`]): the axial strain is the least-squares slope of `Δz`
 //! against `z` over the free blocks with `|z − z_0| < H/4`, the lateral strain the mean slope
 //! of `Δx` against `x` and `Δy` against `y` over the same blocks, and the axial stress the
-//! platen force over the cross-section of the blocks at mid-height. protocols.md's literal rule
+//! platen force over the cross-section of the blocks at mid-height. the example's literal rule
 //! (platen force over the cap faces, platen strain `2·Δz_platen/H`, ν from `u_r/R` of the
 //! outer blocks) is reported beside them. Reasons, each measured on the exact (patch-test)
 //! BCC lattice, where the bulk rule gives E 1.000–1.002:
@@ -31,7 +31,7 @@
 //!
 //! Pass rule: spring-network rows pass when both bulk ratios are within 3 % of the inputs
 //! (10 % for `quick` specimens, which are surface dominated); soft-bond rows are reported, not
-//! judged (soft-bond needs calibration, protocols.md §3). Hole rows pass when the crown
+//! judged (soft-bond needs calibration, docs/protocols.md §3). Hole rows pass when the crown
 //! opening `u_top` is within 15 % of plane-strain Kirsch and the ν = 0 copy opens more than
 //! every ν > 0 copy.
 
@@ -55,14 +55,14 @@ use crate::geometry::specimen::{
 use crate::geometry::trim::Cylinder;
 use crate::geometry::vtu::PolyhedraVtu;
 
-/// An input, the measured bulk value (the judged one) and protocols.md's literal value.
+/// An input, the measured bulk value (the judged one) and the literal value of docs/protocols.md §3.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Measured {
     /// The model input.
     pub input: f64,
     /// Middle-half measure.
     pub bulk: f64,
-    /// protocols.md's literal measure.
+    /// The example's literal measure (docs/protocols.md §3).
     pub protocol: f64,
 }
 

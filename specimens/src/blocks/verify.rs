@@ -1,4 +1,4 @@
-//! The rigid-block rows of `bondlab verify`: the protocols.md §3 cylinder squeeze on both
+//! The rigid-block rows of `bondlab verify`: the docs/protocols.md §3 cylinder squeeze on both
 //! geometries with both models, and the §4 hole, as [`BlockRow`]s.
 //!
 //! The scenes are the ones in `specimens/scenes/` (`cylinder-tet.toml`,

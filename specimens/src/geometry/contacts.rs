@@ -8,7 +8,7 @@ use super::block::BlockSet;
 use super::error::{GeoResult, GeometryError, finite};
 use super::polyhedron::{FaceTag, polygon_measures};
 
-/// How the contact length `h` is measured (decisions.md; background-springnetwork.md §2.3).
+/// How the contact length `h` is measured (docs/models/springnetwork.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum LengthRule {
     /// `Seed` when both blocks have a seed, `CentroidProjected` otherwise (the project rule).
@@ -26,7 +26,7 @@ pub enum LengthRule {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactOptions {
     /// Contacts whose area is below this fraction of the smaller of the two blocks' total
-    /// surface areas are not made (PFC `facet-total`, protocols.md §3: 0.01).
+    /// surface areas are not made (PFC `facet-total`, docs/protocols.md §3: 0.01).
     pub min_area_fraction: f64,
     /// Rule for `h`.
     pub length_rule: LengthRule,

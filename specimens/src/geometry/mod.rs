@@ -7,7 +7,7 @@
 //! * every face loop runs counter-clockwise seen from outside and every face plane `n·x = d` has
 //!   its unit normal `n` pointing **out** of its block; a contact normal points from block `i`
 //!   to block `j`;
-//! * the contact length `h` follows decisions.md: the seed-to-seed distance projected on the
+//! * the contact length `h` follows docs/models/springnetwork.md §1: the seed-to-seed distance projected on the
 //!   normal for blocks built from seeds (Laguerre), the centroid-to-centroid distance projected
 //!   on the normal otherwise ([`LengthRule`]);
 //! * faces carry a [`FaceTag`] (`Neighbour(id)`, `Clip(k)`, `Boundary(wall)`) through every
@@ -29,7 +29,7 @@
 //! * [`trim`]: [`trim::Cylinder`], [`trim::trim_to_cylinder`], [`trim::SliverRule`];
 //! * [`contacts`]: [`face_contacts`] → [`BlockContact`] (area, centroid, normal, `h`;
 //!   [`BlockContact::ends`] gives the model's `ContactEnds::Faces`);
-//! * [`specimen`]: the protocols.md §3 cylinders ([`specimen::cylinder_tet`],
+//! * [`specimen`]: the docs/protocols.md §3 cylinders ([`specimen::cylinder_tet`],
 //!   [`specimen::cylinder_laguerre`]) and the §4 plate ([`specimen::plate_with_hole_tet`]);
 //! * [`vtu`]: [`vtu::PolyhedraVtu`] (VTK_POLYHEDRON cells) and [`vtu::write_pvd`].
 

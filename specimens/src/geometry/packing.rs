@@ -41,7 +41,7 @@ pub struct PackingOptions {
 }
 
 impl PackingOptions {
-    /// protocols.md §3 defaults for a box: radii 0.5–0.6, at most 1e5 balls, at most 4e6
+    /// docs/protocols.md §3 defaults for a box: radii 0.5–0.6, at most 1e5 balls, at most 4e6
     /// attempts, phases ending after 1e5 consecutive failures, saturation phase on.
     pub fn protocol(min: Point3<f64>, max: Point3<f64>, seed: u64) -> Self {
         PackingOptions {

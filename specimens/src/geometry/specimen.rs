@@ -1,4 +1,4 @@
-//! Ready-made block specimens: the cylinders of protocols.md §3 (tetrahedral and Laguerre).
+//! Ready-made block specimens: the cylinders of docs/protocols.md §3 (tetrahedral and Laguerre).
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -32,7 +32,7 @@ pub struct CylinderSpecimenOptions {
 }
 
 impl CylinderSpecimenOptions {
-    /// protocols.md §3: box x ∈ [−30, −10], y ∈ [−10, 10], z ∈ [−20, 20]; cylinder radius 8,
+    /// docs/protocols.md §3: box x ∈ [−30, −10], y ∈ [−10, 10], z ∈ [−20, 20]; cylinder radius 8,
     /// height 32, centre (−20, 0, 0), axis z, 64 facets; slivers: aspect ratio > 10 or volume
     /// < 1e-5; contacts below 1 % of the smaller surface area dropped; isolated blocks removed;
     /// a replica shifted +20 in x with group 1.
@@ -153,7 +153,7 @@ pub fn cylinder_laguerre(
     finish(blocks, opts, report)
 }
 
-/// Options of [`plate_with_hole_tet`] (protocols.md §4).
+/// Options of [`plate_with_hole_tet`] (docs/protocols.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlateSpecimenOptions {
     /// Lower corner of the plate (m).
@@ -178,7 +178,7 @@ pub struct PlateSpecimenOptions {
 }
 
 impl PlateSpecimenOptions {
-    /// protocols.md §4: x ∈ [−50 + x0, 50 + x0] with x0 = −100/1.5, y ∈ [−5, 5],
+    /// docs/protocols.md §4: x ∈ [−50 + x0, 50 + x0] with x0 = −100/1.5, y ∈ [−5, 5],
     /// z ∈ [−50, 50]; edge 10/3, jitter 0.2; a hole of radius 10 along y through
     /// (x0, 0, 0); a replica shifted by −2·x0 = +133.3 in x (the two plates sit side by side,
     /// symmetric about x = 0, 33.3 apart), group 1.
@@ -210,7 +210,7 @@ pub struct PlateSpecimen {
     pub hole_ids: Vec<usize>,
 }
 
-/// The tetrahedral plate of protocols.md §4 with its hole blocks selected by centroid (the hole
+/// The tetrahedral plate of docs/protocols.md §4 with its hole blocks selected by centroid (the hole
 /// is as jagged as the mesh; nothing is cut).
 pub fn plate_with_hole_tet(opts: &PlateSpecimenOptions) -> GeoResult<PlateSpecimen> {
     let mesh = TetMesh::generate(&TetMeshOptions {

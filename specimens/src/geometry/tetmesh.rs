@@ -107,7 +107,7 @@ pub struct TetMesh {
     /// is 1 before jitter.
     pub volume_scale: Vec<f64>,
     /// Per tetrahedron, how its node (the block seed) is placed; `None` for a Kuhn mesh, whose
-    /// blocks have no seed (their `h` comes from the centroids, decisions.md).
+    /// blocks have no seed (their `h` comes from the centroids, docs/models/springnetwork.md §1).
     pub node_rule: Option<Vec<TetNode>>,
 }
 

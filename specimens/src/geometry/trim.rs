@@ -114,7 +114,7 @@ impl Cylinder {
     }
 }
 
-/// Sliver thresholds (protocols.md §3: aspect ratio > 10, volume < 1e-5).
+/// Sliver thresholds (docs/protocols.md §3: aspect ratio > 10, volume < 1e-5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SliverRule {
     /// Blocks with a volume below this (m³, absolute) are slivers.
@@ -123,7 +123,7 @@ pub struct SliverRule {
     /// above this are slivers.
     pub max_aspect_ratio: f64,
     /// In [`trim_to_cylinder`], a cut piece whose volume is below this fraction of the block's
-    /// volume before the cut is a sliver too (default 0: protocols.md §3 gives only absolute
+    /// volume before the cut is a sliver too (default 0: docs/protocols.md §3 gives only absolute
     /// thresholds; PFC's `rblock cut` uses `size relative 0.05` by default).
     pub min_volume_fraction: f64,
     /// In [`trim_to_cylinder`], test only the blocks that the trim cut (default `true`), so that
@@ -226,7 +226,7 @@ pub fn remove_slivers(set: &mut BlockSet, rule: &SliverRule) -> usize {
 }
 
 /// Ids of the blocks whose centroid lies inside the circular `cylinder` (e.g. the blocks of a
-/// hole to delete later, protocols.md §4).
+/// hole to delete later, docs/protocols.md §4).
 pub fn ids_with_centroid_inside(set: &BlockSet, cylinder: &Cylinder) -> Vec<usize> {
     set.blocks
         .iter()

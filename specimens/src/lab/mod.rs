@@ -1,4 +1,4 @@
-//! The brick lab tests of protocols.md §1.3–1.4 on a bonded state: `tt` (direct tension by
+//! The brick lab tests of docs/protocols.md §1.3–1.4 on a bonded state: `tt` (direct tension by
 //! grips), `tt2` (direct tension by domain strain), `ucs` (unconfined compression by platens),
 //! `ucs2` (unconfined compression by domain strain) and `triax` (confined compression of the
 //! periodic cell).
@@ -17,7 +17,7 @@
 //! * [`output`]: `history.csv`, `stress_strain.svg`, `summary.json`, VTK snapshots.
 //! * [`report`]: the combined Markdown report and group figures of a list of runs.
 //!
-//! ## Stop conditions (protocols.md §1.4)
+//! ## Stop conditions (docs/protocols.md §1.4)
 //! | test | stop when |
 //! |---|---|
 //! | `tt` | σ_zz < 0.5 × its maximum |
@@ -34,7 +34,7 @@
 //! * `tt`, `tt2`, `ucs`, `ucs2`: **secant at half the peak**: `E = σ_zz/e_zz` at the first sample on
 //!   the loading branch where `|σ_zz| ≥ ½|σ_peak|` (linearly interpolated to exactly half the
 //!   peak between that sample and the previous one); ν = −(e_xx + e_yy)/(2 e_zz) there.
-//! * `triax`: protocols.md's definition, `E = (σ_zz − ½(σ_xx + σ_yy))/e_zz` and
+//! * `triax`: the definition of docs/protocols.md §1.4, `E = (σ_zz − ½(σ_xx + σ_yy))/e_zz` and
 //!   ν = −(e_xx + e_yy)/(2 e_zz) at axial strain [`LabParams::modulus_strain`] (2e-4),
 //!   interpolated between samples; strains from the periodic cell lengths at the start of the
 //!   axial stage.
@@ -101,7 +101,7 @@ pub use setup::{BrickSetup, prepare};
 use crate::error::{Result, check_range, invalid};
 use serde::{Deserialize, Serialize};
 
-/// One of the lab tests of protocols.md §1.4.
+/// One of the lab tests of docs/protocols.md §1.4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LabTest {
@@ -125,7 +125,7 @@ pub enum LabTest {
 }
 
 impl LabTest {
-    /// Every test, in protocols.md order.
+    /// Every test, in the order of docs/protocols.md §1.4.
     pub const ALL: [LabTest; 5] = [
         LabTest::Tt,
         LabTest::Tt2,
@@ -260,7 +260,7 @@ impl LabSpec {
     }
 }
 
-/// Settings shared by the tests; `Default` is protocols.md §1.3–1.4 (the `triax` servo at
+/// Settings shared by the tests; `Default` is docs/protocols.md §1.3–1.4 (the `triax` servo at
 /// its tight tolerances, 1e-5 and ratio 1e-5: see [`triax`] for what that costs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LabParams {
@@ -275,7 +275,7 @@ pub struct LabParams {
     pub max_strain: f64,
     /// Safety cap on the cycles of the loading stage.
     pub max_cycles: u64,
-    /// `triax`: servo gain (1/(Pa·s)), protocols.md 1e-5.
+    /// `triax`: servo gain (1/(Pa·s)), 1e-5 as docs/protocols.md §1.4 says.
     pub servo_gain: f64,
     /// `triax`: relative tolerance of the isotropic confinement stage.
     pub servo_tolerance: f64,
@@ -293,7 +293,7 @@ pub struct LabParams {
     pub seating: Seating,
     /// `ucs`: friction coefficient μ of the ball–platen contacts (-), finite and ≥ 0: 0 is a
     /// lubricated platen, the bonded model's 0.5 a rough one. `None` (the default) is
-    /// protocols.md's "same fric": the `fric` of the bonded state's contact template.
+    /// the "same fric" of docs/protocols.md §1.4: the `fric` of the bonded state's contact template.
     pub platen_friction: Option<f64>,
     /// Safety factor (-, in (0, 1]) of the run's automatic timestep, Δt = safety × the stable
     /// estimate (s), in place of the bonded state's own (the genesis `safety`, 0.8 by

@@ -1,4 +1,4 @@
-//! The `ucs` platens of protocols.md §1.4: two kinematic planar walls, top and bottom, 1.25×
+//! The `ucs` platens of docs/protocols.md §1.4: two kinematic planar walls, top and bottom, 1.25×
 //! larger than the specimen, moving toward each other at ½·ε̇·Lz0 each. Their ball–wall
 //! contacts come from the ball–ball template (soft-bond, unbonded, the same E*, κ*, fric).
 //!
@@ -21,7 +21,7 @@
 //! is the first attempt, kept as an option for comparison.
 //!
 //! ## Platen friction
-//! protocols.md gives the ball–platen contacts the bonds' fric (0.5): rough platens, whose
+//! The example (docs/protocols.md §1.4) gives the ball–platen contacts the bonds' fric (0.5): rough platens, whose
 //! friction holds the specimen ends laterally (end restraint, as a dry steel platen in a lab).
 //! [`install`] takes another coefficient μ ≥ 0 on request (`LabParams::platen_friction`, scene
 //! key `platen_friction`): 0 is a lubricated platen (no shear force, the twisting limit
@@ -58,7 +58,7 @@ pub enum Seating {
     Touching,
 }
 
-/// Lateral size of the platens relative to the specimen's cross-section (protocols.md: 1.25×).
+/// Lateral size of the platens relative to the specimen's cross-section (docs/protocols.md §1.4: 1.25×).
 pub const PLATEN_SIZE: f64 = 1.25;
 
 /// The two platens of a `ucs` run.
@@ -93,7 +93,7 @@ impl Platens {
     }
 }
 
-/// Adds the two platens of protocols.md §1.4 `ucs` to a prepared free brick `s` and sets them
+/// Adds the two platens of docs/protocols.md §1.4 `ucs` to a prepared free brick `s` and sets them
 /// moving toward each other at `½·rate·Lz0` each (`rate` > 0, 1/s). Their contacts use the
 /// solver's ball–ball template with `sb_mode` set by `seating` (an error naming the model when
 /// it has no `sb_mode`, i.e. is not soft-bond) and, with `friction = Some(μ)` (finite, ≥ 0, an

@@ -1,6 +1,6 @@
 //! A list of lab runs together: the summary table, the internal-consistency checks of
-//! protocols.md §1.4, and one figure per group (`lab-tension`, `lab-compression`, `lab-triax`,
-//! each as `.svg` and `.png`) with `lab-report.md` linking the SVG ones.
+//! docs/protocols.md §1.6, and one figure per group (`lab-tension`, `lab-compression`,
+//! `lab-triax`, each as `.svg` and `.png`) with `lab-report.md` linking the SVG ones.
 //!
 //! [`write_report`] covers the runs it is given; [`write_combined_report`] (what a scene
 //! writes) covers as well the runs earlier scenes left in the same folder, so scenes run one
@@ -11,7 +11,7 @@
 //!
 //! A check takes its runs by test, variant and strain rate (and only runs that reached their
 //! stop); `ucs` candidates are first narrowed to the roughest platen friction of their rate
-//! (protocols.md's platens; a lubricated run is a comparison run). A list may still hold
+//! (the platens of docs/protocols.md §1.4; a lubricated run is a comparison run). A list may still hold
 //! several runs of one test, variant and rate that differ in their timestep: in its safety
 //! factor (lab key `timestep_safety`, e.g. a convergence check or a coarse probe) or in how
 //! often it is recomputed (lab key `timestep_interval`). Each run is then at a *step*: its
@@ -129,7 +129,7 @@ fn best<'a>(cands: &[&'a LabSummary]) -> Option<&'a LabSummary> {
 
 /// The runs of `test`, `variant` and `rate` that reached their stop, in list order; for `ucs`
 /// with several platen frictions (a lubricated comparison run beside the protocol's) only
-/// those with the roughest platens, which are protocols.md's ("same fric" as the bonds).
+/// those with the roughest platens, which are the example's ("same fric" as the bonds, docs/protocols.md §1.4).
 fn candidates<'a>(
     runs: &'a [LabSummary],
     test: &str,
@@ -347,12 +347,13 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
     v
 }
 
-/// The §1.4 checks that the given runs allow (each needs its runs, reached their stop):
+/// The checks of docs/protocols.md §1.6 that the given runs allow (each needs its runs,
+/// reached their stop):
 /// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
 /// * `ucs` vs `ucs2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0 (the `ucs` run
 ///   with the protocol's platens, the roughest, see the module docs);
 /// * when `ucs` was also run with smoother platens: `ucs2` between the two (`ucs2_bracket`:
-///   end restraint orders the three; not in protocols.md, it shows what the `ucs`/`ucs2` gap
+///   end restraint orders the three; bondlab's addition (docs/protocols.md §1.6), it shows what the `ucs`/`ucs2` gap
 ///   is);
 /// * rate-0.1 peak magnitude ≤ rate-1.0 peak magnitude, per test and variant;
 /// * the compression/tension ratio of S10 and of S20-COH above S0's;
@@ -765,7 +766,7 @@ type Entry<'a> = (LabTest, &'a LabSummary, &'a [LabRow]);
 fn write_files(dir: &Path, runs: &[Entry]) -> Result<Vec<Consistency>> {
     let summaries: Vec<LabSummary> = runs.iter().map(|(_, s, _)| (*s).clone()).collect();
     let checks = consistency(&summaries);
-    let mut md = String::from("# Lab tests (protocols.md §1.3–1.4)\n\n");
+    let mut md = String::from("# Lab tests (docs/protocols.md §1.3–1.4)\n\n");
     md.push_str(
         "Stresses in Pa, tension positive (compression negative); strains extension positive.\n\n",
     );

@@ -26,7 +26,7 @@ pub struct LabOutcome {
     pub rows: Vec<LabRow>,
 }
 
-/// Runs `spec` on a copy of `bonded` (protocols.md §1.3–1.4). With `out`, writes
+/// Runs `spec` on a copy of `bonded` (docs/protocols.md §1.3–1.4). With `out`, writes
 /// `out/<spec.name>/` ([`super::output`]); the outcome is the same with or without it.
 pub fn run_test<M: ContactModel>(
     bonded: &Solver<M>,

@@ -1,4 +1,4 @@
-//! The common set-up of protocols.md §1.3 (tension and UCS tests, not triaxial), as one step
+//! The common set-up of docs/protocols.md §1.3 (tension and UCS tests, not triaxial), as one step
 //! on a bonded periodic state.
 
 use crate::domain::Boundary;

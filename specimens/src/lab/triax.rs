@@ -1,8 +1,8 @@
-//! `triax` (protocols.md §1.4): the periodic cell is the loading device. A servo brings it to
+//! `triax` (docs/protocols.md §1.4): the periodic cell is the loading device. A servo brings it to
 //! isotropic confinement p, then keeps σ_xx = σ_yy = p while ε̇_zz = −ε̇; strains are the cell's
 //! `(L − L0)/L0` from the start of the axial stage, stresses the cell stress.
 //!
-//! Confinement tolerances: protocols.md's gain 1e-5, tolerance 1e-5 (relative, every axis)
+//! Confinement tolerances: the gain of docs/protocols.md §1.4, 1e-5, tolerance 1e-5 (relative, every axis)
 //! and average ratio 1e-5 are the defaults of [`LabParams`], and they are reachable: from a
 //! bonded (stress-free) brick the servo meets them in about 460 cycles at resolution 5, for
 //! every p from −10 kPa to −10 MPa (the bonded brick is linear elastic before anything breaks,

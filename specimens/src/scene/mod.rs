@@ -4,7 +4,7 @@
 //! name = "brick-A10"            # optional, default the file stem
 //! jobs = 2                      # lab runs at a time (default: the thread count); [1, 1024]
 //!
-//! [genesis]                     # every key optional; defaults protocols.md §1.1
+//! [genesis]                     # every key optional; defaults docs/protocols.md §1.1
 //! resolution = 10.0             # balls across the lateral width
 //! d_avg = 2.5e-3                # m
 //! ratio = 1.66                  # d_max/d_min
@@ -51,7 +51,7 @@
 //! cycles = 1000
 //!
 //! [[steps]]
-//! kind = "lab"                  # a lab test of protocols.md §1.3–1.4 (crate::lab)
+//! kind = "lab"                  # a lab test of docs/protocols.md §1.3–1.4 (crate::lab)
 //! test = "triax"                # tt, tt2, ucs, ucs2, triax
 //! from = "bonded-S0"            # saved state it starts from (default: a copy of the current)
 //! rate = 1.0                    # 1/s, axial strain rate magnitude (default 1.0)
@@ -62,7 +62,7 @@
 //! servo_ratio = 1e-4            #   average ratio (defaults LabParams)
 //! seating = "ground-flat"       # ucs only: "ground-flat" (default) or "touching" (lab::platens)
 //! platen_friction = 0.0         # ucs only: ball–platen friction μ, finite and >= 0 (default:
-//!                               #   the bonded model's fric, protocols.md); default name
+//!                               #   the bonded model's fric, docs/protocols.md §1.4); default name
 //!                               #   gets `-mu<μ>` (e.g. ucs-S0-mu0)
 //! timestep_safety = 0.5         # safety factor of the automatic timestep, (0, 1] (default:
 //!                               #   the state's own, the genesis `safety`); an error on a

@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 ///
 /// A fixed component is not updated by forces and is excluded from calming; it keeps the value
 /// it was given, except that fixed *velocity* components follow the domain's affine field
-/// `v = ε̇·(x − centre)` while a domain strain rate is set (decisions.md, Assembly).
+/// `v = ε̇·(x − centre)` while a domain strain rate is set (docs/assembly.md §4).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Fixity(pub u8);
 

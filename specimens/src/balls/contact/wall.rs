@@ -7,7 +7,7 @@
 //! `d = |p − x_b|`: normal `n = (p − x_b)/d` (end 1 = the ball, end 2 = the wall), gap
 //! `g = d − R` (negative when overlapping), contact point `x_c = x_b + (R + g/2)·n` (the middle
 //! of the overlap, as for two balls). The model sees `ContactEnds::BallFacet { r: R }`: the
-//! facet is an end of infinite radius (decisions.md), so linear deformability uses
+//! facet is an end of infinite radius (docs/assembly.md §9), so linear deformability uses
 //! `r = L = R` and soft-bond `R̄ = λ·R`, `L = R`. A ball whose centre is behind every facet of
 //! the wall gets no load from it (gap `+inf`, inactive, law not called).
 //!

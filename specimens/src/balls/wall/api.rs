@@ -2,7 +2,7 @@
 //!
 //! Each wall has its own [`ContactTemplate`] of the solver's model type `M`: its ball–facet
 //! contacts are made from it (e.g. soft-bond, unbonded, with `Method::Deformability`, for the
-//! platens of protocols.md §1.4 `ucs`). Walls are numbered in the order they were added; names
+//! platens of docs/protocols.md §1.4 `ucs`). Walls are numbered in the order they were added; names
 //! are unique. Walls cannot be removed (give a wall that is no longer needed a velocity of zero
 //! and move it out of reach with [`Wall::translate`]).
 

@@ -1,5 +1,5 @@
 //! Kinematic planar walls: named rigid sets of triangular facets that move with a prescribed
-//! translational velocity (decisions.md, Assembly: "kinematic planar facets").
+//! translational velocity (docs/assembly.md §9).
 //!
 //! * **Facets** are triangles `[a, b, c]` of the wall's vertices. The facet normal is
 //!   `n = (b − a)×(c − a)/|…|` (vertices counter-clockwise seen from the side the normal points
