@@ -18,6 +18,9 @@ pub mod softbond;
 pub mod springnetwork;
 
 pub use linear::{Linear, LinearState, NormalUpdate};
-pub use registry::{MODEL_NAMES, ModelInfo, UnknownModel, catalog};
+pub use registry::{
+    Builtins, EachModel, ModelInfo, ModelSet, ModelVisitor, NoModels, RegistryError, UnknownModel,
+    With, builtin, catalog,
+};
 pub use softbond::{BondState, FrictionAngle, SoftBond, SoftBondState};
 pub use springnetwork::{PoissonInput, SpringNetwork, SpringNetworkState};

@@ -132,8 +132,17 @@ fn range_errors_name_the_property_and_the_allowed_range() {
 
 #[test]
 fn registry_knows_softbond() {
-    assert!(models::MODEL_NAMES.contains(&"softbond"));
-    let n = models::with_model!("softbond", M => M::properties().len()).unwrap();
+    use models::{ModelSet, ModelVisitor};
+    struct Count;
+    impl ModelVisitor for Count {
+        type Output = usize;
+        fn visit<M: ContactModel>(self) -> usize {
+            M::properties().len()
+        }
+    }
+    let models = models::builtin();
+    assert!(models.contains("softbond"));
+    let n = models.visit("softbond", Count).unwrap();
     assert!(n > 30);
 }
 

@@ -402,8 +402,7 @@ pub fn peak_memory_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Times a saved state (any model a scene writes) on each of `threads` as [`bench_solver`]
-/// does.
+/// Times a saved state of a built-in model on each of `threads` as [`bench_solver`] does.
 ///
 /// With `timestep_interval`, the state's automatic timestep is recomputed every that many
 /// cycles while timed ([`Solver::set_timestep_interval`]; an error on a fixed timestep).
@@ -413,20 +412,24 @@ pub fn bench_checkpoint(
     timing: Timing,
     timestep_interval: Option<u32>,
 ) -> Result<Vec<BenchResult>> {
-    match crate::scene::load_state(path)? {
-        crate::scene::AnyState::Linear(mut s) => {
-            if let Some(n) = timestep_interval {
-                s.set_timestep_interval(n)?;
-            }
-            bench_solver(&*s, threads, timing)
-        }
-        crate::scene::AnyState::SoftBond(mut s) => {
-            if let Some(n) = timestep_interval {
-                s.set_timestep_interval(n)?;
-            }
-            bench_solver(&*s, threads, timing)
-        }
-    }
+    bench_checkpoint_in(
+        path,
+        threads,
+        timing,
+        timestep_interval,
+        &models::registry::Builtins::default(),
+    )
+}
+
+/// [`bench_checkpoint`] for a state of any model of `models` (its header names it).
+pub fn bench_checkpoint_in(
+    path: &std::path::Path,
+    threads: &[usize],
+    timing: Timing,
+    timestep_interval: Option<u32>,
+    models: &impl models::registry::ModelSet,
+) -> Result<Vec<BenchResult>> {
+    crate::scene::load_state_in(path, models)?.bench(threads, timing, timestep_interval)
 }
 
 /// How [`bonded_brick`] builds its brick (see the module docs).

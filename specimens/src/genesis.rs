@@ -205,10 +205,26 @@ pub fn brick_genesis(p: &BrickParams) -> Result<(Solver<Linear>, GenesisReport)>
 /// the observer only reads, so the result is the same bit for bit.
 pub fn brick_genesis_observed<F>(
     p: &BrickParams,
-    mut observe: F,
+    observe: F,
 ) -> Result<(Solver<Linear>, GenesisReport)>
 where
     F: FnMut(GenesisPhase, &Solver<Linear>) + Send,
+{
+    brick_genesis_with(p, genesis_template(p), observe)
+}
+
+/// [`brick_genesis_observed`] with another genesis contact law: the same placement, phases
+/// and stop criteria, with every contact made from `template` (e.g. a Hertz law whose
+/// stiffness grows with the overlap). `p.emod`, `p.kratio` and `p.fric` are not read: they
+/// are the linear law's, and `template` carries the whole parameter set.
+pub fn brick_genesis_with<M, F>(
+    p: &BrickParams,
+    template: ContactTemplate<M>,
+    mut observe: F,
+) -> Result<(Solver<M>, GenesisReport)>
+where
+    M: contact_api::ContactModel,
+    F: FnMut(GenesisPhase, &Solver<M>) + Send,
 {
     let domain = p.domain()?;
     let (rmin, rmax) = p.radii();
@@ -226,7 +242,7 @@ where
         seed: p.seed,
         ..Default::default()
     };
-    let mut s = Solver::new(balls, domain, genesis_template(p), params)?;
+    let mut s = Solver::new(balls, domain, template, params)?;
     s.rng = rng; // continue the placement stream
     // Relaxation: fixed cycles with calm, then solve to the ratio.
     s.run(

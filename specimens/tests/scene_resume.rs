@@ -3,7 +3,7 @@
 //! byte, in a scene that branches (two variants from one state, a restore, a later bond).
 
 use specimens::history::{self, HEADER, HistoryRow};
-use specimens::scene::{self, AnyState, Quiet, RunOptions, SceneRun};
+use specimens::scene::{self, Quiet, RunOptions, SceneRun};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -97,10 +97,10 @@ fn head(t: &str, n: usize) -> String {
 
 /// Rewrites a checkpoint as version 2 wrote it: no history section.
 fn downgrade(path: &Path) {
-    let mut b = match scene::load_state(path).unwrap() {
-        AnyState::Linear(s) => s.to_checkpoint_bytes().unwrap(),
-        AnyState::SoftBond(s) => s.to_checkpoint_bytes().unwrap(),
-    };
+    let mut b = scene::load_state(path)
+        .unwrap()
+        .to_checkpoint_bytes()
+        .unwrap();
     // The version is the varint after the 8 magic bytes; an empty history is one zero byte.
     b[8] = 2;
     assert_eq!(b.pop(), Some(0));

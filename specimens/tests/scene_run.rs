@@ -59,14 +59,14 @@ fn out_dir(name: &str) -> PathBuf {
 fn linear(path: &Path) -> specimens::Solver<models::Linear> {
     match scene::load_state(path).expect("load") {
         AnyState::Linear(s) => *s,
-        AnyState::SoftBond(_) => panic!("expected a linear state"),
+        other => panic!("expected a linear state, got {}", other.model()),
     }
 }
 
 fn bonded(path: &Path) -> specimens::Solver<models::SoftBond> {
     match scene::load_state(path).expect("load") {
         AnyState::SoftBond(s) => *s,
-        AnyState::Linear(_) => panic!("expected a bonded state"),
+        other => panic!("expected a bonded state, got {}", other.model()),
     }
 }
 

@@ -24,6 +24,13 @@
 //! iso_ratio = 1e-3
 //! safety = 0.8                  # timestep safety factor
 //! max_cycles = 2000000          # per solve phase
+//! model = "linear"              # the genesis contact law, any registered model (default
+//!                               #   "linear": deformability emod/kratio, fric); another model
+//!                               #   gets `fric` when it has that property, and its own
+//!                               #   parameters from [genesis.properties]
+//!
+//! [genesis.properties]          # optional: properties of the genesis model, set by name
+//! fric = 0.0                    #   (e.g. hz_emod = 1e9 for a Hertz law)
 //!
 //! [output]
 //! history_every = 100           # cycles between history rows (history.csv)
@@ -99,14 +106,15 @@ pub mod safety;
 pub mod sweep;
 
 pub use run::{
-    AnyState, Goal, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state,
-    load_state_with_history, run_scene,
+    AnyState, Goal, Observer, OtherState, Quiet, RunOptions, SceneRun, StateReport,
+    genesis_template_for, load_state, load_state_in, load_state_with_history,
+    load_state_with_history_in, run_scene, run_scene_with,
 };
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;
 use crate::lab::{LabParams, LabSpec, LabTest, Seating};
-use contact_api::textspan;
+use contact_api::{ContactModel, textspan};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -242,6 +250,8 @@ pub struct Scene {
     pub path: PathBuf,
     /// Genesis parameters.
     pub genesis: BrickParams,
+    /// The contact law of the genesis (`[genesis] model` and `[genesis.properties]`).
+    pub genesis_model: GenesisModel,
     /// Outputs.
     pub output: OutputSettings,
     /// Steps, in order.
@@ -260,9 +270,50 @@ struct RawScene {
     steps: Vec<Spanned<RawStep>>,
 }
 
+/// The genesis contact law of a scene: a registered model name and properties set by name.
+///
+/// The name is checked, and the properties set and validated, when the scene runs against a
+/// model set ([`run_scene_with`]); errors name the file, the line and the key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenesisModel {
+    /// Model name (`ContactModel::NAME`), default `linear`.
+    pub name: String,
+    /// Properties set on every genesis contact, in file order (after `fric`).
+    pub properties: Vec<(String, contact_api::PropertyValue)>,
+    /// Whether the scene gave `[genesis] fric` itself (a model without a `fric` property
+    /// rejects it then; otherwise it keeps its own default).
+    pub fric_given: bool,
+    /// "FILE: line N, `model`", for errors about the name.
+    pub(crate) name_at: String,
+    /// "FILE: line N, `key`" of each property, for errors about its value.
+    pub(crate) properties_at: Vec<String>,
+}
+
+impl Default for GenesisModel {
+    fn default() -> Self {
+        GenesisModel {
+            name: models::Linear::NAME.to_string(),
+            properties: Vec::new(),
+            fric_given: false,
+            name_at: "[genesis] `model`".into(),
+            properties_at: Vec::new(),
+        }
+    }
+}
+
+impl GenesisModel {
+    /// Whether this is the built-in linear genesis law with nothing changed, which the
+    /// genesis runs exactly as [`crate::genesis::genesis_template`] makes it.
+    pub fn is_default_linear(&self) -> bool {
+        self.name == models::Linear::NAME && self.properties.is_empty()
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct RawGenesis {
+    model: Option<Spanned<String>>,
+    properties: Option<Spanned<toml::Table>>,
     resolution: f64,
     d_avg: f64,
     ratio: f64,
@@ -288,6 +339,8 @@ impl Default for RawGenesis {
     fn default() -> Self {
         let p = BrickParams::default();
         RawGenesis {
+            model: None,
+            properties: None,
             resolution: p.resolution,
             d_avg: p.d_avg,
             ratio: p.size_ratio,
@@ -407,13 +460,14 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         path: path.to_path_buf(),
         message: textspan::describe(text, e.span(), e.message()),
     })?;
-    let (genesis, gspan) = match raw.genesis {
+    let (mut genesis, gspan) = match raw.genesis {
         Some(g) => {
             let span = g.span();
             (g.into_inner(), Some(span))
         }
         None => (RawGenesis::default(), None),
     };
+    let genesis_model = check_genesis_model(&cx, &mut genesis, gspan.clone())?;
     let genesis = check_genesis(&cx, genesis, gspan)?;
     let (output, ospan) = match raw.output {
         Some(o) => {
@@ -473,10 +527,113 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         name,
         path: path.to_path_buf(),
         genesis,
+        genesis_model,
         output,
         steps,
         jobs,
     })
+}
+
+/// Reads `model` and `[genesis.properties]` out of the genesis table.
+fn check_genesis_model(
+    cx: &Ctx,
+    g: &mut RawGenesis,
+    span: Option<Range<usize>>,
+) -> Result<GenesisModel, SceneError> {
+    let at = |span: Option<Range<usize>>, key: &str| {
+        // "line N, `key`" with no message: the location alone.
+        let m = textspan::key_message(cx.text, span, key, "");
+        format!(
+            "{}: {}",
+            cx.path.display(),
+            m.trim_end_matches(": ").trim_end_matches(':')
+        )
+    };
+    let written = |key: &str| textspan::find_key(cx.text, span.clone(), key).is_some();
+    let mut m = GenesisModel {
+        fric_given: written("fric"),
+        ..Default::default()
+    };
+    if let Some(name) = g.model.take() {
+        let sp = name.span();
+        m.name = name.into_inner();
+        m.name_at = at(Some(sp.clone()), "model");
+        if !models::registry::valid_model_name(&m.name) {
+            return Err(cx.at(
+                Some(sp),
+                "model",
+                format!(
+                    "{:?} is not a model name (allowed: a registered model, e.g. \"linear\")",
+                    m.name
+                ),
+            ));
+        }
+    }
+    if m.name != models::Linear::NAME {
+        // The deformability keys are the linear law's; another law takes its parameters by
+        // name, so a scene cannot believe it set a stiffness that nothing reads.
+        for key in ["emod", "kratio"] {
+            if written(key) {
+                return Err(cx.at(
+                    span.clone(),
+                    key,
+                    format!(
+                        "applies to the linear genesis law only; set the properties of `{}` in [genesis.properties]",
+                        m.name
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(table) = g.properties.take() {
+        let tspan = table.span();
+        for (key, value) in table.into_inner() {
+            let where_ = Some(tspan.clone());
+            if key == "fric" && m.fric_given {
+                return Err(cx.at(
+                    where_,
+                    "fric",
+                    "given twice: as [genesis] fric and in [genesis.properties]; keep one",
+                ));
+            }
+            let v = property_value(&value).map_err(|e| cx.at(where_.clone(), &key, e))?;
+            m.properties_at.push(at(where_, &key));
+            m.properties.push((key, v));
+        }
+    }
+    Ok(m)
+}
+
+/// A TOML value as a model property: a number (booleans 1/0), a 3-vector or a table of
+/// `[multiplier, distance]` rows.
+fn property_value(v: &toml::Value) -> Result<contact_api::PropertyValue, String> {
+    use contact_api::PropertyValue;
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let expected = "a number, a [x, y, z] vector or a [[m, d], ...] table";
+    match v {
+        toml::Value::Boolean(b) => Ok(PropertyValue::Scalar(if *b { 1.0 } else { 0.0 })),
+        toml::Value::Array(a) if a.iter().all(|x| x.is_array()) => a
+            .iter()
+            .map(|row| match row.as_array().map(|r| r.iter().map(num).collect::<Vec<_>>()) {
+                Some(r) if r.len() == 2 && r.iter().all(Option::is_some) => {
+                    Ok([r[0].unwrap_or_default(), r[1].unwrap_or_default()])
+                }
+                _ => Err(format!("table rows must be [multiplier, distance] (got {row})")),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(PropertyValue::Table),
+        toml::Value::Array(a) => match a.iter().map(num).collect::<Option<Vec<_>>>() {
+            Some(x) if x.len() == 3 => Ok(PropertyValue::Vector([x[0], x[1], x[2]])),
+            _ => Err(format!("{v} is not {expected}")),
+        },
+        other => num(other)
+            .map(PropertyValue::Scalar)
+            .ok_or_else(|| format!("{other} is not {expected}")),
+    }
 }
 
 fn check_genesis(

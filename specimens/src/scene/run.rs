@@ -23,18 +23,24 @@
 //! resumed run writes the same `history.csv` as an uninterrupted one whenever the states it
 //! reuses were saved by the same scene.
 
-use super::{OutputSettings, Scene, Step};
-use crate::bonding::bond_variant;
+use super::{GenesisModel, OutputSettings, Scene, Step};
+use crate::bonding::{BondVariant, bond_variant};
 use crate::checkpoint::{Header, MAGIC};
+use crate::contact::ContactTemplate;
 use crate::error::{Result, SpecimenError, invalid};
-use crate::genesis::{GenesisPhase, brick_genesis_observed};
+use crate::genesis::{
+    BrickParams, GenesisPhase, GenesisReport, brick_genesis_with, genesis_template,
+};
 use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
 use crate::lab::{LabJob, LabOutcome, LabSpec, LabSummary, default_jobs, run_list};
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
-use contact_api::ContactModel;
+use contact_api::{Access, ContactModel, Method, PropertyValue};
+use models::registry::{Builtins, ModelSet, ModelVisitor};
 use models::{Linear, SoftBond};
+use std::any::Any;
+use std::fmt;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -166,35 +172,213 @@ pub struct SceneRun {
     pub safety_sweeps: Vec<(super::safety::SafetySpec, Vec<super::safety::SafetyRow>)>,
 }
 
-/// A saved state of either model a scene uses.
+/// A saved state of any model a scene uses.
 #[derive(Debug, Clone)]
 pub enum AnyState {
-    /// Linear contacts (the genesis states).
+    /// Linear contacts (the built-in genesis states).
     Linear(Box<Solver<Linear>>),
     /// Soft-bond contacts (the bonded states).
     SoftBond(Box<Solver<SoftBond>>),
+    /// Contacts of another registered model (a genesis with `[genesis] model`, e.g. Hertz).
+    Other(OtherState),
+}
+
+/// A solver of a model other than linear and soft-bond, behind one virtual call per scene
+/// operation (a whole cycle run, a save, a bonding): inside each the solver runs
+/// monomorphised, as it does for the built-in models.
+pub struct OtherState(Box<dyn SceneSolver>);
+
+impl OtherState {
+    /// The model name (`ContactModel::NAME`).
+    pub fn model(&self) -> &'static str {
+        self.0.model()
+    }
+
+    /// The solver, when its model is `M`.
+    pub fn get<M: ContactModel>(&self) -> Option<&Solver<M>> {
+        self.0.as_any().downcast_ref()
+    }
+
+    /// The solver, when its model is `M`.
+    pub fn get_mut<M: ContactModel>(&mut self) -> Option<&mut Solver<M>> {
+        self.0.as_any_mut().downcast_mut()
+    }
+}
+
+impl Clone for OtherState {
+    fn clone(&self) -> Self {
+        OtherState(self.0.clone_box())
+    }
+}
+
+impl fmt::Debug for OtherState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("OtherState")
+            .field("model", &self.model())
+            .field("balls", &self.0.balls())
+            .finish_non_exhaustive()
+    }
+}
+
+impl AnyState {
+    /// Wraps a solver of any model: [`AnyState::Linear`] and [`AnyState::SoftBond`] for the
+    /// built-in ones, [`AnyState::Other`] otherwise.
+    pub fn from_solver<M: ContactModel>(s: Solver<M>) -> AnyState {
+        let b: Box<dyn Any> = Box::new(s);
+        let b = match b.downcast::<Solver<Linear>>() {
+            Ok(l) => return AnyState::Linear(l),
+            Err(b) => b,
+        };
+        let b = match b.downcast::<Solver<SoftBond>>() {
+            Ok(sb) => return AnyState::SoftBond(sb),
+            Err(b) => b,
+        };
+        match b.downcast::<Solver<M>>() {
+            Ok(s) => AnyState::Other(OtherState(s)),
+            Err(_) => unreachable!("the box holds a Solver<M>"),
+        }
+    }
+
+    /// The contact model name of the state.
+    pub fn model(&self) -> &'static str {
+        self.ops().model()
+    }
+
+    /// The state as a checkpoint (no history rows).
+    pub fn to_checkpoint_bytes(&self) -> Result<Vec<u8>> {
+        self.ops().checkpoint_bytes()
+    }
+
+    /// Times the state as [`crate::bench::bench_solver`] does, the automatic timestep
+    /// recomputed every `timestep_interval` cycles when given.
+    pub fn bench(
+        &mut self,
+        threads: &[usize],
+        timing: crate::bench::Timing,
+        timestep_interval: Option<u32>,
+    ) -> Result<Vec<crate::bench::BenchResult>> {
+        self.ops_mut().bench(threads, timing, timestep_interval)
+    }
+
+    fn ops(&self) -> &dyn SceneSolver {
+        match self {
+            AnyState::Linear(s) => s.as_ref(),
+            AnyState::SoftBond(s) => s.as_ref(),
+            AnyState::Other(o) => o.0.as_ref(),
+        }
+    }
+
+    fn ops_mut(&mut self) -> &mut dyn SceneSolver {
+        match self {
+            AnyState::Linear(s) => s.as_mut(),
+            AnyState::SoftBond(s) => s.as_mut(),
+            AnyState::Other(o) => o.0.as_mut(),
+        }
+    }
+}
+
+/// What a scene does with a state of any model, each entry one whole monomorphised
+/// operation.
+trait SceneSolver: Send + Sync + 'static {
+    fn clone_box(&self) -> Box<dyn SceneSolver>;
+    fn model(&self) -> &'static str;
+    fn balls(&self) -> usize;
+    fn as_any(&self) -> &dyn Any;
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+    fn report(&self, name: &str, path: PathBuf, cycles: u64, wall: f64) -> StateReport;
+    fn save(&self, path: &Path, rows: &[HistoryRow]) -> Result<()>;
+    fn checkpoint_bytes(&self) -> Result<Vec<u8>>;
+    fn snapshot(&self, io: &mut Io, label: &str) -> Result<()>;
+    fn drive(
+        &mut self,
+        io: &mut Io,
+        label: &str,
+        opts: solver::RunOptions,
+    ) -> Result<solver::RunReport>;
+    fn bond(&self, v: &BondVariant) -> Result<(Solver<SoftBond>, usize)>;
+    fn bench(
+        &mut self,
+        threads: &[usize],
+        timing: crate::bench::Timing,
+        timestep_interval: Option<u32>,
+    ) -> Result<Vec<crate::bench::BenchResult>>;
+}
+
+impl<M: ContactModel> SceneSolver for Solver<M> {
+    fn clone_box(&self) -> Box<dyn SceneSolver> {
+        Box::new(self.clone())
+    }
+    fn model(&self) -> &'static str {
+        M::NAME
+    }
+    fn balls(&self) -> usize {
+        Solver::balls(self).len()
+    }
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+    fn report(&self, name: &str, path: PathBuf, cycles: u64, wall: f64) -> StateReport {
+        report(self, name, path, cycles, wall)
+    }
+    fn save(&self, path: &Path, rows: &[HistoryRow]) -> Result<()> {
+        self.save_with_history(path, rows)
+    }
+    fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
+        self.to_checkpoint_bytes()
+    }
+    fn snapshot(&self, io: &mut Io, label: &str) -> Result<()> {
+        io.snapshot(self, label)
+    }
+    fn drive(
+        &mut self,
+        io: &mut Io,
+        label: &str,
+        opts: solver::RunOptions,
+    ) -> Result<solver::RunReport> {
+        drive(self, io, label, opts)
+    }
+    fn bond(&self, v: &BondVariant) -> Result<(Solver<SoftBond>, usize)> {
+        bond_variant(self.clone(), v)
+    }
+    fn bench(
+        &mut self,
+        threads: &[usize],
+        timing: crate::bench::Timing,
+        timestep_interval: Option<u32>,
+    ) -> Result<Vec<crate::bench::BenchResult>> {
+        if let Some(n) = timestep_interval {
+            self.set_timestep_interval(n)?;
+        }
+        crate::bench::bench_solver(self, threads, timing)
+    }
 }
 
 type Current = Option<AnyState>;
 
-macro_rules! with_current {
-    ($cur:expr, $s:ident => $body:expr, none => $none:expr) => {
-        match $cur {
-            Some(AnyState::Linear($s)) => $body,
-            Some(AnyState::SoftBond($s)) => $body,
-            None => $none,
-        }
-    };
-}
-
-/// Loads a checkpoint of either model (its header says which).
+/// Loads a checkpoint of a built-in model (its header says which).
 pub fn load_state(path: &Path) -> Result<AnyState> {
     Ok(load_state_with_history(path)?.0)
 }
 
-/// Loads a checkpoint of either model and the history rows it carries (`None` for a
+/// Loads a checkpoint of any model of `models` (its header says which).
+pub fn load_state_in(path: &Path, models: &impl ModelSet) -> Result<AnyState> {
+    Ok(load_state_with_history_in(path, models)?.0)
+}
+
+/// Loads a checkpoint of a built-in model and the history rows it carries (`None` for a
 /// version-2 file, [`crate::checkpoint`]).
 pub fn load_state_with_history(path: &Path) -> Result<(AnyState, Option<Vec<HistoryRow>>)> {
+    load_state_with_history_in(path, &Builtins::default())
+}
+
+/// [`load_state_with_history`] for any model of `models`.
+pub fn load_state_with_history_in(
+    path: &Path,
+    models: &impl ModelSet,
+) -> Result<(AnyState, Option<Vec<HistoryRow>>)> {
     let bytes = std::fs::read(path).map_err(|e| SpecimenError::Io {
         path: path.display().to_string(),
         source: e,
@@ -217,11 +401,103 @@ pub fn load_state_with_history(path: &Path) -> Result<(AnyState, Option<Vec<Hist
         let (s, rows) = Solver::from_checkpoint_bytes_with_history(&bytes, path)?;
         (AnyState::Linear(Box::new(s)), rows)
     } else {
-        return Err(SpecimenError::Checkpoint {
-            path: path.display().to_string(),
-            reason: format!("model `{}` (scenes use linear and softbond)", h.model),
-        });
+        struct Load<'a>(&'a [u8], &'a Path);
+        impl ModelVisitor for Load<'_> {
+            type Output = Result<(AnyState, Option<Vec<HistoryRow>>)>;
+            fn visit<M: ContactModel>(self) -> Self::Output {
+                let (s, rows) = Solver::<M>::from_checkpoint_bytes_with_history(self.0, self.1)?;
+                Ok((AnyState::from_solver(s), rows))
+            }
+        }
+        models
+            .visit(&h.model, Load(&bytes, path))
+            .map_err(|e| SpecimenError::Checkpoint {
+                path: path.display().to_string(),
+                reason: format!("{e}; register the model with the program that reads it"),
+            })??
     })
+}
+
+/// The genesis contact template of model `M` for `model` (see [`GenesisModel`]): `M`'s
+/// defaults, `fric` from the genesis table when `M` has that property, then the scene's
+/// properties, validated; the linear law also gets its deformability `(emod, kratio)`.
+pub fn genesis_template_for<M: ContactModel>(
+    p: &BrickParams,
+    model: &GenesisModel,
+) -> Result<ContactTemplate<M>> {
+    let mut m = M::default();
+    let has_fric = M::properties()
+        .iter()
+        .any(|s| s.name == "fric" && s.access == Access::ReadWrite);
+    if has_fric {
+        m.set_property("fric", &PropertyValue::Scalar(p.fric))?;
+    } else if model.fric_given {
+        return Err(invalid(
+            &format!("[genesis] `fric` for model `{}`", M::NAME),
+            p.fric,
+            "a model with a `fric` property (this one has none; remove the key)",
+        ));
+    }
+    for (k, ((name, value), at)) in model
+        .properties
+        .iter()
+        .zip(&model.properties_at)
+        .enumerate()
+    {
+        m.set_property(name, value).map_err(|e| {
+            invalid(
+                at,
+                format!("{value} (property {} of [genesis.properties])", k + 1),
+                &e.to_string(),
+            )
+        })?;
+    }
+    m.validate().map_err(|e| {
+        invalid(
+            &format!("[genesis.properties] of model `{}`", M::NAME),
+            "the parameter set",
+            &e.to_string(),
+        )
+    })?;
+    let t = ContactTemplate::new(m);
+    Ok(if M::NAME == Linear::NAME {
+        t.with_method(Method::Deformability {
+            emod: p.emod,
+            kratio: p.kratio,
+        })
+    } else {
+        t
+    })
+}
+
+/// Checks the scene's genesis model against `models` before anything runs: the name is
+/// registered, the properties are accepted, and no step needs the linear genesis law when
+/// another one is named.
+fn check_genesis_model(scene: &Scene, models: &impl ModelSet) -> Result<()> {
+    let g = &scene.genesis_model;
+    let uses_genesis = scene.steps.iter().any(|s| matches!(s, Step::Genesis { .. }));
+    if !g.is_default_linear()
+        && let Some(i) = scene.steps.iter().position(|s| matches!(s, Step::Sweep { .. }))
+    {
+        return Err(invalid(
+            &format!("step {} (sweep) with {}", i + 1, g.name_at),
+            &g.name,
+            "the linear genesis law with no [genesis.properties] (sweeps run the built-in genesis)",
+        ));
+    }
+    if !uses_genesis || g.is_default_linear() {
+        return Ok(());
+    }
+    struct Check<'a>(&'a BrickParams, &'a GenesisModel);
+    impl ModelVisitor for Check<'_> {
+        type Output = Result<()>;
+        fn visit<M: ContactModel>(self) -> Result<()> {
+            genesis_template_for::<M>(self.0, self.1).map(|_| ())
+        }
+    }
+    models
+        .visit(&g.name, Check(&scene.genesis, g))
+        .map_err(|e| invalid(&g.name_at, &e.name, &e.known))?
 }
 
 struct Io<'a> {
@@ -383,9 +659,71 @@ fn drive<M: ContactModel>(
     r
 }
 
-/// Runs every step of `scene`, writing into `opts.out`; see the module docs.
+/// Runs every step of `scene` with the built-in models, writing into `opts.out`; see the
+/// module docs.
 pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Result<SceneRun> {
+    run_scene_with(scene, opts, obs, &Builtins::default())
+}
+
+/// The genesis with the scene's observer hooks: one phase per genesis phase, history rows,
+/// progress and the start snapshot, for any genesis law.
+fn observed_genesis<M: ContactModel>(
+    io: &mut Io,
+    state: &str,
+    p: &BrickParams,
+    template: ContactTemplate<M>,
+) -> Result<(Solver<M>, GenesisReport)> {
+    let mut last: Option<GenesisPhase> = None;
+    let mut started = false;
+    let res = brick_genesis_with(p, template, |phase, s| {
+        if !started {
+            started = true;
+            if let Err(e) = io.snapshot(s, &format!("{state}-start")) {
+                io.err.get_or_insert(e);
+            }
+        }
+        if last != Some(phase) {
+            if last.is_some() {
+                io.end();
+            }
+            last = Some(phase);
+            let (label, total) = match phase {
+                GenesisPhase::Relax => ("relax", Some(p.relax_cycles)),
+                GenesisPhase::RelaxSolve => ("relax-solve", None),
+                GenesisPhase::Servo => ("servo", None),
+            };
+            io.begin(label, total, s.cycle_count() - 1);
+            match phase {
+                GenesisPhase::Relax => {}
+                GenesisPhase::RelaxSolve => io.obs.goal(&Goal {
+                    ratio: Some(p.relax_ratio),
+                    stress: None,
+                }),
+                GenesisPhase::Servo => io.obs.goal(&Goal {
+                    ratio: Some(p.iso_ratio),
+                    stress: Some(([p.iso_stress; 3], p.servo_tolerance)),
+                }),
+            }
+        }
+        io.tick(s);
+    });
+    if last.is_some() {
+        io.end();
+    }
+    io.take_err()?;
+    res
+}
+
+/// [`run_scene`] with the models of `models`: a `[genesis] model` or a checkpoint may name
+/// any of them.
+pub fn run_scene_with(
+    scene: &Scene,
+    opts: &RunOptions,
+    obs: &mut dyn Observer,
+    models: &impl ModelSet,
+) -> Result<SceneRun> {
     let t0 = Instant::now();
+    check_genesis_model(scene, models)?;
     if opts.progress_every == 0 {
         return Err(invalid("progress interval", 0, ">= 1"));
     }
@@ -435,9 +773,9 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             Step::Genesis { state } => {
                 let path = ckpt(state);
                 if opts.resume && path.exists() {
-                    let (st, rows) = load_state_with_history(&path)?;
+                    let (st, rows) = load_state_with_history_in(&path, models)?;
+                    let mut r = st.ops().report(state, path, 0, 0.0);
                     cur = Some(st);
-                    let mut r = with_current!(&cur, s => report(s.as_ref(), state, path, 0, 0.0), none => unreachable!());
                     r.resumed = true;
                     r.no_history = io.reuse(rows)?;
                     io.obs.state(&r);
@@ -445,49 +783,27 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     continue;
                 }
                 let p = scene.genesis;
-                let mut last: Option<GenesisPhase> = None;
-                let mut started = false;
-                let res = brick_genesis_observed(&p, |phase, s| {
-                    if !started {
-                        started = true;
-                        if let Err(e) = io.snapshot(s, &format!("{state}-start")) {
-                            io.err.get_or_insert(e);
+                let gm = &scene.genesis_model;
+                let (s, g) = if gm.is_default_linear() {
+                    let (s, g) = observed_genesis(&mut io, state, &p, genesis_template(&p))?;
+                    (AnyState::Linear(Box::new(s)), g)
+                } else {
+                    struct Genesis<'a, 'b, 'c>(&'a mut Io<'b>, &'c str, &'c BrickParams, &'c GenesisModel);
+                    impl ModelVisitor for Genesis<'_, '_, '_> {
+                        type Output = Result<(AnyState, GenesisReport)>;
+                        fn visit<M: ContactModel>(self) -> Self::Output {
+                            let t = genesis_template_for::<M>(self.2, self.3)?;
+                            let (s, g) = observed_genesis(self.0, self.1, self.2, t)?;
+                            Ok((AnyState::from_solver(s), g))
                         }
                     }
-                    if last != Some(phase) {
-                        if last.is_some() {
-                            io.end();
-                        }
-                        last = Some(phase);
-                        let (label, total) = match phase {
-                            GenesisPhase::Relax => ("relax", Some(p.relax_cycles)),
-                            GenesisPhase::RelaxSolve => ("relax-solve", None),
-                            GenesisPhase::Servo => ("servo", None),
-                        };
-                        io.begin(label, total, s.cycle_count() - 1);
-                        match phase {
-                            GenesisPhase::Relax => {}
-                            GenesisPhase::RelaxSolve => io.obs.goal(&Goal {
-                                ratio: Some(p.relax_ratio),
-                                stress: None,
-                            }),
-                            GenesisPhase::Servo => io.obs.goal(&Goal {
-                                ratio: Some(p.iso_ratio),
-                                stress: Some(([p.iso_stress; 3], p.servo_tolerance)),
-                            }),
-                        }
-                    }
-                    io.tick(s);
-                });
-                if last.is_some() {
-                    io.end();
-                }
-                io.take_err()?;
-                let (s, g) = res?;
-                io.snapshot(&s, state)?;
-                s.save_with_history(&path, io.history.rows())?;
-                let mut r = report(
-                    &s,
+                    models
+                        .visit(&gm.name, Genesis(&mut io, state, &p, gm))
+                        .map_err(|e| invalid(&gm.name_at, &e.name, &e.known))??
+                };
+                s.ops().snapshot(&mut io, state)?;
+                s.ops().save(&path, io.history.rows())?;
+                let mut r = s.ops().report(
                     state,
                     path,
                     g.relax_cycles + g.servo_cycles,
@@ -498,7 +814,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 }));
                 io.obs.state(&r);
                 states.push(r);
-                cur = Some(AnyState::Linear(Box::new(s)));
+                cur = Some(s);
             }
             Step::Bond { from, variants } => {
                 let src = match from {
@@ -511,7 +827,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                                 "a state saved earlier in this scene",
                             ));
                         }
-                        load_state(&p)?
+                        load_state_in(&p, models)?
                     }
                     None => cur.clone().ok_or_else(|| no_state("bond"))?,
                 };
@@ -520,19 +836,16 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     let path = ckpt(&name);
                     let tv = Instant::now();
                     if opts.resume && path.exists() {
-                        let (st, rows) = load_state_with_history(&path)?;
+                        let (st, rows) = load_state_with_history_in(&path, models)?;
+                        let mut r = st.ops().report(&name, path, 0, 0.0);
                         cur = Some(st);
-                        let mut r = with_current!(&cur, s => report(s.as_ref(), &name, path, 0, 0.0), none => unreachable!());
                         r.resumed = true;
                         r.no_history = io.reuse(rows)?;
                         io.obs.state(&r);
                         states.push(r);
                         continue;
                     }
-                    let (s, _n) = match &src {
-                        AnyState::Linear(s) => bond_variant((**s).clone(), v)?,
-                        AnyState::SoftBond(s) => bond_variant((**s).clone(), v)?,
-                    };
+                    let (s, _n) = src.ops().bond(v)?;
                     io.snapshot(&s, &name)?;
                     // The row first, so that the state carries it.
                     io.history.push(&Sample::of(&s), &name)?;
@@ -545,10 +858,9 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             }
             Step::Save { state } => {
                 let path = ckpt(state);
-                let r = with_current!(&cur, s => {
-                    s.save_with_history(&path, io.history.rows())?;
-                    report(s.as_ref(), state, path, 0, t.elapsed().as_secs_f64())
-                }, none => return Err(no_state("save")));
+                let s = cur.as_ref().ok_or_else(|| no_state("save"))?.ops();
+                s.save(&path, io.history.rows())?;
+                let r = s.report(state, path, 0, t.elapsed().as_secs_f64());
                 io.obs.state(&r);
                 states.push(r);
             }
@@ -558,7 +870,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                     (None, Some(f)) => base.join(f),
                     (None, None) => unreachable!("checked when parsing"),
                 };
-                cur = Some(load_state(&path)?);
+                cur = Some(load_state_in(&path, models)?);
             }
             Step::Lab { from, spec, params } => {
                 // Consecutive lab steps leave the current state alone, so they are one list
@@ -576,14 +888,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                                         "a state saved in the output folder (run the genesis and bond steps, or restore)",
                                     ));
                                 }
-                                load_state(&p)?
+                                load_state_in(&p, models)?
                             }
                             None => cur.clone().ok_or_else(|| no_state("lab"))?,
                         };
                         let AnyState::SoftBond(s) = src else {
                             return Err(invalid(
                                 &format!("step {} (lab) state", i + 1),
-                                "linear contacts",
+                                format!("{} contacts", src.model()),
                                 "a bonded (softbond) state",
                             ));
                         };
@@ -622,15 +934,19 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 }
             }
             Step::Vtk { name } => {
-                with_current!(&cur, s => io.snapshot(s.as_ref(), name)?, none => return Err(no_state("vtk")));
+                let s = cur.as_ref().ok_or_else(|| no_state("vtk"))?;
+                s.ops().snapshot(&mut io, name)?;
             }
             Step::Cycle { cycles } => {
                 let label = format!("cycle-{}", i + 1);
-                with_current!(&mut cur, s => {
-                    io.snapshot(s.as_ref(), &format!("{label}-start"))?;
-                    drive(s.as_mut(), &mut io, &label, solver::RunOptions { max_cycles: *cycles, ..Default::default() })?;
-                    io.snapshot(s.as_ref(), &format!("{label}-end"))?;
-                }, none => return Err(no_state("cycle")));
+                let s = cur.as_mut().ok_or_else(|| no_state("cycle"))?.ops_mut();
+                s.snapshot(&mut io, &format!("{label}-start"))?;
+                let opts = solver::RunOptions {
+                    max_cycles: *cycles,
+                    ..Default::default()
+                };
+                s.drive(&mut io, &label, opts)?;
+                s.snapshot(&mut io, &format!("{label}-end"))?;
             }
             Step::Sweep { spec } => {
                 let mut spec = spec.clone();
@@ -676,14 +992,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                                 "a state saved in the output folder (run the genesis and bond steps, or restore)",
                             ));
                         }
-                        load_state(&p)?
+                        load_state_in(&p, models)?
                     }
                     None => cur.clone().ok_or_else(|| no_state("safety_sweep"))?,
                 };
                 let AnyState::SoftBond(state) = src else {
                     return Err(invalid(
                         &format!("step {} (safety_sweep) state", i + 1),
-                        "linear contacts",
+                        format!("{} contacts", src.model()),
                         "a bonded (softbond) state",
                     ));
                 };
@@ -707,22 +1023,26 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
             }
             Step::Solve { ratio, max_cycles } => {
                 let label = format!("solve-{}", i + 1);
-                with_current!(&mut cur, s => {
-                    io.snapshot(s.as_ref(), &format!("{label}-start"))?;
-                    let r = drive(s.as_mut(), &mut io, &label, solver::RunOptions {
-                        max_cycles: *max_cycles,
-                        calm_every: None,
-                        ratio_limit: Some(*ratio),
-                    })?;
-                    io.snapshot(s.as_ref(), &format!("{label}-end"))?;
-                    if r.reason != StopReason::Ratio {
-                        return Err(invalid(
-                            &format!("step {} (solve): no convergence after {} cycles", i + 1, r.cycles),
-                            format!("ratio {:.3e}", r.ratio),
-                            "raise max_cycles",
-                        ));
-                    }
-                }, none => return Err(no_state("solve")));
+                let s = cur.as_mut().ok_or_else(|| no_state("solve"))?.ops_mut();
+                s.snapshot(&mut io, &format!("{label}-start"))?;
+                let opts = solver::RunOptions {
+                    max_cycles: *max_cycles,
+                    calm_every: None,
+                    ratio_limit: Some(*ratio),
+                };
+                let r = s.drive(&mut io, &label, opts)?;
+                s.snapshot(&mut io, &format!("{label}-end"))?;
+                if r.reason != StopReason::Ratio {
+                    return Err(invalid(
+                        &format!(
+                            "step {} (solve): no convergence after {} cycles",
+                            i + 1,
+                            r.cycles
+                        ),
+                        format!("ratio {:.3e}", r.ratio),
+                        "raise max_cycles",
+                    ));
+                }
             }
         }
     }
