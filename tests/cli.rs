@@ -21,7 +21,7 @@ fn models_lists_every_model_with_units() {
     let out = bondlab(&["models"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for name in models::MODEL_NAMES {
+    for name in models::ModelSet::names(&models::builtin()) {
         assert!(text.contains(name), "{name} missing from `bondlab models`");
     }
     assert!(text.contains("kn") && text.contains("N/m"));

@@ -169,20 +169,32 @@ pub trait ModelSet: Clone + Send + Sync + 'static {
     /// Fails when `M::NAME` is already registered or is not a usable name
     /// ([`valid_model_name`]).
     fn with<M: ContactModel>(self) -> Result<With<M, Self>, RegistryError> {
-        if !valid_model_name(M::NAME) {
-            return Err(RegistryError::BadName { name: M::NAME });
-        }
-        let names = self.names();
-        if names.contains(&M::NAME) {
-            return Err(RegistryError::NameTaken {
-                name: M::NAME,
-                registered: names.join(", "),
-            });
-        }
-        Ok(With {
+        let (set, check) = self.add::<M>();
+        check.map(|()| set)
+    }
+
+    /// [`ModelSet::with`] that always returns the larger set, with the check beside it: for
+    /// builders that keep the first error to report it later (a set whose check failed must
+    /// not be used: a second model of a taken name is unreachable by name).
+    fn add<M: ContactModel>(self) -> (With<M, Self>, Result<(), RegistryError>) {
+        let check = if !valid_model_name(M::NAME) {
+            Err(RegistryError::BadName { name: M::NAME })
+        } else {
+            let names = self.names();
+            if names.contains(&M::NAME) {
+                Err(RegistryError::NameTaken {
+                    name: M::NAME,
+                    registered: names.join(", "),
+                })
+            } else {
+                Ok(())
+            }
+        };
+        let set = With {
             model: PhantomData,
             rest: self,
-        })
+        };
+        (set, check)
     }
 }
 
@@ -244,7 +256,8 @@ impl<M: ContactModel, Rest: ModelSet> ModelSet for With<M, Rest> {
 }
 
 /// The built-in models, listed linear, softbond, springnetwork.
-pub type Builtins = With<crate::SpringNetwork, With<crate::SoftBond, With<crate::Linear, NoModels>>>;
+pub type Builtins =
+    With<crate::SpringNetwork, With<crate::SoftBond, With<crate::Linear, NoModels>>>;
 
 impl Default for Builtins {
     fn default() -> Self {

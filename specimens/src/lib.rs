@@ -90,8 +90,7 @@ pub mod packing;
 
 pub use genesis::{
     BrickParams, GenesisPhase, GenesisReport, bond_all, brick_genesis, brick_genesis_observed,
-    brick_genesis_with,
-    distribute,
+    brick_genesis_with, distribute,
 };
 pub mod bench;
 pub mod bonding;

@@ -17,8 +17,8 @@
 
 use anyhow::{Result, bail};
 use specimens::bench::{
-    BenchResult, BrickBench, DEFAULT_ROUNDS, MAX_ROUNDS, Timing, bench_checkpoint, bench_packing,
-    bench_solver, bonded_brick, peak_memory_bytes, tile_packing, time_genesis,
+    BenchResult, BrickBench, DEFAULT_ROUNDS, MAX_ROUNDS, Timing, bench_checkpoint_in,
+    bench_packing, bench_solver, bonded_brick, peak_memory_bytes, tile_packing, time_genesis,
 };
 use specimens::genesis::BrickParams;
 use specimens::packing::read_packing;
@@ -223,8 +223,8 @@ fn timing(steps: u64, rounds: Option<u64>) -> Result<Timing> {
     )?)
 }
 
-/// Runs the benchmarks.
-pub fn run(args: &BenchArgs) -> Result<ExitCode> {
+/// Runs the benchmarks; a checkpoint may hold contacts of any model of `models`.
+pub fn run(args: &BenchArgs, models: &impl models::ModelSet) -> Result<ExitCode> {
     let BenchArgs {
         packings,
         checkpoints,
@@ -345,11 +345,12 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         check_same(&label, &runs)?;
     }
     for path in checkpoints {
-        let runs = bench_checkpoint(
+        let runs = bench_checkpoint_in(
             path,
             threads,
             timing(steps.unwrap_or(1_000), rounds)?,
             *timestep_interval,
+            models,
         )?;
         print_interleaved(&path.display().to_string(), &runs);
         check_same(&path.display().to_string(), &runs)?;

@@ -1,16 +1,17 @@
-//! `bondlab models`: the property tables of the built-in models.
+//! `bondlab models`: the property tables of the registered models.
 
 use anyhow::Result;
 use contact_api::Access;
+use models::ModelSet;
 use std::process::ExitCode;
 
-/// Prints every model (or the one named) with its properties.
-pub fn run(name: Option<&str>) -> Result<ExitCode> {
-    let catalog = models::catalog();
+/// Prints every registered model (or the one named) with its properties.
+pub fn run(name: Option<&str>, models: &impl ModelSet) -> Result<ExitCode> {
+    let catalog = models.catalog();
     if let Some(n) = name
         && !catalog.iter().any(|m| m.name == n)
     {
-        return Err(models::UnknownModel(n.to_string()).into());
+        return Err(models.unknown(n).into());
     }
     for info in catalog.iter().filter(|m| name.is_none_or(|n| n == m.name)) {
         println!("{}\n  {}\n", info.name, info.description);

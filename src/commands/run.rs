@@ -164,12 +164,14 @@ pub fn state_line(r: &StateReport) -> String {
     line
 }
 
-/// Runs the scene at `path` into `out` (default `out/<scene name>`).
+/// Runs the scene at `path` into `out` (default `out/<scene name>`); its genesis model and
+/// checkpoints may be of any model of `models`.
 pub fn run(
     path: &Path,
     out: Option<&Path>,
     threads: Option<usize>,
     resume: bool,
+    models: &impl models::ModelSet,
 ) -> Result<ExitCode> {
     // A block scene (top-level `kind = "blocks"`) has its own format and runner.
     if let Ok(text) = std::fs::read_to_string(path)
@@ -201,7 +203,9 @@ pub fn run(
         started: std::time::Instant::now(),
         eta: None,
     };
-    let result = specimens::bench::in_pool(threads, || scene::run_scene(&scene, &opts, &mut bars));
+    let result = specimens::bench::in_pool(threads, || {
+        scene::run_scene_with(&scene, &opts, &mut bars, models)
+    });
     bars.phase_done();
     let run = result?;
     println!(

@@ -1,13 +1,17 @@
 //! `bondlab verify`: every protocol of [`harness::VERIFY_PLAN`] with its closed-form checks,
-//! printed as one table and written to `OUT/verify.md`; exit status 1 if any check fails.
+//! the conformance suite of every registered model, printed as tables and written to
+//! `OUT/verify.md`; exit status 1 if any check fails.
 
 use anyhow::Result;
 use harness::Check;
-use harness::conformance::Outcome;
+use harness::conformance::{Outcome, SuiteConfig, SuiteReport};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// One model's conformance suite, monomorphised for it.
+pub type SuiteRun = dyn Fn(&SuiteConfig) -> SuiteReport;
 
 struct Row {
     protocol: &'static str,
@@ -18,8 +22,18 @@ struct Row {
 /// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
 /// brick lab set ([`super::verify_brick`]) and the rigid-block rows
 /// ([`super::verify_blocks`]); `quick` uses small specimens for both; `jobs`: brick lab runs
-/// at a time (`None`: the number of cores).
-pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
+/// at a time (`None`: the number of cores). `suites`: every registered model in listing order,
+/// with the run of its conformance suite when it has a subject.
+///
+/// The protocol rows run on the built-in models (the closed forms are theirs), so the whole
+/// plan runs whatever models are registered.
+pub fn run(
+    out: &Path,
+    quick: bool,
+    jobs: Option<usize>,
+    suites: &[(&'static str, Option<&SuiteRun>)],
+) -> Result<ExitCode> {
+    let builtins = models::builtin();
     let max = specimens::lab::run::MAX_JOBS;
     if let Some(j) = jobs
         && !(1..=max).contains(&j)
@@ -32,7 +46,15 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
     for &(protocol, model) in harness::VERIFY_PLAN {
         let dir = out.join(model);
         let t = Instant::now();
-        let report = models::with_model!(model, M => harness::run_protocol::<M>(protocol, &[], Some(&dir)))??;
+        let report = models::ModelSet::visit(
+            &builtins,
+            model,
+            super::protocol::Protocol {
+                name: protocol,
+                overrides: &[],
+                out: Some(&dir),
+            },
+        )??;
         let _ = writeln!(
             markdown,
             "## `{protocol}` on `{model}` ({:.2} s)\n\n{}\n",
@@ -50,8 +72,20 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
 
     println!("\nconformance suite (property-based, fixed seed)");
     println!("{:<14} {:<28} {:>7}  result", "model", "property", "cases");
-    let config = harness::conformance::SuiteConfig::default();
-    for suite in harness::conformance::builtin::run_all(&config) {
+    let config = SuiteConfig::default();
+    for &(model, run) in suites {
+        let Some(run) = run else {
+            println!(
+                "{model:<14} {:<28} {:>7}  no conformance subject registered",
+                "-", "-"
+            );
+            let _ = writeln!(
+                markdown,
+                "## Conformance of `{model}`\n\nno conformance subject registered\n"
+            );
+            continue;
+        };
+        let suite = run(&config);
         for r in &suite.results {
             let result = match &r.outcome {
                 Outcome::Passed => "pass".to_string(),

@@ -618,11 +618,18 @@ fn property_value(v: &toml::Value) -> Result<contact_api::PropertyValue, String>
         toml::Value::Boolean(b) => Ok(PropertyValue::Scalar(if *b { 1.0 } else { 0.0 })),
         toml::Value::Array(a) if a.iter().all(|x| x.is_array()) => a
             .iter()
-            .map(|row| match row.as_array().map(|r| r.iter().map(num).collect::<Vec<_>>()) {
-                Some(r) if r.len() == 2 && r.iter().all(Option::is_some) => {
-                    Ok([r[0].unwrap_or_default(), r[1].unwrap_or_default()])
+            .map(|row| {
+                match row
+                    .as_array()
+                    .map(|r| r.iter().map(num).collect::<Vec<_>>())
+                {
+                    Some(r) if r.len() == 2 && r.iter().all(Option::is_some) => {
+                        Ok([r[0].unwrap_or_default(), r[1].unwrap_or_default()])
+                    }
+                    _ => Err(format!(
+                        "table rows must be [multiplier, distance] (got {row})"
+                    )),
                 }
-                _ => Err(format!("table rows must be [multiplier, distance] (got {row})")),
             })
             .collect::<Result<Vec<_>, _>>()
             .map(PropertyValue::Table),

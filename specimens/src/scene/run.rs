@@ -475,9 +475,15 @@ pub fn genesis_template_for<M: ContactModel>(
 /// another one is named.
 fn check_genesis_model(scene: &Scene, models: &impl ModelSet) -> Result<()> {
     let g = &scene.genesis_model;
-    let uses_genesis = scene.steps.iter().any(|s| matches!(s, Step::Genesis { .. }));
+    let uses_genesis = scene
+        .steps
+        .iter()
+        .any(|s| matches!(s, Step::Genesis { .. }));
     if !g.is_default_linear()
-        && let Some(i) = scene.steps.iter().position(|s| matches!(s, Step::Sweep { .. }))
+        && let Some(i) = scene
+            .steps
+            .iter()
+            .position(|s| matches!(s, Step::Sweep { .. }))
     {
         return Err(invalid(
             &format!("step {} (sweep) with {}", i + 1, g.name_at),
@@ -788,7 +794,12 @@ pub fn run_scene_with(
                     let (s, g) = observed_genesis(&mut io, state, &p, genesis_template(&p))?;
                     (AnyState::Linear(Box::new(s)), g)
                 } else {
-                    struct Genesis<'a, 'b, 'c>(&'a mut Io<'b>, &'c str, &'c BrickParams, &'c GenesisModel);
+                    struct Genesis<'a, 'b, 'c>(
+                        &'a mut Io<'b>,
+                        &'c str,
+                        &'c BrickParams,
+                        &'c GenesisModel,
+                    );
                     impl ModelVisitor for Genesis<'_, '_, '_> {
                         type Output = Result<(AnyState, GenesisReport)>;
                         fn visit<M: ContactModel>(self) -> Self::Output {
