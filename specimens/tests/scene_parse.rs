@@ -255,3 +255,88 @@ fn lab_jobs_and_seating_keys_are_checked() {
     let e = lab("test = \"ucs2\"\nseating = \"touching\"\n");
     assert!(e.contains("`seating`") && e.contains("only `ucs`"), "{e}");
 }
+
+#[test]
+fn genesis_model_key_defaults_to_linear_and_reads_properties() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for f in std::fs::read_dir(&dir).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml")
+            && !specimens::blocks::scene::is_block_scene(&std::fs::read_to_string(&p).unwrap())
+        {
+            let sc = scene::load(&p).unwrap();
+            // Every shipped scene keeps the built-in genesis law, run as before.
+            assert!(sc.genesis_model.is_default_linear(), "{}", p.display());
+        }
+    }
+    let text = "[genesis]\nresolution = 5.0\nmodel = \"hertz\"\n\n[genesis.properties]\nhz_emod = 1e9\nhz_poiss = 0.25\nrr = [1, 2, 3]\nflag = true\n\n[[steps]]\nkind = \"genesis\"\n";
+    let sc = scene::parse(Path::new("h.toml"), text).unwrap();
+    let g = &sc.genesis_model;
+    assert_eq!(g.name, "hertz");
+    assert!(!g.fric_given && !g.is_default_linear());
+    use contact_api::PropertyValue::{Scalar, Vector};
+    let props: Vec<_> = g
+        .properties
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.clone()))
+        .collect();
+    assert_eq!(
+        props,
+        [
+            ("hz_emod", Scalar(1e9)),
+            ("hz_poiss", Scalar(0.25)),
+            ("rr", Vector([1.0, 2.0, 3.0])),
+            ("flag", Scalar(1.0)),
+        ]
+    );
+}
+
+#[test]
+fn genesis_model_errors_name_line_and_key() {
+    // The linear law's deformability keys with another law.
+    let e = err("[genesis]\nmodel = \"hertz\"\nemod = 1e8\n\n[[steps]]\nkind = \"genesis\"\n");
+    assert!(
+        e.contains("bad.toml: line 3, `emod`") && e.contains("[genesis.properties]"),
+        "{e}"
+    );
+    let e = err("[genesis]\nmodel = \"Hertz Law\"\n\n[[steps]]\nkind = \"genesis\"\n");
+    assert!(
+        e.contains("line 2, `model`") && e.contains("not a model name"),
+        "{e}"
+    );
+    let e = err(
+        "[genesis]\nfric = 0.1\n\n[genesis.properties]\nfric = 0.2\n\n[[steps]]\nkind = \"genesis\"\n",
+    );
+    assert!(e.contains("`fric`") && e.contains("given twice"), "{e}");
+    let e =
+        err("[genesis]\n\n[genesis.properties]\nkn = \"stiff\"\n\n[[steps]]\nkind = \"genesis\"\n");
+    assert!(
+        e.contains("line 4, `kn`") && e.contains("not a number"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_unregistered_genesis_model_fails_before_any_step() {
+    let text = "[genesis]\nresolution = 5.0\nmodel = \"hertz\"\n\n[[steps]]\nkind = \"genesis\"\n";
+    let sc = scene::parse(Path::new("h.toml"), text).unwrap();
+    let out = std::env::temp_dir().join("bondlab-genesis-model-unknown");
+    let e = scene::run_scene(&sc, &scene::RunOptions::new(&out), &mut scene::Quiet)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("h.toml: line 3, `model`") && e.contains("linear, softbond, springnetwork"),
+        "{e}"
+    );
+    // A property the linear law does not have, named with its line.
+    let text = "[genesis]\nresolution = 5.0\n\n[genesis.properties]\nhz_emod = 1e9\n\n[[steps]]\nkind = \"genesis\"\n";
+    let sc = scene::parse(Path::new("l.toml"), text).unwrap();
+    let e = scene::run_scene(&sc, &scene::RunOptions::new(&out), &mut scene::Quiet)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("l.toml: line 5, `hz_emod`") && e.contains("known:"),
+        "{e}"
+    );
+    assert!(!out.join("iso.ckpt").exists());
+}

@@ -321,9 +321,11 @@ struct RawGenesis {
     seed: u64,
     density: f64,
     damping: f64,
-    emod: f64,
-    kratio: f64,
-    fric: f64,
+    // Options: a scene with another genesis law must not set the linear law's keys, and
+    // `fric` applies only where the law has that property (`check_genesis_model`).
+    emod: Option<f64>,
+    kratio: Option<f64>,
+    fric: Option<f64>,
     relax_cycles: u64,
     relax_calm: u64,
     relax_ratio: f64,
@@ -348,9 +350,9 @@ impl Default for RawGenesis {
             seed: p.seed,
             density: p.density,
             damping: p.damping,
-            emod: p.emod,
-            kratio: p.kratio,
-            fric: p.fric,
+            emod: None,
+            kratio: None,
+            fric: None,
             relax_cycles: p.relax_cycles,
             relax_calm: p.relax_calm,
             relax_ratio: p.relax_ratio,
@@ -549,9 +551,8 @@ fn check_genesis_model(
             m.trim_end_matches(": ").trim_end_matches(':')
         )
     };
-    let written = |key: &str| textspan::find_key(cx.text, span.clone(), key).is_some();
     let mut m = GenesisModel {
-        fric_given: written("fric"),
+        fric_given: g.fric.is_some(),
         ..Default::default()
     };
     if let Some(name) = g.model.take() {
@@ -572,8 +573,8 @@ fn check_genesis_model(
     if m.name != models::Linear::NAME {
         // The deformability keys are the linear law's; another law takes its parameters by
         // name, so a scene cannot believe it set a stiffness that nothing reads.
-        for key in ["emod", "kratio"] {
-            if written(key) {
+        for (key, given) in [("emod", g.emod.is_some()), ("kratio", g.kratio.is_some())] {
+            if given {
                 return Err(cx.at(
                     span.clone(),
                     key,
@@ -650,6 +651,12 @@ fn check_genesis(
 ) -> Result<BrickParams, SceneError> {
     let big = f64::MAX;
     let tiny = f64::MIN_POSITIVE;
+    let d = BrickParams::default();
+    let (emod, kratio, fric) = (
+        g.emod.unwrap_or(d.emod),
+        g.kratio.unwrap_or(d.kratio),
+        g.fric.unwrap_or(d.fric),
+    );
     let checks: [(&str, f64, f64, f64, &str); 16] = [
         ("resolution", g.resolution, 2.0, 1000.0, "[2, 1000]"),
         ("d_avg", g.d_avg, tiny, big, "(0, inf) m"),
@@ -657,9 +664,9 @@ fn check_genesis(
         ("porosity", g.porosity, 0.01, 0.99, "[0.01, 0.99]"),
         ("density", g.density, tiny, big, "(0, inf) kg/m3"),
         ("damping", g.damping, 0.0, 0.999_999, "[0, 1)"),
-        ("emod", g.emod, tiny, big, "(0, inf) Pa"),
-        ("kratio", g.kratio, 0.0, big, "[0, inf)"),
-        ("fric", g.fric, 0.0, big, "[0, inf)"),
+        ("emod", emod, tiny, big, "(0, inf) Pa"),
+        ("kratio", kratio, 0.0, big, "[0, inf)"),
+        ("fric", fric, 0.0, big, "[0, inf)"),
         ("relax_ratio", g.relax_ratio, tiny, big, "(0, inf)"),
         ("iso_stress", g.iso_stress, -big, big, "finite, Pa"),
         ("servo_gain", g.servo_gain, tiny, big, "(0, inf) 1/(Pa s)"),
@@ -683,9 +690,9 @@ fn check_genesis(
         porosity: g.porosity,
         density: g.density,
         damping: g.damping,
-        emod: g.emod,
-        kratio: g.kratio,
-        fric: g.fric,
+        emod,
+        kratio,
+        fric,
         seed: g.seed,
         relax_cycles: g.relax_cycles,
         relax_calm: g.relax_calm,
