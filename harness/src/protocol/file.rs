@@ -1,7 +1,7 @@
 //! Protocols written in TOML: any model, any number of contacts, any motion history.
 //!
 //! ```toml
-//! model = "linear"          # a built-in model name (checked by the caller)
+//! model = "linear"          # a registered model name (checked by the caller)
 //! dt = 1e-6                 # s
 //! record_every = 10         # optional, default 1
 //! stop = "after-bonds-broken"   # optional: "never" | "after-bonds-broken" | "after-all-inactive"

@@ -588,7 +588,14 @@ fn check_genesis_model(
     }
     if let Some(table) = g.properties.take() {
         let tspan = table.span();
-        for (key, value) in table.into_inner() {
+        // The table is sorted by key: put the properties back in file order, which is the
+        // order they are set in.
+        let mut entries: Vec<_> = table.into_inner().into_iter().collect();
+        entries.sort_by_key(|(key, _)| {
+            textspan::find_key(cx.text, Some(tspan.start..cx.text.len()), key)
+                .map_or(usize::MAX, |(_, at)| at)
+        });
+        for (key, value) in entries {
             let where_ = Some(tspan.clone());
             if key == "fric" && m.fric_given {
                 return Err(cx.at(
