@@ -146,7 +146,10 @@ fn mindlin_tangential_response_then_coulomb_slip() {
     let (r_star, delta) = (R / 2.0, 5e-6);
     let mut rig = Rig::new(m.clone(), ContactGeometry::balls(R, R));
     rig.step(Vector3::new(-delta, 0.0, 0.0), Vector3::zeros());
+    // Closing in one step leaves the normal trapezoid residue ½Fn·δ − (2/5)Fn·δ in `slip`.
     let fn_mag = hertz_force(&m, r_star, delta);
+    let closing = rig.m.energies(&rig.s).slip;
+    assert!((closing - 0.1 * fn_mag * delta).abs() <= 1e-12 * fn_mag * delta);
     let kt = 8.0 * g_star * (r_star * delta).sqrt();
     let limit = m.fric * fn_mag;
     let u_slip = limit / kt;
@@ -174,7 +177,7 @@ fn mindlin_tangential_response_then_coulomb_slip() {
     let e = rig.m.energies(&rig.s);
     let expected = limit * (total - u_slip);
     assert!(
-        (e.slip - expected).abs() <= 0.5 * kt * du.y * du.y + 1e-9 * expected,
+        (e.slip - closing - expected).abs() <= 0.5 * kt * du.y * du.y + 1e-9 * expected,
         "slip {} vs {expected}",
         e.slip
     );
