@@ -24,6 +24,13 @@
 //! iso_ratio = 1e-3
 //! safety = 0.8                  # timestep safety factor
 //! max_cycles = 2000000          # per solve phase
+//! model = "linear"              # the genesis contact law, any registered model (default
+//!                               #   "linear": deformability emod/kratio, fric); another model
+//!                               #   gets `fric` when it has that property, and its own
+//!                               #   parameters from [genesis.properties]
+//!
+//! [genesis.properties]          # optional: properties of the genesis model, set by name
+//! fric = 0.0                    #   (e.g. hz_emod = 1e9 for a Hertz law)
 //!
 //! [output]
 //! history_every = 100           # cycles between history rows (history.csv)
@@ -99,14 +106,15 @@ pub mod safety;
 pub mod sweep;
 
 pub use run::{
-    AnyState, Goal, Observer, Quiet, RunOptions, SceneRun, StateReport, load_state,
-    load_state_with_history, run_scene,
+    AnyState, Goal, Observer, OtherState, Quiet, RunOptions, SceneRun, StateReport,
+    genesis_template_for, load_state, load_state_in, load_state_with_history,
+    load_state_with_history_in, run_scene, run_scene_with,
 };
 
 use crate::bonding::BondVariant;
 use crate::genesis::BrickParams;
 use crate::lab::{LabParams, LabSpec, LabTest, Seating};
-use contact_api::textspan;
+use contact_api::{ContactModel, textspan};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -242,6 +250,8 @@ pub struct Scene {
     pub path: PathBuf,
     /// Genesis parameters.
     pub genesis: BrickParams,
+    /// The contact law of the genesis (`[genesis] model` and `[genesis.properties]`).
+    pub genesis_model: GenesisModel,
     /// Outputs.
     pub output: OutputSettings,
     /// Steps, in order.
@@ -260,9 +270,50 @@ struct RawScene {
     steps: Vec<Spanned<RawStep>>,
 }
 
+/// The genesis contact law of a scene: a registered model name and properties set by name.
+///
+/// The name is checked, and the properties set and validated, when the scene runs against a
+/// model set ([`run_scene_with`]); errors name the file, the line and the key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenesisModel {
+    /// Model name (`ContactModel::NAME`), default `linear`.
+    pub name: String,
+    /// Properties set on every genesis contact, in file order (after `fric`).
+    pub properties: Vec<(String, contact_api::PropertyValue)>,
+    /// Whether the scene gave `[genesis] fric` itself (a model without a `fric` property
+    /// rejects it then; otherwise it keeps its own default).
+    pub fric_given: bool,
+    /// "FILE: line N, `model`", for errors about the name.
+    pub(crate) name_at: String,
+    /// "FILE: line N, `key`" of each property, for errors about its value.
+    pub(crate) properties_at: Vec<String>,
+}
+
+impl Default for GenesisModel {
+    fn default() -> Self {
+        GenesisModel {
+            name: models::Linear::NAME.to_string(),
+            properties: Vec::new(),
+            fric_given: false,
+            name_at: "[genesis] `model`".into(),
+            properties_at: Vec::new(),
+        }
+    }
+}
+
+impl GenesisModel {
+    /// Whether this is the built-in linear genesis law with nothing changed, which the
+    /// genesis runs exactly as [`crate::genesis::genesis_template`] makes it.
+    pub fn is_default_linear(&self) -> bool {
+        self.name == models::Linear::NAME && self.properties.is_empty()
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct RawGenesis {
+    model: Option<Spanned<String>>,
+    properties: Option<Spanned<toml::Table>>,
     resolution: f64,
     d_avg: f64,
     ratio: f64,
@@ -270,9 +321,11 @@ struct RawGenesis {
     seed: u64,
     density: f64,
     damping: f64,
-    emod: f64,
-    kratio: f64,
-    fric: f64,
+    // Options: a scene with another genesis law must not set the linear law's keys, and
+    // `fric` applies only where the law has that property (`check_genesis_model`).
+    emod: Option<f64>,
+    kratio: Option<f64>,
+    fric: Option<f64>,
     relax_cycles: u64,
     relax_calm: u64,
     relax_ratio: f64,
@@ -288,6 +341,8 @@ impl Default for RawGenesis {
     fn default() -> Self {
         let p = BrickParams::default();
         RawGenesis {
+            model: None,
+            properties: None,
             resolution: p.resolution,
             d_avg: p.d_avg,
             ratio: p.size_ratio,
@@ -295,9 +350,9 @@ impl Default for RawGenesis {
             seed: p.seed,
             density: p.density,
             damping: p.damping,
-            emod: p.emod,
-            kratio: p.kratio,
-            fric: p.fric,
+            emod: None,
+            kratio: None,
+            fric: None,
             relax_cycles: p.relax_cycles,
             relax_calm: p.relax_calm,
             relax_ratio: p.relax_ratio,
@@ -407,13 +462,14 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         path: path.to_path_buf(),
         message: textspan::describe(text, e.span(), e.message()),
     })?;
-    let (genesis, gspan) = match raw.genesis {
+    let (mut genesis, gspan) = match raw.genesis {
         Some(g) => {
             let span = g.span();
             (g.into_inner(), Some(span))
         }
         None => (RawGenesis::default(), None),
     };
+    let genesis_model = check_genesis_model(&cx, &mut genesis, gspan.clone())?;
     let genesis = check_genesis(&cx, genesis, gspan)?;
     let (output, ospan) = match raw.output {
         Some(o) => {
@@ -473,10 +529,126 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         name,
         path: path.to_path_buf(),
         genesis,
+        genesis_model,
         output,
         steps,
         jobs,
     })
+}
+
+/// Reads `model` and `[genesis.properties]` out of the genesis table.
+fn check_genesis_model(
+    cx: &Ctx,
+    g: &mut RawGenesis,
+    span: Option<Range<usize>>,
+) -> Result<GenesisModel, SceneError> {
+    let at = |span: Option<Range<usize>>, key: &str| {
+        // "line N, `key`" with no message: the location alone.
+        let m = textspan::key_message(cx.text, span, key, "");
+        format!(
+            "{}: {}",
+            cx.path.display(),
+            m.trim_end_matches(": ").trim_end_matches(':')
+        )
+    };
+    let mut m = GenesisModel {
+        fric_given: g.fric.is_some(),
+        ..Default::default()
+    };
+    if let Some(name) = g.model.take() {
+        let sp = name.span();
+        m.name = name.into_inner();
+        m.name_at = at(Some(sp.clone()), "model");
+        if !models::registry::valid_model_name(&m.name) {
+            return Err(cx.at(
+                Some(sp),
+                "model",
+                format!(
+                    "{:?} is not a model name (allowed: a registered model, e.g. \"linear\")",
+                    m.name
+                ),
+            ));
+        }
+    }
+    if m.name != models::Linear::NAME {
+        // The deformability keys are the linear law's; another law takes its parameters by
+        // name, so a scene cannot believe it set a stiffness that nothing reads.
+        for (key, given) in [("emod", g.emod.is_some()), ("kratio", g.kratio.is_some())] {
+            if given {
+                return Err(cx.at(
+                    span.clone(),
+                    key,
+                    format!(
+                        "applies to the linear genesis law only; set the properties of `{}` in [genesis.properties]",
+                        m.name
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(table) = g.properties.take() {
+        let tspan = table.span();
+        // The table is sorted by key: put the properties back in file order, which is the
+        // order they are set in.
+        let mut entries: Vec<_> = table.into_inner().into_iter().collect();
+        entries.sort_by_key(|(key, _)| {
+            textspan::find_key(cx.text, Some(tspan.start..cx.text.len()), key)
+                .map_or(usize::MAX, |(_, at)| at)
+        });
+        for (key, value) in entries {
+            let where_ = Some(tspan.clone());
+            if key == "fric" && m.fric_given {
+                return Err(cx.at(
+                    where_,
+                    "fric",
+                    "given twice: as [genesis] fric and in [genesis.properties]; keep one",
+                ));
+            }
+            let v = property_value(&value).map_err(|e| cx.at(where_.clone(), &key, e))?;
+            m.properties_at.push(at(where_, &key));
+            m.properties.push((key, v));
+        }
+    }
+    Ok(m)
+}
+
+/// A TOML value as a model property: a number (booleans 1/0), a 3-vector or a table of
+/// `[multiplier, distance]` rows.
+fn property_value(v: &toml::Value) -> Result<contact_api::PropertyValue, String> {
+    use contact_api::PropertyValue;
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let expected = "a number, a [x, y, z] vector or a [[m, d], ...] table";
+    match v {
+        toml::Value::Boolean(b) => Ok(PropertyValue::Scalar(if *b { 1.0 } else { 0.0 })),
+        toml::Value::Array(a) if a.iter().all(|x| x.is_array()) => a
+            .iter()
+            .map(|row| {
+                match row
+                    .as_array()
+                    .map(|r| r.iter().map(num).collect::<Vec<_>>())
+                {
+                    Some(r) if r.len() == 2 && r.iter().all(Option::is_some) => {
+                        Ok([r[0].unwrap_or_default(), r[1].unwrap_or_default()])
+                    }
+                    _ => Err(format!(
+                        "table rows must be [multiplier, distance] (got {row})"
+                    )),
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(PropertyValue::Table),
+        toml::Value::Array(a) => match a.iter().map(num).collect::<Option<Vec<_>>>() {
+            Some(x) if x.len() == 3 => Ok(PropertyValue::Vector([x[0], x[1], x[2]])),
+            _ => Err(format!("{v} is not {expected}")),
+        },
+        other => num(other)
+            .map(PropertyValue::Scalar)
+            .ok_or_else(|| format!("{other} is not {expected}")),
+    }
 }
 
 fn check_genesis(
@@ -486,6 +658,12 @@ fn check_genesis(
 ) -> Result<BrickParams, SceneError> {
     let big = f64::MAX;
     let tiny = f64::MIN_POSITIVE;
+    let d = BrickParams::default();
+    let (emod, kratio, fric) = (
+        g.emod.unwrap_or(d.emod),
+        g.kratio.unwrap_or(d.kratio),
+        g.fric.unwrap_or(d.fric),
+    );
     let checks: [(&str, f64, f64, f64, &str); 16] = [
         ("resolution", g.resolution, 2.0, 1000.0, "[2, 1000]"),
         ("d_avg", g.d_avg, tiny, big, "(0, inf) m"),
@@ -493,9 +671,9 @@ fn check_genesis(
         ("porosity", g.porosity, 0.01, 0.99, "[0.01, 0.99]"),
         ("density", g.density, tiny, big, "(0, inf) kg/m3"),
         ("damping", g.damping, 0.0, 0.999_999, "[0, 1)"),
-        ("emod", g.emod, tiny, big, "(0, inf) Pa"),
-        ("kratio", g.kratio, 0.0, big, "[0, inf)"),
-        ("fric", g.fric, 0.0, big, "[0, inf)"),
+        ("emod", emod, tiny, big, "(0, inf) Pa"),
+        ("kratio", kratio, 0.0, big, "[0, inf)"),
+        ("fric", fric, 0.0, big, "[0, inf)"),
         ("relax_ratio", g.relax_ratio, tiny, big, "(0, inf)"),
         ("iso_stress", g.iso_stress, -big, big, "finite, Pa"),
         ("servo_gain", g.servo_gain, tiny, big, "(0, inf) 1/(Pa s)"),
@@ -519,9 +697,9 @@ fn check_genesis(
         porosity: g.porosity,
         density: g.density,
         damping: g.damping,
-        emod: g.emod,
-        kratio: g.kratio,
-        fric: g.fric,
+        emod,
+        kratio,
+        fric,
         seed: g.seed,
         relax_cycles: g.relax_cycles,
         relax_calm: g.relax_calm,
