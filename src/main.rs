@@ -94,8 +94,8 @@ enum Command {
     },
     /// Time the stepping loop: ns per contact-step on 1, 2, ... threads, speed-up, peak memory.
     Bench {
-        /// A packing in the shared CSV format (repeatable) [default: ../shared/data/bench-2000.csv
-        /// and bench-20000.csv].
+        /// A packing in the benchmark CSV format (repeatable) [default: bench-2000.csv and
+        /// bench-20000.csv of specimens/data/, built into the binary].
         #[arg(long, value_name = "FILE.csv")]
         packing: Vec<PathBuf>,
         /// A saved state to time as it is, e.g. a bonded brick from `bondlab run` (repeatable).
@@ -130,6 +130,12 @@ enum Command {
         /// the bricks].
         #[arg(long, value_name = "N")]
         timestep_interval: Option<u32>,
+        /// Also write every timing row as JSON to this file ({"rows": [...]}).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Also write every timing row as a Markdown table to this file.
+        #[arg(long, value_name = "FILE")]
+        markdown: Option<PathBuf>,
     },
 }
 
@@ -174,6 +180,8 @@ fn main() -> ExitCode {
             tile,
             genesis,
             timestep_interval,
+            json,
+            markdown,
         } => commands::bench::run(&commands::bench::BenchArgs {
             packings: packing,
             checkpoints: checkpoint,
@@ -184,6 +192,8 @@ fn main() -> ExitCode {
             tile,
             genesis,
             timestep_interval,
+            json,
+            markdown,
         }),
     };
     match result {

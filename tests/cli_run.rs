@@ -414,3 +414,138 @@ fn bench_times_a_packing_and_rejects_bad_files() {
     ]));
     assert!(e.contains("--threads"), "{e}");
 }
+
+#[test]
+fn bench_writes_its_rows_as_json_and_markdown() {
+    let dir = scratch("bench-json");
+    let p = tiny_packing(&dir);
+    let json = dir.join("rows").join("bench.json");
+    let md = dir.join("bench.md");
+    let out = bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--brick",
+        "3",
+        "--tile",
+        "2",
+        "--threads",
+        "1,2",
+        "--steps",
+        "6",
+        "--rounds",
+        "2",
+        "--json",
+        json.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Every timing line is a row: 2 thread counts of the packing, its tiling (single run on
+    // the first count), 2 of the brick. The scaling summary restates rows and is not one.
+    let printed = text
+        .lines()
+        .filter(|l| l.contains("ns/contact-step") && !l.trim_start().starts_with("scaling"))
+        .count();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let obj = doc.as_object().unwrap();
+    assert_eq!(obj.keys().collect::<Vec<_>>(), ["rows"], "{doc}");
+    let rows = doc["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 5, "{doc}");
+    assert_eq!(rows.len(), printed, "{text}");
+    let keys = [
+        "input",
+        "kind",
+        "balls",
+        "active_contacts",
+        "threads",
+        "median_ns_per_contact_step",
+        "best_ns_per_contact_step",
+        "speed_up",
+        "peak_memory_bytes",
+        "checksum",
+    ];
+    for r in rows {
+        let mut got: Vec<&str> = r.as_object().unwrap().keys().map(String::as_str).collect();
+        let mut want = keys.to_vec();
+        got.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(got, want, "{r}");
+        let med = r["median_ns_per_contact_step"].as_f64().unwrap();
+        let best = r["best_ns_per_contact_step"].as_f64().unwrap();
+        assert!(best > 0.0 && best <= med, "{r}");
+        assert!(r["active_contacts"].as_u64().unwrap() > 0, "{r}");
+        let sum = r["checksum"].as_str().unwrap();
+        assert!(
+            sum.len() == 16 && sum.chars().all(|c| c.is_ascii_hexdigit()),
+            "{r}"
+        );
+        // Linux reports VmHWM; a 64-ball run still holds more than 1 MiB.
+        assert!(r["peak_memory_bytes"].as_u64().unwrap() > 1 << 20, "{r}");
+        // The printed line carries the same checksum.
+        assert!(text.contains(&format!("checksum {sum}")), "{text}");
+    }
+    let kinds: Vec<&str> = rows.iter().map(|r| r["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["packing", "packing", "tile", "brick", "brick"]);
+    let threads: Vec<u64> = rows
+        .iter()
+        .map(|r| r["threads"].as_u64().unwrap())
+        .collect();
+    assert_eq!(threads, [1, 2, 1, 1, 2]);
+    let balls: Vec<u64> = rows.iter().map(|r| r["balls"].as_u64().unwrap()).collect();
+    assert_eq!(&balls[..3], [64, 64, 128]);
+    assert_eq!(balls[3], balls[4]);
+    assert_eq!(rows[0]["input"], p.to_str().unwrap());
+    assert!(
+        rows[3]["input"]
+            .as_str()
+            .unwrap()
+            .starts_with("brick resolution 3")
+    );
+    // Speed-up: 1 on the reference count, the ratio of medians on the other, none for a
+    // single run; one final state on both counts.
+    assert_eq!(rows[0]["speed_up"].as_f64(), Some(1.0));
+    let ratio = rows[0]["median_ns_per_contact_step"].as_f64().unwrap()
+        / rows[1]["median_ns_per_contact_step"].as_f64().unwrap();
+    assert!((rows[1]["speed_up"].as_f64().unwrap() - ratio).abs() < 1e-12 * ratio);
+    assert!(rows[2]["speed_up"].is_null(), "{doc}");
+    assert_eq!(rows[0]["checksum"], rows[1]["checksum"]);
+    assert_eq!(rows[3]["checksum"], rows[4]["checksum"]);
+    // No temporary file is left beside the outputs.
+    let names: Vec<_> = std::fs::read_dir(json.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names, ["bench.json"]);
+    // The Markdown table: a header, its rule, one line per row, same checksums.
+    let table = std::fs::read_to_string(&md).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 2 + rows.len(), "{table}");
+    assert!(lines[0].starts_with("| input | kind |"), "{table}");
+    for (l, r) in lines[2..].iter().zip(rows) {
+        assert!(
+            l.contains(&format!("`{}`", r["checksum"].as_str().unwrap())),
+            "{l}"
+        );
+        assert!(
+            l.contains(&format!("| {} |", r["kind"].as_str().unwrap())),
+            "{l}"
+        );
+    }
+    let e = one_line_error(&bondlab(&[
+        "bench",
+        "--packing",
+        p.to_str().unwrap(),
+        "--json",
+        md.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]));
+    assert!(e.contains("--json and --markdown"), "{e}");
+}

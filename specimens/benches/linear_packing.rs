@@ -1,33 +1,13 @@
-//! Criterion bench of the linear benchmark law on the shared packing `bench-2000.csv`
-//! (`shared/data/README.md`): kn 1e5 N/m, ks 4e4 N/m, friction 0.5, dt 1e-6 s, no damping.
-//! Throughput is reported per contact-step (active contacts at the start of the sample).
-//! The packing is looked up in `$BONDLAB_SHARED/data`, `<repo>/../shared/data`, then
-//! `/work/shared/data`; the bench is skipped when it is not found.
+//! Criterion bench of the linear benchmark law on the packing `bench-2000.csv` shipped in
+//! `specimens/data/` (see its README): kn 1e5 N/m, ks 4e4 N/m, friction 0.5, dt 1e-6 s, no
+//! damping. Throughput is reported per contact-step (active contacts at the start of the sample).
+//! The packing is the copy compiled into the library, so the bench needs no file lookup.
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use models::Linear;
-use specimens::{ContactTemplate, Solver, SolverParams, Timestep, packing::read_packing};
-use std::path::PathBuf;
-
-fn find(name: &str) -> Option<PathBuf> {
-    let mut c = Vec::new();
-    if let Ok(d) = std::env::var("BONDLAB_SHARED") {
-        c.push(PathBuf::from(d).join("data").join(name));
-    }
-    c.push(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../shared/data")
-            .join(name),
-    );
-    c.push(PathBuf::from("/work/shared/data").join(name));
-    c.into_iter().find(|p| p.exists())
-}
+use specimens::{ContactTemplate, Solver, SolverParams, Timestep, packing::builtin_packing};
 
 fn bench(c: &mut Criterion) {
-    let Some(path) = find("bench-2000.csv") else {
-        eprintln!("bench-2000.csv not found; skipping");
-        return;
-    };
-    let p = read_packing(&path, 2000.0).expect("packing");
+    let p = builtin_packing("bench-2000.csv", 2000.0).expect("packing");
     let model = Linear {
         kn: 1e5,
         ks: 4e4,

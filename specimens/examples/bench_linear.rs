@@ -1,6 +1,9 @@
-//! ns per contact-step of the linear benchmark law on the shared packings, 1 and 2 threads.
+//! ns per contact-step of the linear benchmark law on the benchmark packings, 1 and 2 threads.
 //!
 //! `cargo run --release -p specimens --example bench_linear -- [STEPS_2K [STEPS_20K [PATH_DIR]]]`
+//!
+//! Without `PATH_DIR` it times the copies of `bench-2000.csv` and `bench-20000.csv` compiled
+//! into the library from `specimens/data/`; with it, the files of that name in `PATH_DIR`.
 //!
 //! For each packing (bench-2000, bench-20000) it builds one solver per thread count (1 and 2
 //! rayon threads) and cycles them **interleaved** in chunks, so that load from other processes
@@ -12,14 +15,15 @@
 //! Set `BONDLAB_NO_REORDER` to keep the file's ball order instead of the spatial order.
 use models::Linear;
 use specimens::{
-    ContactTemplate, PhaseTimes, Solver, SolverParams, Timestep, packing::read_packing,
+    ContactTemplate, PhaseTimes, Solver, SolverParams, Timestep,
+    packing::{Packing, builtin_packing, read_packing},
 };
 use std::time::Instant;
 
 type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
-fn build(path: &std::path::Path) -> Res<Solver<Linear>> {
-    let mut p = read_packing(path, 2000.0)?;
+fn build(p: &Packing) -> Res<Solver<Linear>> {
+    let mut p = p.clone();
     if std::env::var_os("BONDLAB_NO_REORDER").is_none() {
         let order = p.balls.spatial_order(p.domain.lo());
         p.balls.permute(&order)?;
@@ -58,7 +62,7 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-fn run(path: &std::path::Path, steps: u64) -> Res<()> {
+fn run(p: &Packing, steps: u64) -> Res<()> {
     // `BONDLAB_BENCH_THREADS=1` (e.g. under callgrind) runs one pool only.
     let threads: Vec<usize> = match std::env::var("BONDLAB_BENCH_THREADS") {
         Ok(v) => v
@@ -73,7 +77,7 @@ fn run(path: &std::path::Path, steps: u64) -> Res<()> {
         .collect::<std::result::Result<_, _>>()?;
     let mut solvers = Vec::new();
     for pool in &pools {
-        let mut s = pool.install(|| build(path))?;
+        let mut s = pool.install(|| build(p))?;
         pool.install(|| s.cycle(100))?;
         solvers.push(s);
     }
@@ -148,14 +152,14 @@ fn main() -> Res<()> {
     let args: Vec<String> = std::env::args().collect();
     let steps_2k: u64 = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(2000);
     let steps_20k: u64 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(200);
-    let dir = args
-        .get(3)
-        .map(String::as_str)
-        .unwrap_or("/work/shared/data");
-    let dir = std::path::Path::new(dir);
+    let dir = args.get(3).map(std::path::Path::new);
     for (file, steps) in [("bench-2000.csv", steps_2k), ("bench-20000.csv", steps_20k)] {
         if steps > 0 {
-            run(&dir.join(file), steps)?;
+            let p = match dir {
+                Some(d) => read_packing(&d.join(file), 2000.0)?,
+                None => builtin_packing(file, 2000.0)?,
+            };
+            run(&p, steps)?;
         }
     }
     Ok(())

@@ -8,7 +8,7 @@
 //! ([`BenchRound::ns_per_contact_step`]); a [`BenchResult`] reports the median and the best
 //! round, and the speed-up is the ratio of the medians of one run ([`BenchResult::speed_up`]).
 //!
-//! * Packings (`../shared/data/*.csv`): the [`benchmark_law`] at [`BENCH_DT`], balls in Morton
+//! * Packings (`specimens/data/*.csv`, see its README): the [`benchmark_law`] at [`BENCH_DT`], balls in Morton
 //!   order, [`WARMUP`] cycles, then the timed cycles.
 //! * Bonded bricks ([`bonded_brick`]): a quick stand-in for the §1.1–1.2 brick, not the full
 //!   servo: placement of [`crate::genesis::distribute`] with the brick parameters at the given
@@ -34,7 +34,7 @@ use rand_pcg::Pcg64;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-/// The benchmark law of `../shared/data/README.md`: linear kn 1e5 N/m, ks 4e4 N/m, friction 0.5.
+/// The benchmark law of `specimens/data/README.md`: linear kn 1e5 N/m, ks 4e4 N/m, friction 0.5.
 pub fn benchmark_law() -> Linear {
     Linear {
         kn: 1e5,

@@ -1,6 +1,10 @@
-//! Reading ball packings in the shared benchmark CSV format (`../shared/data/README.md`):
-//! `#` comment lines (the first gives the cube edge as `[0, L]^3`), a header line, then
+//! Reading ball packings in the benchmark CSV format (`specimens/data/README.md`): `#` comment
+//! lines (the first gives the cube edge as `[0, L]^3`), a header line, then
 //! `x,y,z,radius,vx,vy,vz` per ball (SI units).
+//!
+//! The two benchmark packings of `specimens/data/` are compiled into the library
+//! ([`BUILTIN_PACKINGS`]), so a binary finds them wherever it runs, with no working directory,
+//! no environment variable and no source tree beside it (2.6 MB of text in the binary).
 
 use crate::body::Balls;
 use crate::domain::Domain;
@@ -65,6 +69,24 @@ pub fn parse_packing(text: &str, density: f64, name: &str) -> Result<Packing> {
     Ok(Packing { balls, domain })
 }
 
+/// The benchmark packings shipped in `specimens/data/`: file name and text, byte for byte the
+/// files (the other codes' figures belong to these exact files).
+pub const BUILTIN_PACKINGS: [(&str, &str); 2] = [
+    ("bench-2000.csv", include_str!("../data/bench-2000.csv")),
+    ("bench-20000.csv", include_str!("../data/bench-20000.csv")),
+];
+
+/// The compiled-in benchmark packing `name` (`bench-2000.csv` or `bench-20000.csv`, see
+/// [`BUILTIN_PACKINGS`]); `density` in kg/m³ (the benchmark uses 2000). Errors name the
+/// allowed names.
+pub fn builtin_packing(name: &str, density: f64) -> Result<Packing> {
+    let Some((file, text)) = BUILTIN_PACKINGS.iter().find(|(f, _)| *f == name) else {
+        let names: Vec<&str> = BUILTIN_PACKINGS.iter().map(|(f, _)| *f).collect();
+        return Err(invalid("built-in packing", name, &names.join(" or ")));
+    };
+    parse_packing(text, density, &format!("specimens/data/{file}"))
+}
+
 /// Reads a packing file.
 pub fn read_packing(path: &std::path::Path, density: f64) -> Result<Packing> {
     let text = std::fs::read_to_string(path).map_err(|e| SpecimenError::Io {
@@ -87,5 +109,34 @@ mod tests {
         assert_eq!(p.balls.vel()[0].x, 0.1);
         assert!(parse_packing("# [0, 1]\nx\n1,2,3\n", 1.0, "t").is_err());
         assert!(parse_packing("x\n1,2,3,1,0,0,0\n", 1.0, "t").is_err());
+    }
+
+    #[test]
+    fn builtin_packings_are_the_shipped_files() {
+        // The data README: 2000 balls in a 3.005053705e-2 m cube, packing fraction 0.630.
+        let p = builtin_packing("bench-2000.csv", 2000.0).unwrap();
+        assert_eq!(p.balls.len(), 2000);
+        assert!((p.domain.lengths().x - 3.005053705e-2).abs() < 1e-15);
+        let phi = p.balls.solid_volume() / p.domain.lengths().x.powi(3);
+        assert!((phi - 0.630).abs() < 0.005, "packing fraction {phi}");
+        // The compiled-in text is the file in the source tree, unchanged.
+        let on_disk =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/bench-20000.csv"))
+                .unwrap();
+        assert_eq!(BUILTIN_PACKINGS[1].1, on_disk);
+        assert_eq!(
+            builtin_packing("bench-20000.csv", 2000.0)
+                .unwrap()
+                .balls
+                .len(),
+            20000
+        );
+        let e = builtin_packing("bench-3.csv", 2000.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bench-3.csv") && e.contains("bench-2000.csv or bench-20000.csv"),
+            "{e}"
+        );
     }
 }

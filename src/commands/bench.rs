@@ -1,12 +1,13 @@
-//! `bondlab bench`: ns per contact-step of the stepping loop on the shared benchmark packings
-//! (linear benchmark law, `../shared/data/README.md`), any packing in that CSV format, or any
-//! saved state (`--checkpoint`, e.g. a bonded soft-bond brick), and bonded soft-bond S0 bricks
-//! built on the spot (`--brick RES`, see `specimens::bench`), on each thread count given, with
-//! the speed-up, steps/s and the process's peak memory so far, next to the other codes'
-//! figures; the cost per step against the number of balls (`--tile N`: each packing repeated
-//! N times along z, on the first thread count); and the wall time of a whole A10 genesis
-//! (`--genesis`, on the largest thread count). Without inputs: bench-2000, bench-20000 (and it
-//! tiled 5x, 100k balls), the A10 and resolution-20 bricks.
+//! `bondlab bench`: ns per contact-step of the stepping loop on the benchmark packings shipped
+//! in `specimens/data/` (linear benchmark law, `specimens/data/README.md`; compiled into the
+//! binary, so no argument, working directory or environment variable is needed), any packing in
+//! that CSV format, or any saved state (`--checkpoint`, e.g. a bonded soft-bond brick), and
+//! bonded soft-bond S0 bricks built on the spot (`--brick RES`, see `specimens::bench`), on each
+//! thread count given, with the speed-up, steps/s and the process's peak memory so far, next to
+//! the other codes' figures; the cost per step against the number of balls (`--tile N`: each
+//! packing repeated N times along z, on the first thread count); and the wall time of a whole
+//! A10 genesis (`--genesis`, on the largest thread count). Without inputs: bench-2000,
+//! bench-20000 (and it tiled 5x, 100k balls), the A10 and resolution-20 bricks.
 //!
 //! Each input is timed on all the thread counts **interleaved** (`specimens::bench::bench_solver`):
 //! one copy per count, each in its own pool, cycled in turn in `--rounds` rounds, so that the
@@ -14,22 +15,29 @@
 //! best round (ns per active contact-step), steps/s of the median round and the speed-up as the
 //! ratio of medians (and of bests) within that run. The tiled scaling rows and `--genesis` are
 //! single runs on one thread count and say so.
+//!
+//! `--json FILE` and `--markdown FILE` write the timing lines as rows ([`Row`]), rewritten
+//! atomically after each input so that an interrupted run keeps what it measured. The scaling
+//! summary lines restate rows already written and the genesis line has no per-contact figure;
+//! neither is a row.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
 use specimens::bench::{
     BenchResult, BrickBench, DEFAULT_ROUNDS, MAX_ROUNDS, Timing, bench_checkpoint, bench_packing,
     bench_solver, bonded_brick, peak_memory_bytes, tile_packing, time_genesis,
 };
 use specimens::genesis::BrickParams;
-use specimens::packing::read_packing;
-use std::path::{Path, PathBuf};
+use specimens::packing::{Packing, builtin_packing, read_packing};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// The default packings and their steps (README: 10,000 for 2k, 2,000 for 20k).
+/// The default packings and their steps (`specimens/data/README.md`: 10,000 for 2k, 2,000 for
+/// 20k).
 const DEFAULTS: [(&str, u64); 2] = [("bench-2000.csv", 10_000), ("bench-20000.csv", 2_000)];
 
-/// ns per contact-step, single core, from `../shared/data/README.md` (2k, 20k columns).
+/// ns per contact-step, single core, from `specimens/data/README.md` (2k, 20k columns).
 const REFERENCE: [(&str, f64, f64); 5] = [
     ("LAMMPS gran/hooke/history", 34.0, 41.0),
     ("LAMMPS pair granular", 49.0, 54.0),
@@ -38,16 +46,35 @@ const REFERENCE: [(&str, f64, f64); 5] = [
     ("YADE CohFrictMat bonded", 266.0, 438.0),
 ];
 
-/// `../shared/data/NAME` relative to the working directory (the repo root), else
-/// `$BONDLAB_SHARED/data/NAME`.
-fn default_packing(name: &str) -> PathBuf {
-    let local = Path::new("..").join("shared").join("data").join(name);
-    if !local.exists()
-        && let Some(shared) = std::env::var_os("BONDLAB_SHARED")
-    {
-        return PathBuf::from(shared).join("data").join(name);
+/// Where a packing comes from: one compiled into the binary (`specimens/data/`), or a file.
+enum Source {
+    Builtin(&'static str),
+    File(PathBuf),
+}
+
+impl Source {
+    /// The name the lines and rows give it.
+    fn label(&self) -> String {
+        match self {
+            Source::Builtin(name) => format!("specimens/data/{name}"),
+            Source::File(p) => p.display().to_string(),
+        }
     }
-    local
+
+    fn read(&self) -> Result<Packing> {
+        match self {
+            Source::Builtin(name) => Ok(builtin_packing(name, 2000.0)?),
+            Source::File(path) => {
+                if !path.exists() {
+                    bail!(
+                        "{}: no such packing file (give a packing CSV, or no input for the built-in bench-2000 and bench-20000)",
+                        path.display()
+                    );
+                }
+                Ok(read_packing(path, 2000.0)?)
+            }
+        }
+    }
 }
 
 fn reference_line(balls: usize) -> Option<String> {
@@ -61,9 +88,114 @@ fn reference_line(balls: usize) -> Option<String> {
         .map(|(code, a, b)| format!("{code} {}", if col == 0 { a } else { b }))
         .collect();
     Some(format!(
-        "  reference, ns/contact-step on 1 core (../shared/data/README.md): {}",
+        "  reference, ns/contact-step on 1 core (specimens/data/README.md): {}",
         figs.join(", ")
     ))
+}
+
+/// What a row times.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// A packing CSV, interleaved on every thread count.
+    Packing,
+    /// A bonded soft-bond S0 brick built on the spot.
+    Brick,
+    /// A saved state.
+    Checkpoint,
+    /// A packing tiled along z, a single run on the first thread count.
+    Tile,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Packing => "packing",
+            Kind::Brick => "brick",
+            Kind::Checkpoint => "checkpoint",
+            Kind::Tile => "tile",
+        }
+    }
+}
+
+/// One timing line of `bondlab bench`, as `--json` and `--markdown` write it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// The input as the line names it.
+    pub input: String,
+    /// What was timed.
+    pub kind: Kind,
+    /// Balls.
+    pub balls: usize,
+    /// Active contacts at the end of the timed steps.
+    pub active_contacts: usize,
+    /// Threads of the pool it ran in.
+    pub threads: usize,
+    /// Median round, ns per active contact-step (a single run's mean for `tile`).
+    pub median_ns_per_contact_step: f64,
+    /// Best round, ns per active contact-step (a single run's mean for `tile`).
+    pub best_ns_per_contact_step: f64,
+    /// Ratio of medians, the first thread count's over this one's; `null` for a single run.
+    pub speed_up: Option<f64>,
+    /// Peak resident memory of the process when the line was printed, bytes; `null` where the
+    /// system does not say.
+    pub peak_memory_bytes: Option<u64>,
+    /// The state checksum after the timed steps, 16 hex digits (equal on every thread count).
+    pub checksum: String,
+}
+
+/// The rows so far and where to write them.
+struct Sink {
+    rows: Vec<Row>,
+    json: Option<PathBuf>,
+    markdown: Option<PathBuf>,
+}
+
+impl Sink {
+    /// Appends `rows` and rewrites the files, so that an interrupted run keeps what it measured.
+    fn push(&mut self, rows: Vec<Row>) -> Result<()> {
+        self.rows.extend(rows);
+        if let Some(p) = &self.json {
+            #[derive(Serialize)]
+            struct Doc<'a> {
+                rows: &'a [Row],
+            }
+            let mut text = serde_json::to_string_pretty(&Doc { rows: &self.rows })?;
+            text.push('\n');
+            harness::report::write_atomic(p, text.as_bytes())
+                .with_context(|| format!("--json {}", p.display()))?;
+        }
+        if let Some(p) = &self.markdown {
+            harness::report::write_atomic(p, markdown(&self.rows).as_bytes())
+                .with_context(|| format!("--markdown {}", p.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// The rows as a Markdown table (ns per active contact-step; peak memory in MiB).
+fn markdown(rows: &[Row]) -> String {
+    let mut t = String::from(
+        "| input | kind | balls | active contacts | threads | median ns/contact-step | best ns/contact-step | speed-up | peak memory (MiB) | checksum |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n",
+    );
+    for r in rows {
+        let speed = r.speed_up.map_or("–".to_string(), |s| format!("{s:.2}x"));
+        let mem = r.peak_memory_bytes.map_or("–".to_string(), |b| {
+            format!("{:.1}", b as f64 / 1048576.0)
+        });
+        t.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {speed} | {mem} | `{}` |\n",
+            r.input.replace('|', "\\|"),
+            r.kind.name(),
+            r.balls,
+            r.active_contacts,
+            r.threads,
+            r.median_ns_per_contact_step,
+            r.best_ns_per_contact_step,
+            r.checksum
+        ));
+    }
+    t
 }
 
 fn peak_memory() -> String {
@@ -79,8 +211,11 @@ fn plural(n: u64, one: &str, many: &str) -> String {
 /// One line per thread count of an interleaved timing: the median and best round in ns per
 /// active contact-step, steps/s of the median round, and the speed-up over the first count as
 /// the ratio of medians (and of bests) of this same run.
-fn print_interleaved(label: &str, runs: &[BenchResult]) {
-    let Some(base) = runs.first() else { return };
+fn print_interleaved(label: &str, kind: Kind, runs: &[BenchResult]) -> Vec<Row> {
+    let Some(base) = runs.first() else {
+        return Vec::new();
+    };
+    let mut rows = Vec::new();
     for r in runs {
         println!(
             "{label}: {} balls, {} contacts, {} thread(s), {} steps in {}: median {:.1} ns/contact-step (best {:.1}), {:.0} steps/s, speed-up {:.2}x (best {:.2}x), {:.3} s timed, {} rebuilds, peak memory {}, checksum {:016x}",
@@ -99,11 +234,24 @@ fn print_interleaved(label: &str, runs: &[BenchResult]) {
             peak_memory(),
             r.checksum
         );
+        rows.push(Row {
+            input: label.to_string(),
+            kind,
+            balls: r.balls,
+            active_contacts: r.active,
+            threads: r.threads,
+            median_ns_per_contact_step: r.median_ns_per_contact_step(),
+            best_ns_per_contact_step: r.best_ns_per_contact_step(),
+            speed_up: Some(r.speed_up(base)),
+            peak_memory_bytes: peak_memory_bytes(),
+            checksum: format!("{:016x}", r.checksum),
+        });
     }
+    rows
 }
 
 /// The line of a single run (one round, one thread count).
-fn print_single(label: &str, r: &BenchResult) {
+fn print_single(label: &str, r: &BenchResult) -> Row {
     println!(
         "{label}: {} balls, {} contacts, {} thread(s), {} steps, single run: {:.1} ns/contact-step, {:.0} steps/s, {:.3} s, {} rebuilds, peak memory {}, checksum {:016x}",
         r.balls,
@@ -117,6 +265,19 @@ fn print_single(label: &str, r: &BenchResult) {
         peak_memory(),
         r.checksum
     );
+    let ns = r.mean_ns_per_contact_step();
+    Row {
+        input: label.to_string(),
+        kind: Kind::Tile,
+        balls: r.balls,
+        active_contacts: r.active,
+        threads: r.threads,
+        median_ns_per_contact_step: ns,
+        best_ns_per_contact_step: ns,
+        speed_up: None,
+        peak_memory_bytes: peak_memory_bytes(),
+        checksum: format!("{:016x}", r.checksum),
+    }
 }
 
 /// The runs of one input on several thread counts must end in the same state.
@@ -135,7 +296,7 @@ fn check_same(label: &str, runs: &[BenchResult]) -> Result<()> {
 
 /// What `bondlab bench` was asked to time.
 pub struct BenchArgs {
-    /// Packings in the shared CSV format.
+    /// Packings in the benchmark CSV format (`specimens/data/README.md`).
     pub packings: Vec<PathBuf>,
     /// Saved states, timed as they are.
     pub checkpoints: Vec<PathBuf>,
@@ -155,6 +316,10 @@ pub struct BenchArgs {
     /// Recompute interval (cycles) of the automatic timestep of the bricks and checkpoints
     /// while timed; `None`: the state's own (1 for the bricks).
     pub timestep_interval: Option<u32>,
+    /// Write the rows as JSON here (`{"rows": [...]}`, see [`Row`]).
+    pub json: Option<PathBuf>,
+    /// Write the rows as a Markdown table here.
+    pub markdown: Option<PathBuf>,
 }
 
 /// A scaling row: a timing and where it comes from.
@@ -235,6 +400,8 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         tile,
         genesis,
         timestep_interval,
+        json,
+        markdown,
     } = args;
     let (steps, rounds) = (*steps, *rounds);
     if threads.is_empty() || threads.contains(&0) {
@@ -254,6 +421,19 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             bail!("--brick: {r} (allowed: 1 to 100)");
         }
     }
+    if let (Some(j), Some(m)) = (json, markdown)
+        && j == m
+    {
+        bail!(
+            "--json and --markdown: both are {} (give two files)",
+            j.display()
+        );
+    }
+    let mut sink = Sink {
+        rows: Vec::new(),
+        json: json.clone(),
+        markdown: markdown.clone(),
+    };
     let defaults = packings.is_empty() && checkpoints.is_empty() && bricks.is_empty();
     if let Some(n) = *timestep_interval {
         if n == 0 {
@@ -266,9 +446,9 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         }
     }
     // (path, steps, copies along z for the scaling rows)
-    let mut jobs: Vec<(PathBuf, u64, Option<usize>)> = packings
+    let mut jobs: Vec<(Source, u64, Option<usize>)> = packings
         .iter()
-        .map(|p| (p.clone(), steps.unwrap_or(2_000), *tile))
+        .map(|p| (Source::File(p.clone()), steps.unwrap_or(2_000), *tile))
         .collect();
     let mut brick_list = bricks.clone();
     if defaults {
@@ -279,22 +459,17 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             } else {
                 Some(tile.unwrap_or(1))
             };
-            jobs.push((default_packing(name), steps.unwrap_or(n), copies));
+            jobs.push((Source::Builtin(name), steps.unwrap_or(n), copies));
         }
         brick_list = vec![10.0, 20.0];
     }
     let mut scaling = Vec::new();
-    for (path, n, copies) in &jobs {
-        if !path.exists() {
-            bail!(
-                "{}: no such packing file (run from the repository root, set BONDLAB_SHARED, or pass --packing FILE.csv)",
-                path.display()
-            );
-        }
-        let p = read_packing(path, 2000.0)?;
+    for (source, n, copies) in &jobs {
+        let p = source.read()?;
+        let label = source.label();
         let runs = bench_packing(&p, threads, timing(*n, rounds)?, true)?;
-        print_interleaved(&path.display().to_string(), &runs);
-        check_same(&path.display().to_string(), &runs)?;
+        let mut rows = print_interleaved(&label, Kind::Packing, &runs);
+        check_same(&label, &runs)?;
         if let Some(l) = reference_line(p.balls.len()) {
             println!("{l}");
         }
@@ -310,15 +485,16 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
                 let big = tile_packing(&p, *c, 2)?;
                 let single = Timing::single(steps.unwrap_or(200))?;
                 let Some(r) = bench_packing(&big, &threads[..1], single, true)?.pop() else {
-                    bail!("{}: the tiled packing gave no timing", path.display());
+                    bail!("{label}: the tiled packing gave no timing");
                 };
-                print_single(&format!("{} tiled {c}x along z", path.display()), &r);
+                rows.push(print_single(&format!("{label} tiled {c}x along z"), &r));
                 scaling.push(ScalingRow {
                     result: r,
                     interleaved: false,
                 });
             }
         }
+        sink.push(rows)?;
     }
     if !scaling.is_empty() {
         // Same thread count and law in every row; sorted by size.
@@ -341,8 +517,9 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             String::new()
         };
         let label = format!("brick resolution {res} soft-bond S0{dt} (built in {built:.1} s)");
-        print_interleaved(&label, &runs);
+        let rows = print_interleaved(&label, Kind::Brick, &runs);
         check_same(&label, &runs)?;
+        sink.push(rows)?;
     }
     for path in checkpoints {
         let runs = bench_checkpoint(
@@ -351,8 +528,10 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
             timing(steps.unwrap_or(1_000), rounds)?,
             *timestep_interval,
         )?;
-        print_interleaved(&path.display().to_string(), &runs);
-        check_same(&path.display().to_string(), &runs)?;
+        let label = path.display().to_string();
+        let rows = print_interleaved(&label, Kind::Checkpoint, &runs);
+        check_same(&label, &runs)?;
+        sink.push(rows)?;
     }
     if *genesis {
         let t = *threads.iter().max().unwrap_or(&1);
