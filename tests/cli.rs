@@ -113,7 +113,9 @@ fn verify_passes_and_writes_a_report() {
     assert!(dir.join("blocks.md").exists());
     assert!(
         text.contains("tt vs tt2 peak (S0)")
-            && text.contains("ucs vs ucs2 peak (S0)")
+            && text.contains("ucs vs ucs2 E (S0)")
+            && text.contains("|ucs(mu=0)| <= |ucs2| <= |ucs(mu=0.5)| peak (S0)")
+            && !text.contains("ucs vs ucs2 peak")
             && text.contains("ucs2-S10"),
         "{text}"
     );

@@ -53,7 +53,8 @@ pub struct Consistency {
     pub passed: bool,
 }
 
-/// Relative tolerance of "the two tension (compression) methods agree" on the peak.
+/// Relative tolerance (of the larger magnitude) of "the two methods agree": on the peak for
+/// `tt` and `tt2`, on Young's modulus for `ucs` and `ucs2` (`docs/protocols.md §1.4`).
 pub const METHOD_AGREEMENT: f64 = 0.10;
 
 /// The timestep a run was made at, as the checks tell runs apart: whether it was an override
@@ -249,14 +250,15 @@ fn platen_mu(r: &LabSummary) -> f64 {
     r.platen_friction.unwrap_or(f64::NEG_INFINITY)
 }
 
-/// "ucs2 between lubricated and rough platens" for `variant`: with `ucs` at rate 1.0 run at two
-/// or more platen frictions, |peak| of the smoothest ≤ |peak| of `ucs2` ≤ |peak| of the
-/// roughest. `ucs2`'s ends are held in z and free laterally, between frictionless and rough
-/// platens in end restraint, so its strength must fall between theirs; `None` without the runs.
-/// The three runs are of the first [`Step`] (in [`step_order`]) that has a `ucs2` run and `ucs`
-/// runs at two frictions, each the first in list order of its friction there; without such a
-/// step, the [`best`] run of the smoothest and roughest `ucs` and of `ucs2`, and the detail
-/// gives their safeties.
+/// The platen bracket of `docs/protocols.md §1.4` for `variant`: with `ucs` at rate 1.0 run at
+/// two or more platen frictions (the protocol's μ = 0.5 and a frictionless μ = 0 run),
+/// |peak of the smoothest| ≤ |peak of `ucs2`| ≤ |peak of the roughest|. `ucs2`'s ends are held
+/// in z and free laterally, so its end restraint lies between frictionless and rough platens,
+/// and so must its strength; this replaces asking the two peaks to agree, which end restraint
+/// does not allow. `None` without the runs. The three runs are of the first [`Step`] (in
+/// [`step_order`]) that has a `ucs2` run and `ucs` runs at two frictions, each the first in
+/// list order of its friction there; without such a step, the [`best`] run of the smoothest
+/// and roughest `ucs` and of `ucs2`, and the detail gives their safeties.
 fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
     let ucs: Vec<&LabSummary> = runs
         .iter()
@@ -302,7 +304,11 @@ fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
         hi.peak_stress_pa.abs(),
     );
     Some(Consistency {
-        name: format!("ucs2 between smooth and rough platens ({variant})"),
+        name: format!(
+            "|ucs(mu={})| <= |ucs2| <= |ucs(mu={})| peak ({variant})",
+            platen_mu(lo),
+            platen_mu(hi)
+        ),
         detail: format!(
             "ucs platen friction {}: {a:.4e} <= ucs2 {b:.4e} <= ucs platen friction {}: {c:.4e} Pa{}",
             platen_mu(lo),
@@ -347,13 +353,14 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
     v
 }
 
-/// The §1.4 checks that the given runs allow (each needs its runs, reached their stop):
+/// The checks of `docs/protocols.md §1.4` that the given runs allow (each needs its runs,
+/// reached their stop):
 /// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
-/// * `ucs` vs `ucs2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0 (the `ucs` run
-///   with the protocol's platens, the roughest, see the module docs);
-/// * when `ucs` was also run with smoother platens: `ucs2` between the two (`ucs2_bracket`:
-///   end restraint orders the three; not in protocols.md, it shows what the `ucs`/`ucs2` gap
-///   is);
+/// * `ucs` vs `ucs2` Young's modulus within [`METHOD_AGREEMENT`], per variant, at rate 1.0
+///   (the `ucs` run with the protocol's platens, the roughest, see the module docs): the
+///   elastic response does not depend on the end restraint, the peak does;
+/// * when `ucs` was also run with smoother platens: the peak bracket
+///   |ucs(μ=0)| ≤ |ucs2| ≤ |ucs(μ=0.5)| (`ucs2_bracket`);
 /// * rate-0.1 peak magnitude ≤ rate-1.0 peak magnitude, per test and variant;
 /// * the compression/tension ratio of S10 and of S20-COH above S0's;
 /// * the `triax` peak deviator magnitude strictly growing with the confinement magnitude.
@@ -374,27 +381,48 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
         });
     }
     for v in variants(runs) {
-        for (ta, tb) in [("tt", "tt2"), ("ucs", "ucs2")] {
-            let roles = [candidates(runs, ta, &v, 1.0), candidates(runs, tb, &v, 1.0)];
-            if let Some(p) = pick(&roles) {
-                let (a, b) = (p.runs[0], p.runs[1]);
-                let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
-                // Relative to the larger magnitude, so the check is symmetric in a and b.
-                let dev = (pa - pb).abs() / pa.max(pb);
-                let mu = a
-                    .platen_friction
-                    .map_or(String::new(), |m| format!(" (platen friction {m})"));
-                out.push(Consistency {
-                    name: format!("{ta} vs {tb} peak ({v})"),
-                    detail: format!(
-                        "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}{}",
-                        100.0 * dev,
-                        100.0 * METHOD_AGREEMENT,
-                        step_note(&p.runs, p.same_step)
-                    ),
-                    passed: dev <= METHOD_AGREEMENT,
-                });
-            }
+        let tt = [
+            candidates(runs, "tt", &v, 1.0),
+            candidates(runs, "tt2", &v, 1.0),
+        ];
+        if let Some(p) = pick(&tt) {
+            let (a, b) = (p.runs[0], p.runs[1]);
+            let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
+            // Relative to the larger magnitude, so the check is symmetric in a and b.
+            let dev = (pa - pb).abs() / pa.max(pb);
+            out.push(Consistency {
+                name: format!("tt vs tt2 peak ({v})"),
+                detail: format!(
+                    "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){}",
+                    100.0 * dev,
+                    100.0 * METHOD_AGREEMENT,
+                    step_note(&p.runs, p.same_step)
+                ),
+                passed: dev <= METHOD_AGREEMENT,
+            });
+        }
+        let ucs = [
+            candidates(runs, "ucs", &v, 1.0),
+            candidates(runs, "ucs2", &v, 1.0),
+        ];
+        if let Some(p) = pick(&ucs) {
+            let (a, b) = (p.runs[0], p.runs[1]);
+            let (ea, eb) = (a.youngs_modulus_pa, b.youngs_modulus_pa);
+            let dev = (ea - eb).abs() / ea.abs().max(eb.abs());
+            let mu = a
+                .platen_friction
+                .map_or(String::new(), |m| format!(" (platen friction {m})"));
+            out.push(Consistency {
+                name: format!("ucs vs ucs2 E ({v})"),
+                detail: format!(
+                    "{ea:.4e} vs {eb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}{}",
+                    100.0 * dev,
+                    100.0 * METHOD_AGREEMENT,
+                    step_note(&p.runs, p.same_step)
+                ),
+                // A NaN modulus (no elastic fit) fails.
+                passed: dev <= METHOD_AGREEMENT,
+            });
         }
         out.extend(ucs2_bracket(runs, &v));
         for t in LabTest::ALL {
@@ -889,40 +917,52 @@ mod tests {
     }
 
     #[test]
-    fn ucs_checks_against_ucs2_and_its_slower_run() {
+    fn ucs_checks_its_modulus_against_ucs2_and_its_slower_run() {
         let ok =
             |name: &str, c: &[Consistency]| c.iter().find(|c| c.name == name).map(|c| c.passed);
+        let e = "ucs vs ucs2 E (S0)";
         let mut runs = vec![
             summary("ucs2", "S0", 1.0, None, -30e6),
-            summary("ucs", "S0", 1.0, None, -32e6),
-            summary("ucs", "S0", 0.1, None, -31.9e6),
+            summary("ucs", "S0", 1.0, None, -38e6),
+            summary("ucs", "S0", 0.1, None, -37.9e6),
         ];
+        runs[0].youngs_modulus_pa = 28.1e9;
+        runs[1].youngs_modulus_pa = 26.5e9;
         let c = consistency(&runs);
         assert_eq!(c.len(), 2, "{c:?}");
-        // 2e6 of 32e6 = 6.25 % apart: within 10 %; the slower run is weaker.
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        // The peaks are 21 % apart, which end restraint allows; E 1.6 of 28.1 GPa = 5.7 %:
+        // within 10 %; the slower run is weaker.
+        assert_eq!(ok(e, &c), Some(true), "{c:?}");
+        let d = &c.iter().find(|c| c.name == e).unwrap().detail;
+        assert!(
+            d.starts_with("2.6500e10 vs 2.8100e10 Pa: 5.7 % (allowed 10 %)"),
+            "{d}"
+        );
         assert_eq!(
             ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
             Some(true)
         );
-        // 34e6 vs 30e6: 11.8 % of the larger, a failure; the rate check compares magnitudes
-        // (−34.1 MPa is the stronger compression although the larger number).
-        runs[1].peak_stress_pa = -34e6;
-        runs[2].peak_stress_pa = -34.1e6;
+        // 25 vs 28.1 GPa: 11.0 % of the larger, a failure; the rate check compares magnitudes
+        // (−38.1 MPa is the stronger compression although the larger number).
+        runs[1].youngs_modulus_pa = 25e9;
+        runs[2].peak_stress_pa = -38.1e6;
         let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(false), "{c:?}");
+        assert_eq!(ok(e, &c), Some(false), "{c:?}");
         assert_eq!(
             ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
             Some(false)
         );
-        // 9.9 % apart passes; a ucs that did not reach its stop takes no part in the
-        // comparison and is a failure of its own.
-        runs[1].peak_stress_pa = -30e6 / 0.901;
-        let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        // 9.9 % apart passes whichever is the larger; no modulus (NaN) fails; a ucs that did
+        // not reach its stop takes no part and is a failure of its own.
+        runs[1].youngs_modulus_pa = 28.1e9 * 0.901;
+        assert_eq!(ok(e, &consistency(&runs)), Some(true));
+        runs[1].youngs_modulus_pa = 28.1e9 / 0.901;
+        assert_eq!(ok(e, &consistency(&runs)), Some(true));
+        runs[1].youngs_modulus_pa = f64::NAN;
+        assert_eq!(ok(e, &consistency(&runs)), Some(false));
         runs[1].reached = false;
         let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), None, "{c:?}");
+        assert_eq!(ok(e, &c), None, "{c:?}");
         assert_eq!(
             ok(&format!("{} reached its stop condition", runs[1].name), &c),
             Some(false)
@@ -936,6 +976,7 @@ mod tests {
         let mut smooth = summary("ucs", "S0", 1.0, None, -26e6);
         smooth.platen_friction = Some(0.0);
         smooth.name = "ucs-S0-mu0".into();
+        smooth.youngs_modulus_pa = 20e9;
         // The smooth run first: the agreement and rate checks still take the rough one.
         let mut runs = vec![
             smooth,
@@ -944,16 +985,19 @@ mod tests {
             summary("ucs", "S0", 0.1, None, -37.7e6),
         ];
         let c = consistency(&runs);
-        let bracket = "ucs2 between smooth and rough platens (S0)";
+        let bracket = "|ucs(mu=0)| <= |ucs2| <= |ucs(mu=0.5)| peak (S0)";
         assert_eq!(ok(bracket, &c), Some(true), "{c:?}");
-        // 38.3 vs 31.6: 17.5 % apart, against the rough platens (the smooth ones are 17.7 %
-        // the other way, so picking them would fail too, but for the wrong run).
-        let agree = c
-            .iter()
-            .find(|c| c.name == "ucs vs ucs2 peak (S0)")
-            .unwrap();
+        let d = &c.iter().find(|c| c.name == bracket).unwrap().detail;
         assert!(
-            !agree.passed && agree.detail.contains("3.8300e7"),
+            d.starts_with(
+                "ucs platen friction 0: 2.6000e7 <= ucs2 3.1600e7 <= ucs platen friction 0.5: 3.8300e7 Pa"
+            ),
+            "{d}"
+        );
+        // E of the rough run (1e10, as ucs2's) is compared, not the smooth one's 2e10.
+        let agree = c.iter().find(|c| c.name == "ucs vs ucs2 E (S0)").unwrap();
+        assert!(
+            agree.passed && agree.detail.starts_with("1.0000e10 vs 1.0000e10 Pa: 0.0 %"),
             "{agree:?}"
         );
         assert_eq!(
@@ -961,11 +1005,15 @@ mod tests {
             Some(true),
             "37.7 <= 38.3, not 37.7 <= 26"
         );
-        // ucs2 outside the bracket fails; one platen friction only gives no bracket.
+        // ucs2 above the rough platens or below the smooth ones fails; one platen friction
+        // only gives no bracket.
         runs[1].peak_stress_pa = -40e6;
+        assert_eq!(ok(bracket, &consistency(&runs)), Some(false));
+        runs[1].peak_stress_pa = -25e6;
         assert_eq!(ok(bracket, &consistency(&runs)), Some(false));
         runs.remove(0);
         assert_eq!(ok(bracket, &consistency(&runs)), None);
+        assert!(consistency(&runs).iter().all(|c| !c.name.contains("mu=")));
     }
 
     /// `r` made with the lab key `timestep_safety = f` (Δt scaled from the state's 0.8 one).
@@ -1102,7 +1150,7 @@ mod tests {
             rate.passed && rate.detail == "3.7700e7 vs 3.8300e7 Pa",
             "{rate:?}"
         );
-        let br = check("ucs2 between smooth and rough platens (S0)", &c);
+        let br = check("|ucs(mu=0)| <= |ucs2| <= |ucs(mu=0.5)| peak (S0)", &c);
         assert!(br.passed && br.detail.contains("ucs2 3.1600e7"), "{br:?}");
         let tri = check("triax peak deviator grows with confinement (S0)", &c);
         assert!(
