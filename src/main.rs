@@ -76,6 +76,9 @@ enum Command {
         /// Brick lab runs at a time, >= 1 [default: the number of cores].
         #[arg(long)]
         jobs: Option<usize>,
+        /// Seconds between progress lines for lab runs still going (0.1 to 3600) [default: 30].
+        #[arg(long, value_name = "S")]
+        heartbeat: Option<f64>,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -91,6 +94,9 @@ enum Command {
         /// is rebuilt from the rows the reused states carry (no rows repeated after a crash).
         #[arg(long)]
         resume: bool,
+        /// Seconds between progress lines for lab runs still going (0.1 to 3600) [default: 30].
+        #[arg(long, value_name = "S")]
+        heartbeat: Option<f64>,
     },
     /// Time the stepping loop: ns per contact-step on 1, 2, ... threads, speed-up, peak memory.
     Bench {
@@ -163,13 +169,26 @@ fn main() -> ExitCode {
                 commands::protocol::run(name, model, &sets, &out)
             }
         }
-        Command::Verify { out, quick, jobs } => commands::verify::run(&out, quick, jobs),
+        Command::Verify {
+            out,
+            quick,
+            jobs,
+            heartbeat,
+        } => commands::verify::run(
+            &out,
+            &commands::verify::VerifyOptions {
+                quick,
+                jobs,
+                heartbeat,
+            },
+        ),
         Command::Run {
             scene,
             out,
             threads,
             resume,
-        } => commands::run::run(&scene, out.as_deref(), threads, resume),
+            heartbeat,
+        } => commands::run::run(&scene, out.as_deref(), threads, resume, heartbeat),
         Command::Bench {
             packing,
             checkpoint,

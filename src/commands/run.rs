@@ -1,12 +1,15 @@
 //! `bondlab run SCENE.toml`: runs a scene ([`specimens::scene`]) with a progress bar on
 //! stderr (hidden when stderr is not a terminal or `CI` is set) and one line per saved state
-//! on stdout; lab steps add one line per run, the summary table and the consistency checks
-//! (exit status 1 when one fails).
+//! on stdout; lab steps add one line per run as it finishes, a heartbeat line per run still
+//! going every `--heartbeat` seconds (30 by default), the summary table and the consistency
+//! checks (exit status 1 when one fails). Without the bar (output to a file or a pipe) each
+//! phase also starts with a line of its own, so a log says what the silence before the next
+//! line is. stdout is line-buffered, so each line reaches a file as it is printed.
 
 use super::eta::{TrendEta, human};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
-use specimens::lab::LabSummary;
+use specimens::lab::{LabJob, LabSummary, LiveStatus, heartbeat_line};
 use specimens::scene::{self, Goal, Observer, RunOptions, StateReport};
 use std::io::IsTerminal;
 use std::path::Path;
@@ -37,6 +40,7 @@ impl Bars {
 impl Observer for Bars {
     fn phase(&mut self, label: &str, total: Option<u64>) {
         if !self.show {
+            println!("{label}");
             return;
         }
         let bar = match total {
@@ -117,6 +121,12 @@ impl Observer for Bars {
         ));
     }
 
+    fn lab_running(&mut self, running: &[(&LabJob, LiveStatus)]) {
+        for (job, st) in running {
+            self.say(&heartbeat_line(job, st));
+        }
+    }
+
     fn sweep_sample(&mut self, x: &specimens::scene::sweep::SweepSample) {
         self.say(&format!(
             "sweep resolution {} seed {}: {} balls, E {:.4e} Pa, tension peak {:.4e} Pa, compression peak {:.4e} Pa{}, genesis {} cycles {:.1} s, total {:.1} s",
@@ -132,6 +142,19 @@ impl Observer for Bars {
             x.total_seconds
         ));
     }
+}
+
+/// Fewest and most seconds `--heartbeat` accepts.
+pub const HEARTBEAT_RANGE: (f64, f64) = (0.1, 3600.0);
+
+/// `--heartbeat SECONDS` checked against [`HEARTBEAT_RANGE`]; `None` is 30 s.
+pub fn heartbeat_interval(seconds: Option<f64>) -> Result<std::time::Duration> {
+    let s = seconds.unwrap_or(30.0);
+    let (lo, hi) = HEARTBEAT_RANGE;
+    if !(lo..=hi).contains(&s) {
+        anyhow::bail!("--heartbeat: {s} (allowed: {lo} to {hi} seconds)");
+    }
+    Ok(std::time::Duration::from_secs_f64(s))
 }
 
 /// The per-state report line.
@@ -170,7 +193,9 @@ pub fn run(
     out: Option<&Path>,
     threads: Option<usize>,
     resume: bool,
+    heartbeat: Option<f64>,
 ) -> Result<ExitCode> {
+    let heartbeat = heartbeat_interval(heartbeat)?;
     // A block scene (top-level `kind = "blocks"`) has its own format and runner.
     if let Ok(text) = std::fs::read_to_string(path)
         && specimens::blocks::scene::is_block_scene(&text)
@@ -195,6 +220,7 @@ pub fn run(
     );
     let mut opts = RunOptions::new(&out);
     opts.resume = resume;
+    opts.heartbeat = heartbeat;
     let mut bars = Bars {
         show: show_progress(),
         bar: None,

@@ -15,11 +15,27 @@ struct Row {
     check: Check,
 }
 
+/// What `bondlab verify` was asked for.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VerifyOptions {
+    /// Small specimens for the brick lab set and the rigid-block rows.
+    pub quick: bool,
+    /// Brick lab runs at a time (`None`: the number of cores).
+    pub jobs: Option<usize>,
+    /// Seconds between the progress lines of lab runs still going (`None`: 30).
+    pub heartbeat: Option<f64>,
+}
+
 /// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
 /// brick lab set ([`super::verify_brick`]) and the rigid-block rows
-/// ([`super::verify_blocks`]); `quick` uses small specimens for both; `jobs`: brick lab runs
-/// at a time (`None`: the number of cores).
-pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
+/// ([`super::verify_blocks`]); see [`VerifyOptions`].
+pub fn run(out: &Path, opts: &VerifyOptions) -> Result<ExitCode> {
+    let VerifyOptions {
+        quick,
+        jobs,
+        heartbeat,
+    } = *opts;
+    let heartbeat = super::run::heartbeat_interval(heartbeat)?;
     let max = specimens::lab::run::MAX_JOBS;
     if let Some(j) = jobs
         && !(1..=max).contains(&j)
@@ -67,7 +83,7 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<ExitCode> {
         let _ = writeln!(markdown, "{suite}");
     }
     // Specimen decks: each adds its failed-check count (and its Markdown).
-    let (brick_md, brick_failed) = super::verify_brick::run(out, quick, jobs)?;
+    let (brick_md, brick_failed) = super::verify_brick::run(out, quick, jobs, heartbeat)?;
     markdown.push_str(&brick_md);
     failed += brick_failed;
     failed += super::verify_blocks::run(out, quick)?;

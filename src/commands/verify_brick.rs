@@ -1,18 +1,21 @@
 //! The brick part of `bondlab verify`: genesis, bonding and the lab tests of protocols.md
-//! §1.1–1.4 ([`specimens::lab`]), a table and the §1.4 internal-consistency checks.
+//! §1.1–1.4 ([`specimens::lab`]), a table and the internal-consistency checks of
+//! `docs/protocols.md §1.4`.
 //!
 //! * default: resolution 10, protocols.md §1.4's list; S0: `tt` and `ucs` at ε̇ = 1.0 and 0.1,
 //!   `tt2`, `ucs2`, `triax` at 1.0 with p = −10e3, −100e3, −500e3, −1e6, −10e6 Pa; S10 and
 //!   S20-COH: `tt2` and `ucs2`.
 //! * `--quick`: resolution 6; S0: `tt`, `tt2`, `ucs`, `ucs2`; S10: `tt2`, `ucs2`; all at 1.0
-//!   (checks: tt vs tt2, ucs vs ucs2, S10's compression/tension ratio above S0's, every run
-//!   reaching its stop).
-//! * Both also run S0 `ucs` at 1.0 with frictionless platens (`ucs-S0-mu0`, not in
-//!   protocols.md): the "ucs2 between smooth and rough platens" check shows that the gap between
-//!   `ucs` and `ucs2` is end restraint ([`specimens::lab::report::consistency`]).
+//!   (checks: tt vs tt2 peak, ucs vs ucs2 E, the platen bracket, S10's compression/tension
+//!   ratio above S0's, every run reaching its stop).
+//! * Both also run S0 `ucs` at 1.0 with frictionless platens (`ucs-S0-mu0`): the bracket
+//!   |ucs(μ=0)| ≤ |ucs2| ≤ |ucs(μ=0.5)| of `docs/protocols.md §1.4` needs it
+//!   ([`specimens::lab::report::consistency`]).
 //!
-//! The runs are independent and run `jobs` at a time ([`specimens::lab::run_list`]; `--jobs`,
-//! default the number of cores), one line each as they finish; the table keeps the list order.
+//! The runs are independent and run `jobs` at a time ([`specimens::lab::run_list_watched`];
+//! `--jobs`, default the number of cores), one line each as they finish and a heartbeat line
+//! per run still going every `heartbeat` (`--heartbeat`, 30 s by default), so a log written to
+//! a file is never silent for long; the table keeps the list order.
 //!
 //! Writes `OUT/brick/` (the bonded checkpoints, one folder per run, `lab-report.md` and the
 //! group figures) and returns the Markdown section for `OUT/verify.md`.
@@ -20,10 +23,12 @@
 use anyhow::Result;
 use specimens::bonding::{BondVariant, bond_variant};
 use specimens::lab::report::{consistency, markdown_checks, markdown_table, text_table};
-use specimens::lab::{LabJob, LabParams, LabSpec, LabTest, default_jobs, run_list};
+use specimens::lab::{
+    LabJob, LabParams, LabSpec, LabTest, Running, default_jobs, heartbeat_line, run_list_watched,
+};
 use specimens::{BrickParams, brick_genesis};
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The §1.2 variants by tag.
 fn variant(tag: &str) -> BondVariant {
@@ -101,8 +106,14 @@ const VARIANTS: [&str; 3] = ["S0", "S10", "S20-COH"];
 
 /// Runs the brick set into `out/brick`; prints the table and the checks; returns the Markdown
 /// section and the number of failed checks.
-/// `jobs`: lab runs at a time (`None`: the number of cores).
-pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usize)> {
+/// `jobs`: lab runs at a time (`None`: the number of cores); `heartbeat`: wall time between
+/// the progress lines of the runs still going.
+pub fn run(
+    out: &Path,
+    quick: bool,
+    jobs: Option<usize>,
+    heartbeat: Duration,
+) -> Result<(String, usize)> {
     let t0 = Instant::now();
     let dir = out.join("brick");
     std::fs::create_dir_all(&dir)?;
@@ -155,7 +166,12 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usiz
         jobs.min(list.len())
     );
     let t_lab = Instant::now();
-    let results = run_list(&states, &list, Some(&dir), jobs, |k, r| match r {
+    let beat = |running: &[Running]| {
+        for r in running {
+            println!("{}", heartbeat_line(&list[r.index], &r.status));
+        }
+    };
+    let done = |k: usize, r: &specimens::Result<specimens::lab::LabOutcome>| match r {
         Ok(o) => {
             let s = &o.summary;
             println!(
@@ -169,7 +185,15 @@ pub fn run(out: &Path, quick: bool, jobs: Option<usize>) -> Result<(String, usiz
             );
         }
         Err(e) => println!("  {:<22} failed: {e}", list[k].spec.name),
-    })?;
+    };
+    let results = run_list_watched(
+        &states,
+        &list,
+        Some(&dir),
+        jobs,
+        done,
+        Some((heartbeat, beat)),
+    )?;
     // The table in protocols.md's order whatever the run order: by variant, test, rate 1.0
     // before 0.1, rising confinement.
     let mut runs = Vec::new();

@@ -84,6 +84,11 @@
 //! its 8.2 % gap at μ = 0.5 is inside the 8–15 % seed-to-seed spread of single resolution-6
 //! runs. With platens touching the rough ends ([`Seating::Touching`], res. 6) `ucs` drops to
 //! −5.6 MPa, E 3.5 GPa, ν −0.02.
+//!
+//! The checks follow from this (`docs/protocols.md §1.4`): `ucs` and `ucs2` must agree on E
+//! within [`report::METHOD_AGREEMENT`], and the `ucs2` peak must lie between the `ucs` peaks on
+//! frictionless and on the protocol's rough platens, |ucs(μ=0)| ≤ |ucs2| ≤ |ucs(μ=0.5)|;
+//! the peaks themselves are not asked to agree.
 
 pub mod output;
 pub mod platens;
@@ -95,7 +100,10 @@ pub mod triax;
 
 pub use platens::Seating;
 pub use record::{LabRow, LabSummary};
-pub use run::{LabJob, LabOutcome, default_jobs, run_list, run_test};
+pub use run::{
+    LabJob, LabOutcome, LiveStage, LiveStatus, Running, default_jobs, heartbeat_line, run_list,
+    run_list_watched, run_test,
+};
 pub use setup::{BrickSetup, prepare};
 
 use crate::error::{Result, check_range, invalid};

@@ -14,8 +14,8 @@ use nalgebra::Vector3;
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::mpsc;
-use std::time::Instant;
+use std::sync::{Mutex, mpsc};
+use std::time::{Duration, Instant};
 
 /// The result of a lab run.
 #[derive(Debug, Clone)]
@@ -34,6 +34,17 @@ pub fn run_test<M: ContactModel>(
     params: &LabParams,
     out: Option<&Path>,
 ) -> Result<LabOutcome> {
+    run_test_live(bonded, spec, params, out, None)
+}
+
+/// [`run_test`], telling `live` how far it is as it goes (for [`run_list_watched`]).
+fn run_test_live<M: ContactModel>(
+    bonded: &Solver<M>,
+    spec: &LabSpec,
+    params: &LabParams,
+    out: Option<&Path>,
+    live: Option<&Live>,
+) -> Result<LabOutcome> {
     spec.validate()?;
     params.validate()?;
     let t0 = Instant::now();
@@ -50,10 +61,10 @@ pub fn run_test<M: ContactModel>(
         s.set_timestep_interval(n)?;
     }
     let (rows, facts, snaps) = match spec.test {
-        LabTest::Triax => triax::run(&mut s, spec, params, dir.as_deref())?,
+        LabTest::Triax => triax::run(&mut s, spec, params, dir.as_deref(), live)?,
         _ => {
             let setup = prepare(&mut s, params.gap)?;
-            brick(&mut s, &setup, spec, params, dir.is_some())?
+            brick(&mut s, &setup, spec, params, dir.is_some(), live)?
         }
     };
     let mut facts = facts;
@@ -76,6 +87,129 @@ pub struct LabJob {
     pub spec: LabSpec,
     /// Its settings.
     pub params: LabParams,
+}
+
+/// What a lab run is doing, as a heartbeat line tells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LiveStage {
+    /// Copying the state and installing the loading (boundary balls, platens).
+    Starting,
+    /// `triax` stage 1: the servo brings the cell to the confinement.
+    Confining,
+    /// The loading stage, sampled every few cycles.
+    Loading,
+}
+
+/// How far a lab run still going has got ([`run_list_watched`]'s heartbeat).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveStatus {
+    /// What it is doing.
+    pub stage: LiveStage,
+    /// Cycles done so far, every stage together.
+    pub cycles: u64,
+    /// Axial strain e_zz at the last sample (-, extension positive).
+    pub strain_zz: f64,
+    /// Axial stress σ_zz at the last sample (Pa, tension positive).
+    pub stress_zz_pa: f64,
+    /// The extreme σ_zz so far in the loading direction (Pa, tension positive): the peak
+    /// the post-peak stop condition measures against.
+    pub peak_zz_pa: f64,
+    /// Wall time since the run started (s).
+    pub elapsed_s: f64,
+}
+
+/// A run's [`LiveStatus`], written by the run and read by the heartbeat; empty while the run
+/// has not started or has ended.
+#[derive(Debug, Default)]
+pub(crate) struct Live(Mutex<Option<(Instant, LiveStatus)>>);
+
+impl Live {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<(Instant, LiveStatus)>> {
+        // A run that panicked mid-update leaves a status that is still worth printing.
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    fn start(&self) {
+        *self.lock() = Some((
+            Instant::now(),
+            LiveStatus {
+                stage: LiveStage::Starting,
+                cycles: 0,
+                strain_zz: 0.0,
+                stress_zz_pa: 0.0,
+                peak_zz_pa: 0.0,
+                elapsed_s: 0.0,
+            },
+        ));
+    }
+
+    /// Applies `f` to the status of a started run.
+    pub(crate) fn update(&self, f: impl FnOnce(&mut LiveStatus)) {
+        if let Some((_, st)) = self.lock().as_mut() {
+            f(st);
+        }
+    }
+
+    fn finish(&self) {
+        *self.lock() = None;
+    }
+
+    fn status(&self) -> Option<LiveStatus> {
+        self.lock().map(|(t0, st)| LiveStatus {
+            elapsed_s: t0.elapsed().as_secs_f64(),
+            ..st
+        })
+    }
+}
+
+/// A run of a list still going, as the heartbeat of [`run_list_watched`] gets it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Running {
+    /// Its index in the list.
+    pub index: usize,
+    /// How far it has got.
+    pub status: LiveStatus,
+}
+
+/// The heartbeat line of a run still going: name, cycles, elapsed wall time, and how far it is
+/// from its stop condition: the last e_zz and σ_zz (MPa, tension positive), the peak so far
+/// and the |σ_zz| below which the post-peak condition stops it once armed (|e_zz| ≥
+/// [`LabParams::arm_strain`]), and for `triax` the axial strain at which it stops.
+pub fn heartbeat_line(job: &LabJob, st: &LiveStatus) -> String {
+    let head = format!(
+        "  ... {} still going: {} cycles, {:.1} s",
+        job.spec.name, st.cycles, st.elapsed_s
+    );
+    match st.stage {
+        LiveStage::Starting => format!("{head}, setting up"),
+        LiveStage::Confining => format!(
+            "{head}, confining to p = {:.4} MPa",
+            job.spec.confinement.unwrap_or(f64::NAN) / 1e6
+        ),
+        LiveStage::Loading => {
+            let frac = job.spec.test.stop_fraction();
+            let armed = if st.strain_zz.abs() >= job.params.arm_strain {
+                "armed".to_string()
+            } else {
+                format!("armed at |e_zz| {:e}", job.params.arm_strain)
+            };
+            let cap = if job.spec.test == LabTest::Triax {
+                format!(", or at |e_zz| {:e}", job.params.triax_strain)
+            } else {
+                String::new()
+            };
+            format!(
+                "{head}, e_zz {:.3e}, szz {:.3} MPa, peak {:.3} MPa; stops when |szz| < {:.3} MPa ({:.0} % of the peak, {armed}){cap}",
+                st.strain_zz,
+                st.stress_zz_pa / 1e6,
+                st.peak_zz_pa / 1e6,
+                frac * st.peak_zz_pa.abs() / 1e6,
+                100.0 * frac
+            )
+        }
+    }
 }
 
 /// Most concurrent runs [`run_list`] accepts.
@@ -102,11 +236,39 @@ pub fn run_list<M, F>(
     list: &[LabJob],
     out: Option<&Path>,
     jobs: usize,
-    mut done: F,
+    done: F,
 ) -> Result<Vec<Result<LabOutcome>>>
 where
     M: ContactModel,
     F: FnMut(usize, &Result<LabOutcome>),
+{
+    run_list_watched(
+        states,
+        list,
+        out,
+        jobs,
+        done,
+        None::<(Duration, fn(&[Running]))>,
+    )
+}
+
+/// [`run_list`] with a heartbeat: with `heartbeat = Some((every, beat))`, `beat` is called on
+/// the calling thread every `every` (at most that often) with the runs still going, started
+/// and not yet reported to `done`, in list order (not called when none is going), so a long
+/// list written to a file says how far it is between finished runs ([`heartbeat_line`]).
+/// The runs and their results are the same with or without it.
+pub fn run_list_watched<M, F, H>(
+    states: &[Solver<M>],
+    list: &[LabJob],
+    out: Option<&Path>,
+    jobs: usize,
+    mut done: F,
+    heartbeat: Option<(Duration, H)>,
+) -> Result<Vec<Result<LabOutcome>>>
+where
+    M: ContactModel,
+    F: FnMut(usize, &Result<LabOutcome>),
+    H: FnMut(&[Running]),
 {
     if !(1..=MAX_JOBS).contains(&jobs) {
         return Err(crate::error::invalid(
@@ -119,10 +281,11 @@ where
     let per_run = (rayon::current_num_threads() / workers).max(1);
     let next = AtomicUsize::new(0);
     let mut slots: Vec<Option<Result<LabOutcome>>> = (0..list.len()).map(|_| None).collect();
+    let live: Vec<Live> = (0..list.len()).map(|_| Live::default()).collect();
     let (tx, rx) = mpsc::channel::<(usize, Result<LabOutcome>)>();
     std::thread::scope(|scope| {
         for _ in 0..workers {
-            let (tx, next) = (tx.clone(), &next);
+            let (tx, next, live) = (tx.clone(), &next, &live);
             scope.spawn(move || {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(per_run)
@@ -131,10 +294,12 @@ where
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = list.get(k) else { break };
+                    live[k].start();
                     let r = match &pool {
-                        Ok(p) => p.install(|| run_job(states, job, out)),
+                        Ok(p) => p.install(|| run_job(states, job, out, &live[k])),
                         Err(e) => Err(SpecimenError::ThreadPool(e.clone())),
                     };
+                    live[k].finish();
                     if tx.send((k, r)).is_err() {
                         break;
                     }
@@ -142,9 +307,36 @@ where
             });
         }
         drop(tx);
-        for (k, r) in rx {
-            done(k, &r);
-            slots[k] = Some(r);
+        let mut heartbeat = heartbeat;
+        let mut next_beat = heartbeat.as_ref().map(|(every, _)| Instant::now() + *every);
+        loop {
+            let got = match next_beat {
+                None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
+                Some(t) => rx.recv_timeout(t.saturating_duration_since(Instant::now())),
+            };
+            match got {
+                Ok((k, r)) => {
+                    done(k, &r);
+                    slots[k] = Some(r);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if let Some((every, beat)) = heartbeat.as_mut() {
+                        let running: Vec<Running> = live
+                            .iter()
+                            .enumerate()
+                            .filter(|(k, _)| slots[*k].is_none())
+                            .filter_map(|(index, l)| {
+                                l.status().map(|status| Running { index, status })
+                            })
+                            .collect();
+                        if !running.is_empty() {
+                            beat(&running);
+                        }
+                        next_beat = Some(Instant::now() + *every);
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
         }
     });
     Ok(slots
@@ -157,9 +349,10 @@ fn run_job<M: ContactModel>(
     states: &[Solver<M>],
     job: &LabJob,
     out: Option<&Path>,
+    live: &Live,
 ) -> Result<LabOutcome> {
     match states.get(job.state) {
-        Some(s) => run_test(s, &job.spec, &job.params, out),
+        Some(s) => run_test_live(s, &job.spec, &job.params, out, Some(live)),
         None => Err(crate::error::invalid(
             "lab state index",
             job.state,
@@ -289,6 +482,7 @@ fn brick<M: ContactModel>(
     spec: &LabSpec,
     params: &LabParams,
     snapshots: bool,
+    live: Option<&Live>,
 ) -> Result<Staged> {
     let rate = spec.rate;
     let test = spec.test;
@@ -388,6 +582,18 @@ fn brick<M: ContactModel>(
             rows.push(row);
             if watch.sample(v) && snapshots {
                 peak = Some(s.clone());
+            }
+            if let Some(l) = live {
+                l.update(|st| {
+                    *st = LiveStatus {
+                        stage: LiveStage::Loading,
+                        cycles: c,
+                        strain_zz: ez,
+                        stress_zz_pa: v,
+                        peak_zz_pa: watch.extreme,
+                        ..*st
+                    }
+                });
             }
             if ez.abs() >= params.arm_strain && watch.past_peak(v) {
                 stop = Some(StopReason::PostPeak);

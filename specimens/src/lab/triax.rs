@@ -12,7 +12,7 @@
 
 use super::output::Snapshot;
 use super::record::{LabRow, RunFacts};
-use super::run::{BreakCount, PeakWatch, sample_every};
+use super::run::{BreakCount, Live, LiveStage, LiveStatus, PeakWatch, sample_every};
 use super::{LabParams, LabSpec, LabTest, StopReason};
 use crate::domain::Boundary;
 use crate::error::{Result, SpecimenError, invalid};
@@ -25,6 +25,9 @@ use std::path::Path;
 
 type Staged = (Vec<LabRow>, RunFacts, Vec<Snapshot>);
 
+/// Cycles between progress updates of the confinement stage (it samples nothing else).
+const LIVE_EVERY: u64 = 100;
+
 /// Runs both stages on `s` (a periodic bonded state). With `dir`, the confined state is saved
 /// as `dir/confined.ckpt` and snapshots are kept.
 pub(crate) fn run<M: ContactModel>(
@@ -32,6 +35,7 @@ pub(crate) fn run<M: ContactModel>(
     spec: &LabSpec,
     params: &LabParams,
     dir: Option<&Path>,
+    live: Option<&Live>,
 ) -> Result<Staged> {
     if s.domain().condition() != [Boundary::Periodic; 3] {
         return Err(invalid(
@@ -62,6 +66,7 @@ pub(crate) fn run<M: ContactModel>(
     )?;
     let mut err: Option<SpecimenError> = None;
     let mut breaks = BreakCount::default();
+    let start_iso = s.cycle_count();
     let r = s.run(
         &RunOptions {
             max_cycles: params.servo_max_cycles,
@@ -69,6 +74,15 @@ pub(crate) fn run<M: ContactModel>(
         },
         |s| {
             breaks.add(s);
+            if let Some(l) = live
+                && s.cycle_count().is_multiple_of(LIVE_EVERY)
+            {
+                let c = s.cycle_count() - start_iso;
+                l.update(|st| {
+                    st.stage = LiveStage::Confining;
+                    st.cycles = c;
+                });
+            }
             match iso.update(s) {
                 Ok(st) if st.reached => ControlFlow::Break(()),
                 Ok(_) => ControlFlow::Continue(()),
@@ -168,6 +182,18 @@ pub(crate) fn run<M: ContactModel>(
             rows.push(row);
             if watch.sample(v) && dir.is_some() {
                 peak = Some(s.clone());
+            }
+            if let Some(l) = live {
+                l.update(|st| {
+                    *st = LiveStatus {
+                        stage: LiveStage::Loading,
+                        cycles: servo_cycles + c,
+                        strain_zz: ez,
+                        stress_zz_pa: v,
+                        peak_zz_pa: watch.extreme,
+                        ..*st
+                    }
+                });
             }
             if ez.abs() >= params.arm_strain && watch.past_peak(v) {
                 stop = Some(StopReason::PostPeak);

@@ -30,7 +30,9 @@ use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{GenesisPhase, brick_genesis_observed};
 use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
-use crate::lab::{LabJob, LabOutcome, LabSpec, LabSummary, default_jobs, run_list};
+use crate::lab::{
+    LabJob, LabOutcome, LabSpec, LabSummary, LiveStatus, Running, default_jobs, run_list_watched,
+};
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
 use contact_api::ContactModel;
@@ -56,6 +58,9 @@ pub trait Observer: Send {
     fn state(&mut self, _report: &StateReport) {}
     /// A lab run finished.
     fn lab(&mut self, _summary: &LabSummary) {}
+    /// The lab runs of a batch still going, every [`RunOptions::heartbeat`] while some are
+    /// ([`crate::lab::run_list_watched`]; [`crate::lab::heartbeat_line`] words one).
+    fn lab_running(&mut self, _running: &[(&LabJob, LiveStatus)]) {}
     /// A sample of a sweep step finished (in completion order).
     fn sweep_sample(&mut self, _sample: &super::sweep::SweepSample) {}
 }
@@ -86,15 +91,19 @@ pub struct RunOptions {
     pub resume: bool,
     /// Cycles between [`Observer::progress`] calls, ≥ 1.
     pub progress_every: u64,
+    /// Wall time between [`Observer::lab_running`] calls while lab runs are going (> 0).
+    pub heartbeat: std::time::Duration,
 }
 
 impl RunOptions {
-    /// Defaults for folder `out`: no resume, progress every 50 cycles.
+    /// Defaults for folder `out`: no resume, progress every 50 cycles, a lab heartbeat every
+    /// 30 s.
     pub fn new(out: impl Into<PathBuf>) -> Self {
         RunOptions {
             out: out.into(),
             resume: false,
             progress_every: 50,
+            heartbeat: std::time::Duration::from_secs(30),
         }
     }
 }
@@ -389,6 +398,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     if opts.progress_every == 0 {
         return Err(invalid("progress interval", 0, ">= 1"));
     }
+    if opts.heartbeat.is_zero() {
+        return Err(invalid("lab heartbeat interval", "0 s", "> 0 s"));
+    }
+    let heartbeat = opts.heartbeat;
     let out = opts.out.clone();
     std::fs::create_dir_all(&out).map_err(|e| SpecimenError::Io {
         path: out.display().to_string(),
@@ -609,12 +622,24 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                         ),
                         None,
                     );
-                    let obs = &mut io.obs;
-                    let results = run_list(&states, &list, Some(&out), jobs, |_, r| {
-                        if let Ok(o) = r {
-                            obs.lab(&o.summary);
-                        }
-                    });
+                    // Both closures tell the observer; they run one at a time on this thread.
+                    let obs = std::cell::RefCell::new(&mut io.obs);
+                    let results = run_list_watched(
+                        &states,
+                        &list,
+                        Some(&out),
+                        jobs,
+                        |_, r| {
+                            if let Ok(o) = r {
+                                obs.borrow_mut().lab(&o.summary);
+                            }
+                        },
+                        Some((heartbeat, |running: &[Running]| {
+                            let going: Vec<(&LabJob, LiveStatus)> =
+                                running.iter().map(|r| (&list[r.index], r.status)).collect();
+                            obs.borrow_mut().lab_running(&going);
+                        })),
+                    );
                     io.obs.phase_done();
                     for (job, r) in list.into_iter().zip(results?) {
                         lab.push((job.spec, r?));
