@@ -79,6 +79,9 @@ enum Command {
         /// Seconds between progress lines for lab runs still going (0.1 to 3600) [default: 30].
         #[arg(long, value_name = "S")]
         heartbeat: Option<f64>,
+        /// Draw the brick lab figures compression positive (default: tension positive).
+        #[arg(long)]
+        compression_positive: bool,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -174,12 +177,14 @@ fn main() -> ExitCode {
             quick,
             jobs,
             heartbeat,
+            compression_positive,
         } => commands::verify::run(
             &out,
             &commands::verify::VerifyOptions {
                 quick,
                 jobs,
                 heartbeat,
+                compression_positive,
             },
         ),
         Command::Run {

@@ -692,6 +692,8 @@ fn scenes_into_one_folder_make_one_report_of_all_their_runs() {
     );
     std::fs::write(dir.join("tt-current/history.csv"), good).unwrap();
     std::fs::write(dir.join("tt2-current/summary.json"), "{\"name\": 1}").unwrap();
-    let e = write_combined_report(&dir, &[]).unwrap_err().to_string();
+    let e = write_combined_report(&dir, &[], false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("tt2-current/summary.json"), "{e}");
 }

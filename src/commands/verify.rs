@@ -24,6 +24,8 @@ pub struct VerifyOptions {
     pub jobs: Option<usize>,
     /// Seconds between the progress lines of lab runs still going (`None`: 30).
     pub heartbeat: Option<f64>,
+    /// Draw the brick lab figures compression positive.
+    pub compression_positive: bool,
 }
 
 /// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
@@ -34,6 +36,7 @@ pub fn run(out: &Path, opts: &VerifyOptions) -> Result<ExitCode> {
         quick,
         jobs,
         heartbeat,
+        compression_positive,
     } = *opts;
     let heartbeat = super::run::heartbeat_interval(heartbeat)?;
     let max = specimens::lab::run::MAX_JOBS;
@@ -83,7 +86,8 @@ pub fn run(out: &Path, opts: &VerifyOptions) -> Result<ExitCode> {
         let _ = writeln!(markdown, "{suite}");
     }
     // Specimen decks: each adds its failed-check count (and its Markdown).
-    let (brick_md, brick_failed) = super::verify_brick::run(out, quick, jobs, heartbeat)?;
+    let (brick_md, brick_failed) =
+        super::verify_brick::run(out, quick, jobs, heartbeat, compression_positive)?;
     markdown.push_str(&brick_md);
     failed += brick_failed;
     failed += super::verify_blocks::run(out, quick)?;

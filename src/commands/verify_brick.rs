@@ -107,12 +107,14 @@ const VARIANTS: [&str; 3] = ["S0", "S10", "S20-COH"];
 /// Runs the brick set into `out/brick`; prints the table and the checks; returns the Markdown
 /// section and the number of failed checks.
 /// `jobs`: lab runs at a time (`None`: the number of cores); `heartbeat`: wall time between
-/// the progress lines of the runs still going.
+/// the progress lines of the runs still going; `compression_positive`: the figures'
+/// convention (the table's numbers stay tension positive).
 pub fn run(
     out: &Path,
     quick: bool,
     jobs: Option<usize>,
     heartbeat: Duration,
+    compression_positive: bool,
 ) -> Result<(String, usize)> {
     let t0 = Instant::now();
     let dir = out.join("brick");
@@ -155,6 +157,7 @@ pub fn run(
             spec,
             params: LabParams {
                 platen_friction: mu.or(lab.platen_friction),
+                compression_positive,
                 ..lab
             },
         })
@@ -209,7 +212,7 @@ pub fn run(
             sp.confinement.map(|p| p.abs() as u64),
         )
     });
-    let checks = specimens::lab::report::write_report(&dir, &runs)?;
+    let checks = specimens::lab::report::write_report(&dir, &runs, compression_positive)?;
     let summaries: Vec<_> = runs.iter().map(|(_, o)| o.summary.clone()).collect();
     debug_assert_eq!(checks, consistency(&summaries));
     println!("\n{}", text_table(&summaries));

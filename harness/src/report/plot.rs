@@ -1,5 +1,12 @@
 //! Line plots of recorded histories: one line per contact, columns chosen by name ([`svg`]);
-//! any labelled `(x, y)` lines ([`lines_svg`], [`lines_png`], e.g. the specimens' lab curves).
+//! any labelled `(x, y)` lines ([`lines_svg`], [`lines_png`]); and figures of one or more
+//! panels side by side, each with its own ranges, with a marked point per line (e.g. a peak)
+//! ([`figure_svg`], [`figure_png`], e.g. the specimens' lab curves).
+//!
+//! Ticks are plain decimals (no e-notation) whenever the axis span is between 1e-6 and 1e6,
+//! so give quantities in units that keep them there (MPa rather than Pa, % rather than a bare
+//! strain). The legend sits in a column of its own to the right of the plots, never over a
+//! line.
 //!
 //! SVG text is emitted as `<text>` elements with the `sans-serif` family, rendered by the
 //! viewer; PNG text is rasterised with DejaVu Sans, embedded in the binary (the `dejavu`
@@ -60,7 +67,8 @@ pub fn register_font() -> Result<(), HarnessError> {
     .map_err(plot_err)
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The range of `values` padded by `pad` of its span on each side.
+fn range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     });
@@ -69,24 +77,33 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let span = hi - lo;
     let pad = if span > 0.0 {
-        0.05 * span
+        pad * span
     } else if lo != 0.0 {
-        0.05 * lo.abs()
+        pad * lo.abs()
     } else {
         1.0
     };
     (lo - pad, hi + pad)
 }
 
+/// A tick label: a plain decimal with as many places as the span needs (two significant
+/// digits beyond the span's order of magnitude, so neighbouring ticks differ), trailing zeros
+/// trimmed; e-notation only for spans outside [1e-6, 1e6) or values of 1e7 and more.
 fn tick(v: f64, span: f64) -> String {
     if v == 0.0 {
-        "0".to_string()
-    } else if !(1e-2..1e5).contains(&span) {
-        format!("{v:.2e}")
-    } else {
-        let s = format!("{v:.4}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+        return "0".to_string();
     }
+    if !(1e-6..1e6).contains(&span) || v.abs() >= 1e7 {
+        return format!("{v:.2e}");
+    }
+    let places = (2.0 - span.log10().floor()).clamp(0.0, 9.0) as usize;
+    let s = format!("{v:.places$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".to_string() } else { s }
 }
 
 /// Renders the plot as SVG text.
@@ -152,13 +169,7 @@ pub fn svg_xy(
     size: (u32, u32),
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<String, HarnessError> {
-    let chart = XyChart::new(title, x_label, y_label, series)?;
-    let mut out = String::new();
-    draw_xy(
-        SVGBackend::with_string(&mut out, size).into_drawing_area(),
-        &chart,
-    )?;
-    Ok(out)
+    figure_svg(&Figure::single(title, x_label, y_label, size, series))
 }
 
 /// Renders labelled `(x, y)` series like [`svg_xy`] as a PNG image (8-bit RGB, `size`
@@ -170,17 +181,117 @@ pub fn png_xy(
     size: (u32, u32),
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<Vec<u8>, HarnessError> {
-    let chart = XyChart::new(title, x_label, y_label, series)?;
-    let (w, h) = size;
+    figure_png(&Figure::single(title, x_label, y_label, size, series))
+}
+
+/// Renders labelled `(x, y)` lines as a PNG file's bytes, as [`lines_svg`] does SVG.
+pub fn lines_png(
+    lines: &[(String, Vec<(f64, f64)>)],
+    axes: &Axes,
+) -> Result<Vec<u8>, HarnessError> {
+    png_xy(axes.title, axes.x_label, axes.y_label, axes.size, lines)
+}
+
+/// A point marked on a line (e.g. its peak): a dot and a short text beside it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    /// Where, in the line's coordinates.
+    pub at: (f64, f64),
+    /// The text, e.g. `peak 25.6 MPa`.
+    pub text: String,
+}
+
+/// One labelled line of a [`Panel`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text; lines of the same label in several panels share a colour.
+    pub label: String,
+    /// The points; a non-finite coordinate breaks the line there.
+    pub points: Vec<(f64, f64)>,
+    /// A point to mark, if any.
+    pub mark: Option<Mark>,
+}
+
+/// One plot of a [`Figure`], with its own title and ranges.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Title above the panel (may be empty).
+    pub title: String,
+    /// Its lines.
+    pub series: Vec<Series>,
+}
+
+/// A figure: panels side by side sharing the axis labels, and one legend to their right.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Title above the whole figure.
+    pub title: String,
+    /// x-axis label (with its unit).
+    pub x_label: String,
+    /// y-axis label (with its unit).
+    pub y_label: String,
+    /// Picture size in pixels (width, height).
+    pub size: (u32, u32),
+    /// The panels, left to right (at least one with a finite point).
+    pub panels: Vec<Panel>,
+    /// Whether to draw the legend (e.g. not for one line that the title names).
+    pub legend: bool,
+}
+
+impl Figure {
+    /// One panel of unmarked lines with a legend, as [`svg_xy`] draws.
+    pub fn single(
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        size: (u32, u32),
+        series: &[(String, Vec<(f64, f64)>)],
+    ) -> Figure {
+        Figure {
+            title: title.to_string(),
+            x_label: x_label.to_string(),
+            y_label: y_label.to_string(),
+            size,
+            panels: vec![Panel {
+                title: String::new(),
+                series: series
+                    .iter()
+                    .map(|(label, points)| Series {
+                        label: label.clone(),
+                        points: points.clone(),
+                        mark: None,
+                    })
+                    .collect(),
+            }],
+            legend: true,
+        }
+    }
+}
+
+/// Renders `fig` as SVG text. [`HarnessError::Empty`] when no line has a finite point.
+pub fn figure_svg(fig: &Figure) -> Result<String, HarnessError> {
+    let prepared = Prepared::new(fig)?;
+    let mut out = String::new();
+    draw_figure(
+        SVGBackend::with_string(&mut out, fig.size).into_drawing_area(),
+        &prepared,
+    )?;
+    Ok(out)
+}
+
+/// Renders `fig` as a PNG file's bytes (8-bit RGB, `fig.size` pixels, each 1 to 16384).
+pub fn figure_png(fig: &Figure) -> Result<Vec<u8>, HarnessError> {
+    let prepared = Prepared::new(fig)?;
+    let (w, h) = fig.size;
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
         return Err(plot_err(format!(
             "PNG size {w} x {h} pixels: allowed 1 to 16384 each"
         )));
     }
     let mut rgb = vec![0u8; 3 * w as usize * h as usize];
-    draw_xy(
-        BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(),
-        &chart,
+    draw_figure(
+        BitMapBackend::with_buffer(&mut rgb, fig.size).into_drawing_area(),
+        &prepared,
     )?;
     let mut bytes = Vec::new();
     {
@@ -194,111 +305,200 @@ pub fn png_xy(
     Ok(bytes)
 }
 
-/// Renders labelled `(x, y)` lines as a PNG file's bytes, as [`lines_svg`] does SVG.
-pub fn lines_png(
-    lines: &[(String, Vec<(f64, f64)>)],
-    axes: &Axes,
-) -> Result<Vec<u8>, HarnessError> {
-    png_xy(axes.title, axes.x_label, axes.y_label, axes.size, lines)
-}
-
-/// A chart ready to draw: labels, the series split into runs of finite points, and the
+/// A panel ready to draw: each line as its runs of finite points with its colour index, the
 /// padded ranges.
-struct XyChart<'a> {
+struct PreparedPanel<'a> {
     title: &'a str,
-    x_label: &'a str,
-    y_label: &'a str,
-    segments: Vec<(String, Vec<Run>)>,
+    lines: Vec<(usize, Vec<Run>, Option<&'a Mark>)>,
     x: (f64, f64),
     y: (f64, f64),
 }
 
-impl<'a> XyChart<'a> {
-    fn new(
-        title: &'a str,
-        x_label: &'a str,
-        y_label: &'a str,
-        series: &[(String, Vec<(f64, f64)>)],
-    ) -> Result<Self, HarnessError> {
-        // Each series as its runs of finite points.
-        let segments: Vec<(String, Vec<Run>)> = series
-            .iter()
-            .map(|(l, p)| {
-                let runs = p
+struct Prepared<'a> {
+    fig: &'a Figure,
+    panels: Vec<PreparedPanel<'a>>,
+    /// Legend labels, in colour order.
+    labels: Vec<&'a str>,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(fig: &'a Figure) -> Result<Self, HarnessError> {
+        let mut labels: Vec<&str> = Vec::new();
+        let mut panels = Vec::new();
+        for p in &fig.panels {
+            let mut lines = Vec::new();
+            for s in &p.series {
+                let colour = match labels.iter().position(|l| *l == s.label) {
+                    Some(k) => k,
+                    None => {
+                        labels.push(&s.label);
+                        labels.len() - 1
+                    }
+                };
+                let runs: Vec<Run> = s
+                    .points
                     .split(|(x, y)| !(x.is_finite() && y.is_finite()))
                     .filter(|r| !r.is_empty())
                     .map(<[(f64, f64)]>::to_vec)
                     .collect();
-                (l.clone(), runs)
-            })
-            .collect();
-        let all = || {
-            segments
-                .iter()
-                .flat_map(|(_, runs)| runs.iter().flat_map(|r| r.iter()))
-        };
-        if all().next().is_none() {
+                lines.push((colour, runs, s.mark.as_ref()));
+            }
+            let pts = || {
+                lines
+                    .iter()
+                    .flat_map(|(_, runs, _)| runs.iter().flat_map(|r| r.iter()))
+            };
+            if pts().next().is_none() {
+                continue;
+            }
+            let marked = lines.iter().any(|l| l.2.is_some());
+            // Room for the mark texts beyond the extremes.
+            let pad = if marked { 0.12 } else { 0.05 };
+            panels.push(PreparedPanel {
+                title: &p.title,
+                x: range(pts().map(|p| p.0), 0.05),
+                y: range(pts().map(|p| p.1), pad),
+                lines,
+            });
+        }
+        if panels.is_empty() {
             return Err(HarnessError::Empty(format!(
-                "no finite ({x_label}, {y_label}) values to plot"
+                "no finite ({}, {}) values to plot",
+                fig.x_label, fig.y_label
             )));
         }
-        Ok(XyChart {
-            title,
-            x_label,
-            y_label,
-            x: range(all().map(|p| p.0)),
-            y: range(all().map(|p| p.1)),
-            segments,
+        Ok(Prepared {
+            fig,
+            panels,
+            labels,
         })
     }
 }
 
-/// Draws `chart` on `root` (any plotters backend) and presents it.
-fn draw_xy<DB: DrawingBackend>(
+/// Draws the prepared figure on `root` (any plotters backend) and presents it.
+fn draw_figure<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    chart: &XyChart,
+    p: &Prepared,
 ) -> Result<(), HarnessError> {
     register_font()?;
-    let ((x0, x1), (y0, y1)) = (chart.x, chart.y);
-    let (xs, ys) = (x1 - x0, y1 - y0);
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut c = ChartBuilder::on(&root)
-        .caption(chart.title, ("sans-serif", 26))
-        .margin(16)
-        .x_label_area_size(50)
-        .y_label_area_size(90)
-        .build_cartesian_2d(x0..x1, y0..y1)
+    let root = root
+        .titled(&p.fig.title, ("sans-serif", 26))
         .map_err(plot_err)?;
-    let xfmt = move |v: &f64| tick(*v, xs);
-    let yfmt = move |v: &f64| tick(*v, ys);
-    c.configure_mesh()
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .x_desc(chart.x_label)
-        .y_desc(chart.y_label)
-        .x_label_formatter(&xfmt)
-        .y_label_formatter(&yfmt)
-        .draw()
-        .map_err(plot_err)?;
-    for (i, (label, runs)) in chart.segments.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        for (k, run) in runs.iter().enumerate() {
-            let drawn = c
-                .draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
-                .map_err(plot_err)?;
-            if k == 0 {
-                drawn.label(label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+    let (w, _) = root.dim_in_pixel();
+    // The legend column: a sample line and the label (about 9 px a character at 16 px).
+    let longest = p
+        .labels
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(0);
+    let legend_w = if p.fig.legend && !p.labels.is_empty() {
+        (60 + 9 * longest as u32).min(w / 3)
+    } else {
+        0
+    };
+    let (plots, legend) = root.split_horizontally(w - legend_w);
+    let areas = plots.split_evenly((1, p.panels.len()));
+    for (area, panel) in areas.iter().zip(&p.panels) {
+        let ((x0, x1), (y0, y1)) = (panel.x, panel.y);
+        let (xs, ys) = (x1 - x0, y1 - y0);
+        let mut c = ChartBuilder::on(area)
+            .caption(panel.title, ("sans-serif", 18))
+            .margin(14)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(plot_err)?;
+        let xfmt = move |v: &f64| tick(*v, xs);
+        let yfmt = move |v: &f64| tick(*v, ys);
+        c.configure_mesh()
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .x_desc(p.fig.x_label.as_str())
+            .y_desc(p.fig.y_label.as_str())
+            .x_labels(if p.panels.len() > 2 { 5 } else { 8 })
+            .x_label_formatter(&xfmt)
+            .y_label_formatter(&yfmt)
+            .draw()
+            .map_err(plot_err)?;
+        for (colour, runs, _) in &panel.lines {
+            let color = Palette99::pick(*colour).to_rgba();
+            for run in runs {
+                c.draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
+                    .map_err(plot_err)?;
+            }
+        }
+        // Marks after every line, so no line covers a dot or its text. Each text goes to the
+        // first free place of a few around its dot (the empty side of an extreme first:
+        // above a maximum, below a minimum; to the left when it would run off the right
+        // edge); a text that would cover another one is left out (its dot stays).
+        let (px, py) = c.plotting_area().get_pixel_range();
+        let mut placed: Vec<[i32; 4]> = Vec::new();
+        for (colour, _, mark) in &panel.lines {
+            let Some(m) = mark else { continue };
+            if !(m.at.0.is_finite() && m.at.1.is_finite()) {
+                continue;
+            }
+            let color = Palette99::pick(*colour).to_rgba();
+            let (bx, by) = c.backend_coord(&m.at);
+            let (tw, th) = (8 * m.text.chars().count() as i32, 16);
+            let right = if bx + 10 + tw > px.end { -10 - tw } else { 10 };
+            let upper = by - py.start < (py.end - py.start) / 2;
+            let (near, far): (i32, i32) = if upper { (-22, 6) } else { (6, -22) };
+            let spot = [
+                (right, near),
+                (if right > 0 { -10 - tw } else { 10 }, near),
+                (right, near + near.signum() * 18),
+                (right, far),
+            ]
+            .into_iter()
+            .map(|(dx, dy)| (dx, dy, [bx + dx, by + dy, bx + dx + tw, by + dy + th]))
+            .find(|(_, _, r)| {
+                r[0] >= px.start
+                    && r[2] <= px.end
+                    && r[1] >= py.start
+                    && r[3] <= py.end
+                    && !placed
+                        .iter()
+                        .any(|q| r[0] < q[2] && q[0] < r[2] && r[1] < q[3] && q[1] < r[3])
+            });
+            let dot = EmptyElement::at(m.at)
+                + Circle::new((0, 0), 5, color.filled())
+                + Circle::new((0, 0), 5, BLACK.stroke_width(1));
+            match spot {
+                Some((dx, dy, r)) => {
+                    placed.push(r);
+                    c.draw_series(std::iter::once(
+                        dot + Text::new(m.text.clone(), (dx, dy), ("sans-serif", 15)),
+                    ))
+                    .map_err(plot_err)?;
+                }
+                None => {
+                    c.draw_series(std::iter::once(dot)).map_err(plot_err)?;
+                }
             }
         }
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(plot_err)?;
+    if legend_w > 0 {
+        for (k, label) in p.labels.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let y = 40 + 26 * k as i32;
+            legend
+                .draw(&PathElement::new(
+                    vec![(8, y), (36, y)],
+                    color.stroke_width(3),
+                ))
+                .map_err(plot_err)?;
+            legend
+                .draw(&Text::new(
+                    label.to_string(),
+                    (44, y - 9),
+                    ("sans-serif", 16),
+                ))
+                .map_err(plot_err)?;
+        }
+    }
     root.present().map_err(plot_err)?;
     Ok(())
 }

@@ -318,6 +318,9 @@ pub struct LabParams {
     /// bonded cycle's instructions, and between recomputes Δt lags the contacts made since;
     /// [`crate::scene::safety`] (`intervals`) measures what it costs in the results.
     pub timestep_interval: Option<u32>,
+    /// Draw the run's figure compression positive (stress and strain negated, the
+    /// geomechanics habit) instead of tension positive; the files' numbers are unchanged.
+    pub compression_positive: bool,
 }
 
 impl Default for LabParams {
@@ -339,6 +342,7 @@ impl Default for LabParams {
             platen_friction: None,
             timestep_safety: None,
             timestep_interval: None,
+            compression_positive: false,
         }
     }
 }

@@ -1,7 +1,8 @@
 //! Files of one lab run, in `DIR/<run name>/` (every write atomic):
 //! * `history.csv`: [`super::record::HEADER`], one row per sample;
 //! * `stress_strain.svg` and `stress_strain.png` (900 × 600 pixels, the same chart): σ_zz (or
-//!   the deviator for `triax`) against e_zz;
+//!   the deviator for `triax`) in MPa against e_zz in %, the peak marked ([`FigureSign`]:
+//!   tension positive, or compression positive with [`super::LabParams::compression_positive`]);
 //! * `summary.json`: [`super::LabSummary`] (NaN written as `null`);
 //! * `vtk/{start,peak,end}-{balls,contacts}.vtu` and `lab.pvd`: snapshots; the contacts'
 //!   `bond_status` cell array colours bonds by state (0 unbonded, 1 bonded, 2 softening,
@@ -19,7 +20,7 @@ use crate::error::{Result, SpecimenError};
 use crate::solver::Solver;
 use crate::vtk::{Pvd, balls_vtu, contacts_vtu};
 use contact_api::ContactModel;
-use harness::report::plot::{Axes, lines_png, lines_svg};
+use harness::report::plot::{Figure, Mark, Panel, Series, figure_png, figure_svg};
 use std::path::Path;
 
 /// A VTK snapshot kept in memory until the run's files are written.
@@ -193,6 +194,122 @@ pub fn curve_label(spec: &LabSpec) -> &'static str {
     }
 }
 
+/// The sign convention of the lab figures (the files' numbers stay tension positive, Pa).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FigureSign {
+    /// Tension and extension positive, the solver's convention (the default).
+    #[default]
+    TensionPositive,
+    /// Compression and shortening positive, the geomechanics habit: stress and strain drawn
+    /// negated.
+    CompressionPositive,
+}
+
+impl FigureSign {
+    /// [`FigureSign::CompressionPositive`] when `compression_positive`.
+    pub fn of(compression_positive: bool) -> Self {
+        if compression_positive {
+            FigureSign::CompressionPositive
+        } else {
+            FigureSign::TensionPositive
+        }
+    }
+
+    fn factor(self) -> f64 {
+        match self {
+            FigureSign::TensionPositive => 1.0,
+            FigureSign::CompressionPositive => -1.0,
+        }
+    }
+
+    /// The x-axis label: e_zz in %.
+    pub fn strain_label(self) -> &'static str {
+        match self {
+            FigureSign::TensionPositive => "e_zz (%, extension positive)",
+            FigureSign::CompressionPositive => "e_zz (%, shortening positive)",
+        }
+    }
+
+    /// The y-axis label of `test`'s curve, in MPa.
+    pub fn stress_label(self, test: LabTest) -> &'static str {
+        match (test, self) {
+            (LabTest::Triax, FigureSign::TensionPositive) => {
+                "szz - (sxx + syy)/2 (MPa, tension positive)"
+            }
+            (LabTest::Triax, FigureSign::CompressionPositive) => {
+                "(sxx + syy)/2 - szz (MPa, compression positive)"
+            }
+            (_, FigureSign::TensionPositive) => "szz (MPa, tension positive)",
+            (_, FigureSign::CompressionPositive) => "szz (MPa, compression positive)",
+        }
+    }
+}
+
+/// A stress in MPa as a mark or title shows it: 3 significant digits, plain.
+pub fn mpa_text(pa: f64) -> String {
+    let m = pa / 1e6;
+    let places = match m.abs() {
+        a if a >= 100.0 => 1,
+        a if a >= 10.0 => 2,
+        a if a >= 1.0 => 3,
+        _ => 4,
+    };
+    format!("{m:.places$} MPa")
+}
+
+/// The figure line of a run: [`test_curve`] as (e_zz in %, stress in MPa) in `sign`'s
+/// convention, its peak (the point of largest |stress|) marked with its value.
+pub fn figure_series(label: &str, test: LabTest, rows: &[LabRow], sign: FigureSign) -> Series {
+    let f = sign.factor();
+    let points: Vec<(f64, f64)> = test_curve(test, rows)
+        .into_iter()
+        .map(|(e, s)| (f * e * 100.0, f * s / 1e6))
+        .collect();
+    let mark = points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|at| Mark {
+            at,
+            text: format!("peak {}", mpa_text(at.1 * 1e6)),
+        });
+    Series {
+        label: label.to_string(),
+        points,
+        mark,
+    }
+}
+
+/// A figure of `panels` with the lab axes of `test` in `sign`'s convention; `legend`: whether
+/// to name the lines (not for a run's own figure, whose title names it).
+pub fn lab_figure(
+    title: &str,
+    test: LabTest,
+    sign: FigureSign,
+    size: (u32, u32),
+    panels: Vec<Panel>,
+    legend: bool,
+) -> Figure {
+    Figure {
+        title: title.to_string(),
+        x_label: sign.strain_label().to_string(),
+        y_label: sign.stress_label(test).to_string(),
+        size,
+        panels,
+        legend,
+    }
+}
+
+/// Writes `fig` as `path` (SVG) and beside it as PNG.
+pub(crate) fn write_figure(path: &Path, fig: &Figure) -> Result<()> {
+    let svg = figure_svg(fig).map_err(|e| plot_err(path, e))?;
+    atomic_write(path, svg.as_bytes())?;
+    let png = path.with_extension("png");
+    let bytes = figure_png(fig).map_err(|e| plot_err(&png, e))?;
+    atomic_write(&png, &bytes)
+}
+
 /// Writes every file of a run into `dir` (see the module docs).
 pub fn write_run(
     dir: &Path,
@@ -201,6 +318,7 @@ pub fn write_run(
     summary: &LabSummary,
     snaps: &[Snapshot],
     vtk: bool,
+    sign: FigureSign,
 ) -> Result<()> {
     let mut csv = String::with_capacity(64 + rows.len() * 160);
     csv.push_str(HEADER);
@@ -223,18 +341,18 @@ pub fn write_run(
             spec.test.name(),
             spec.rate
         );
-        let axes = Axes {
-            title: &title,
-            x_label: "e_zz (-, extension positive)",
-            y_label: curve_label(spec),
-            size: (900, 600),
-        };
-        let lines = [(spec.name.clone(), curve(spec, rows))];
-        let text = lines_svg(&lines, &axes).map_err(|e| plot_err(&svg, e))?;
-        atomic_write(&svg, text.as_bytes())?;
-        let png = dir.join("stress_strain.png");
-        let bytes = lines_png(&lines, &axes).map_err(|e| plot_err(&png, e))?;
-        atomic_write(&png, &bytes)?;
+        let fig = lab_figure(
+            &title,
+            spec.test,
+            sign,
+            (900, 600),
+            vec![Panel {
+                title: String::new(),
+                series: vec![figure_series(&spec.name, spec.test, rows, sign)],
+            }],
+            false,
+        );
+        write_figure(&svg, &fig)?;
     }
     if vtk && !snaps.is_empty() {
         let vdir = dir.join("vtk");

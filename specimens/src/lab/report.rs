@@ -33,11 +33,13 @@
 //! variant, else the preferred run of each confinement. The `ucs2` bracket takes the first
 //! step with a `ucs2` run and `ucs` runs at two platen frictions.
 
-use super::output::{bad_file, plot_err, read_run, test_curve};
+use super::output::{
+    FigureSign, bad_file, figure_series, lab_figure, mpa_text, read_run, write_figure,
+};
 use super::{LabOutcome, LabRow, LabSpec, LabSummary, LabTest};
 use crate::checkpoint::atomic_write;
 use crate::error::{Result, SpecimenError};
-use harness::report::plot::{Axes, lines_png, lines_svg};
+use harness::report::plot::Panel;
 use std::cmp::Ordering;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -667,12 +669,16 @@ pub fn markdown_checks(checks: &[Consistency]) -> String {
 /// Writes `lab-report.md` and the group figures into `dir` for `runs` alone (in their
 /// order); returns the consistency checks. Runs already in `dir` are not read (see
 /// [`write_combined_report`] for that).
-pub fn write_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<Vec<Consistency>> {
+pub fn write_report(
+    dir: &Path,
+    runs: &[(LabSpec, LabOutcome)],
+    compression_positive: bool,
+) -> Result<Vec<Consistency>> {
     let entries: Vec<Entry> = runs
         .iter()
         .map(|(sp, o)| (sp.test, &o.summary, o.rows.as_slice()))
         .collect();
-    write_files(dir, &entries)
+    write_files(dir, &entries, FigureSign::of(compression_positive))
 }
 
 /// The run index of a folder: the names of the runs its `lab-report.md` covers, one a line,
@@ -748,7 +754,11 @@ pub struct CombinedReport {
 /// run of the same name (its folder; the current scene has just rewritten it) and takes its
 /// place at the end. In a folder with no earlier runs this is [`write_report`] plus the
 /// index.
-pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<CombinedReport> {
+pub fn write_combined_report(
+    dir: &Path,
+    runs: &[(LabSpec, LabOutcome)],
+    compression_positive: bool,
+) -> Result<CombinedReport> {
     let earlier: Vec<(LabTest, LabOutcome)> = stored_runs(dir)?
         .into_iter()
         .filter(|o| !runs.iter().any(|(sp, _)| sp.name == o.summary.name))
@@ -768,7 +778,7 @@ pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Resu
         runs.iter()
             .map(|(sp, o)| (sp.test, &o.summary, o.rows.as_slice())),
     );
-    let checks = write_files(dir, &entries)?;
+    let checks = write_files(dir, &entries, FigureSign::of(compression_positive))?;
     let mut index: String = earlier
         .iter()
         .map(|(_, o)| o.summary.name.as_str())
@@ -789,8 +799,89 @@ pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Resu
 /// A run as the report needs it: its test (which curve), its summary, its history.
 type Entry<'a> = (LabTest, &'a LabSummary, &'a [LabRow]);
 
-/// `lab-report.md` and the group figures of `runs`, in their order.
-fn write_files(dir: &Path, runs: &[Entry]) -> Result<Vec<Consistency>> {
+/// How far apart two peaks may be (ratio of magnitudes) and still share a panel of a group
+/// figure: a much stronger line would flatten the others.
+const PANEL_RATIO: f64 = 1.5;
+
+/// The same for the strain reached (ratio of the largest |e_zz|): a much longer line would
+/// squeeze the others into a corner.
+const PANEL_STRAIN_RATIO: f64 = 2.5;
+
+/// The panels of a group figure: the lines sorted by |peak| and cut where a peak passes
+/// [`PANEL_RATIO`] times the first of its panel, or its largest |e_zz| [`PANEL_STRAIN_RATIO`]
+/// times that one's (so the 10 MPa triax curve gets a panel of its own and the low
+/// confinements stay readable); within a panel, the given order. Each panel's title gives
+/// its confinements (`triax`) or its range of peaks.
+fn panels(lines: Vec<(harness::report::plot::Series, Option<f64>)>, triax: bool) -> Vec<Panel> {
+    let peak = |s: &harness::report::plot::Series| s.mark.as_ref().map_or(0.0, |m| m.at.1.abs());
+    let reach = |s: &harness::report::plot::Series| {
+        s.points
+            .iter()
+            .map(|p| p.0.abs())
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+    };
+    let mut order: Vec<usize> = (0..lines.len()).collect();
+    order.sort_by(|&a, &b| peak(&lines[a].0).total_cmp(&peak(&lines[b].0)));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in order {
+        let (s, first) = (&lines[k].0, groups.last().map(|g| &lines[g[0]].0));
+        match first {
+            Some(f)
+                if peak(s) <= PANEL_RATIO * peak(f)
+                    && reach(s) <= PANEL_STRAIN_RATIO * reach(f) =>
+            {
+                groups.last_mut().expect("a first line").push(k)
+            }
+            _ => groups.push(vec![k]),
+        }
+    }
+    let several = groups.len() > 1;
+    groups
+        .into_iter()
+        .map(|mut g| {
+            g.sort_unstable();
+            let title = if !several {
+                String::new()
+            } else if triax {
+                let ps: Vec<f64> = g.iter().filter_map(|&k| lines[k].1).map(f64::abs).collect();
+                let lo = ps.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ps.iter().copied().fold(0.0, f64::max);
+                if lo == hi {
+                    format!("p = {}", confinement_text(lo))
+                } else {
+                    format!("p = {} to {}", confinement_text(lo), confinement_text(hi))
+                }
+            } else {
+                let pk: Vec<f64> = g.iter().map(|&k| peak(&lines[k].0)).collect();
+                let lo = pk.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = pk.iter().copied().fold(0.0, f64::max);
+                if g.len() == 1 {
+                    format!("|peak| {}", mpa_text(hi * 1e6))
+                } else {
+                    format!("|peak| {} to {}", mpa_text(lo * 1e6), mpa_text(hi * 1e6))
+                }
+            };
+            Panel {
+                title,
+                series: g.iter().map(|&k| lines[k].0.clone()).collect(),
+            }
+        })
+        .collect()
+}
+
+/// A confinement magnitude (Pa) in kPa below 1 MPa, else MPa.
+fn confinement_text(p: f64) -> String {
+    if p < 1e6 {
+        format!("{} kPa", p / 1e3)
+    } else {
+        format!("{} MPa", p / 1e6)
+    }
+}
+
+/// `lab-report.md` and the group figures of `runs`, in their order, drawn in `sign`'s
+/// convention.
+fn write_files(dir: &Path, runs: &[Entry], sign: FigureSign) -> Result<Vec<Consistency>> {
     let summaries: Vec<LabSummary> = runs.iter().map(|(_, s, _)| (*s).clone()).collect();
     let checks = consistency(&summaries);
     let mut md = String::from("# Lab tests (protocols.md §1.3–1.4)\n\n");
@@ -801,48 +892,48 @@ fn write_files(dir: &Path, runs: &[Entry]) -> Result<Vec<Consistency>> {
     md.push_str("\n## Consistency checks\n\n");
     md.push_str(&markdown_checks(&checks));
     md.push_str("\n## Figures\n\n");
+    let _ = writeln!(
+        md,
+        "Stresses in MPa and strains in %, {}; each peak marked.\n",
+        match sign {
+            FigureSign::TensionPositive => "tension and extension positive",
+            FigureSign::CompressionPositive => "compression and shortening positive",
+        }
+    );
     type Pick<'a> = &'a dyn Fn(LabTest) -> bool;
-    let groups: [(&str, &str, Pick, &str); 3] = [
+    let groups: [(&str, &str, Pick, LabTest); 3] = [
         (
             "lab-tension.svg",
             "tension (tt, tt2)",
             &|t| t.is_tension(),
-            "szz (Pa)",
+            LabTest::Tt,
         ),
         (
             "lab-compression.svg",
-            "unconfined compression",
+            "unconfined compression (ucs, ucs2)",
             &|t| matches!(t, LabTest::Ucs | LabTest::Ucs2),
-            "szz (Pa)",
+            LabTest::Ucs,
         ),
         (
             "lab-triax.svg",
             "triaxial compression",
             &|t| t == LabTest::Triax,
-            "szz - (sxx + syy)/2 (Pa)",
+            LabTest::Triax,
         ),
     ];
-    for (file, title, pick, ylabel) in groups {
-        let lines: Vec<(String, Vec<(f64, f64)>)> = runs
+    for (file, title, pick, axis_test) in groups {
+        let lines: Vec<_> = runs
             .iter()
             .filter(|(t, _, rows)| pick(*t) && !rows.is_empty())
-            .map(|(t, s, rows)| (s.name.clone(), test_curve(*t, rows)))
+            .map(|(t, s, rows)| (figure_series(&s.name, *t, rows, sign), s.confinement_pa))
             .collect();
         if lines.is_empty() {
             continue;
         }
-        let path = dir.join(file);
-        let axes = Axes {
-            title,
-            x_label: "e_zz (-, extension positive)",
-            y_label: ylabel,
-            size: (1000, 650),
-        };
-        let svg = lines_svg(&lines, &axes).map_err(|e| plot_err(&path, e))?;
-        atomic_write(&path, svg.as_bytes())?;
-        let png = path.with_extension("png");
-        let bytes = lines_png(&lines, &axes).map_err(|e| plot_err(&png, e))?;
-        atomic_write(&png, &bytes)?;
+        let panels = panels(lines, axis_test == LabTest::Triax);
+        let width = if panels.len() > 1 { 1500 } else { 1100 };
+        let fig = lab_figure(title, axis_test, sign, (width, 650), panels, true);
+        write_figure(&dir.join(file), &fig)?;
         let _ = writeln!(md, "![{title}]({file})\n");
     }
     atomic_write(&dir.join("lab-report.md"), md.as_bytes())?;

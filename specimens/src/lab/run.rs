@@ -73,7 +73,8 @@ fn run_test_live<M: ContactModel>(
     facts.timestep_interval_overridden = params.timestep_interval.is_some();
     let summary = summarise(spec, &rows, &facts);
     if let Some(d) = &dir {
-        output::write_run(d, spec, &rows, &summary, &snaps, params.vtk)?;
+        let sign = output::FigureSign::of(params.compression_positive);
+        output::write_run(d, spec, &rows, &summary, &snaps, params.vtk, sign)?;
     }
     Ok(LabOutcome { summary, rows })
 }

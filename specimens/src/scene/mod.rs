@@ -29,6 +29,7 @@
 //! history_every = 100           # cycles between history rows (history.csv)
 //! vtk = true                    # VTK snapshots at the start and end of every step
 //! vtk_every = 0                 # and every this many cycles inside steps (0: none)
+//! compression_positive = false  # lab figures compression positive (default: tension positive)
 //!
 //! [[steps]]
 //! kind = "genesis"              # §1.1, saved as `state` (default "iso")
@@ -132,6 +133,9 @@ pub struct OutputSettings {
     pub vtk: bool,
     /// Cycles between VTK snapshots inside steps (0: only at the start and end).
     pub vtk_every: u64,
+    /// Lab figures (each run's and the group figures) compression positive, the
+    /// geomechanics habit; default tension positive. The CSV and JSON numbers do not change.
+    pub compression_positive: bool,
 }
 
 impl Default for OutputSettings {
@@ -140,6 +144,7 @@ impl Default for OutputSettings {
             history_every: 100,
             vtk: true,
             vtk_every: 0,
+            compression_positive: false,
         }
     }
 }

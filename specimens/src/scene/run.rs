@@ -31,7 +31,8 @@ use crate::genesis::{GenesisPhase, brick_genesis_observed};
 use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
 use crate::lab::{
-    LabJob, LabOutcome, LabSpec, LabSummary, LiveStatus, Running, default_jobs, run_list_watched,
+    LabJob, LabOutcome, LabParams, LabSpec, LabSummary, LiveStatus, Running, default_jobs,
+    run_list_watched,
 };
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
@@ -607,7 +608,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
                 batch.push(LabJob {
                     state: k,
                     spec: spec.clone(),
-                    params: *params,
+                    params: LabParams {
+                        compression_positive: scene.output.compression_positive,
+                        ..*params
+                    },
                 });
                 if !matches!(scene.steps.get(i + 1), Some(Step::Lab { .. })) {
                     let states: Vec<Solver<SoftBond>> =
@@ -755,7 +759,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions, obs: &mut dyn Observer) -> Re
     let (lab_report, lab_checks) = if lab.is_empty() {
         (Vec::new(), Vec::new())
     } else {
-        let r = write_combined_report(&out, &lab)?;
+        let r = write_combined_report(&out, &lab, scene.output.compression_positive)?;
         (r.runs, r.checks)
     };
     Ok(SceneRun {
