@@ -115,6 +115,13 @@ fn out_of_range_values_name_file_line_and_key() {
     assert!(e.contains("line 8") && e.contains("needs `state`"), "{e}");
     let e = err("[output]\nhistory_every = 0\n[[steps]]\nkind = \"genesis\"\n");
     assert!(e.contains("line 2, `history_every`"), "{e}");
+    // The figures' sign convention: tension positive unless asked, a boolean.
+    let parse = |t: &str| scene::parse(Path::new("s.toml"), t);
+    assert!(!parse(BASE).unwrap().output.compression_positive);
+    let cp = parse(&format!("[output]\ncompression_positive = true\n{BASE}")).unwrap();
+    assert!(cp.output.compression_positive);
+    let e = err(&format!("[output]\ncompression_positive = 1\n{BASE}"));
+    assert!(e.contains("line 2") && e.contains("bool"), "{e}");
     assert!(err("[genesis]\n").contains("steps"));
 }
 

@@ -515,7 +515,125 @@ pub fn write_svg(
 
 #[cfg(test)]
 mod tests {
-    use super::{png_xy, svg_xy};
+    use super::{Figure, Mark, Panel, Series, figure_png, figure_svg, png_xy, svg_xy, tick};
+
+    /// The x attribute and text of every `<text>` element of an SVG.
+    fn texts(svg: &str) -> Vec<(f64, String)> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let x = t.split("x=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                let body = t.split_once('>')?.1.split("</text>").next()?.trim();
+                Some((x, body.to_string()))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ticks_are_plain_decimals_with_the_places_the_span_needs() {
+        assert_eq!(tick(-25.0, 80.0), "-25");
+        assert_eq!(tick(-2.5, 8.0), "-2.5");
+        assert_eq!(tick(0.015, 0.035), "0.015");
+        assert_eq!(tick(-0.000_25, 0.003), "-0.00025");
+        assert_eq!(tick(1e-9, 1e-9), "1.00e-9");
+        assert_eq!(tick(2.5e7, 8e7), "2.50e7");
+        assert_eq!(tick(0.0, 1.0), "0");
+    }
+
+    #[test]
+    fn a_figure_marks_its_peaks_keeps_the_legend_beside_the_plots_and_splits_panels() {
+        let line = |k: f64| -> Vec<(f64, f64)> {
+            (0..=40)
+                .map(|i| {
+                    // A peak of -12.5 k at the 30th point.
+                    let u = (i as f64 - 30.0) / 30.0;
+                    (-0.004 * i as f64, -12.5 * k * (1.0 - u * u))
+                })
+                .collect()
+        };
+        let series = |label: &str, k: f64| {
+            let points = line(k);
+            let at = points
+                .iter()
+                .copied()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap();
+            Series {
+                label: label.into(),
+                points,
+                mark: Some(Mark {
+                    at,
+                    text: format!("peak {:.1}", at.1),
+                }),
+            }
+        };
+        let fig = Figure {
+            title: "two panels".into(),
+            x_label: "e (%)".into(),
+            y_label: "s (MPa)".into(),
+            size: (1200, 600),
+            panels: vec![
+                Panel {
+                    title: "weak".into(),
+                    series: vec![series("weak-a", 1.0), series("weak-b", 1.2)],
+                },
+                Panel {
+                    title: "strong".into(),
+                    series: vec![series("strong", 6.0)],
+                },
+            ],
+            legend: true,
+        };
+        let svg = figure_svg(&fig).unwrap();
+        let t = texts(&svg);
+        let x_of = |s: &str| {
+            t.iter()
+                .find(|(_, b)| b == s)
+                .unwrap_or_else(|| panic!("no text {s:?} in {t:?}"))
+                .0
+        };
+        // Every mark is drawn, each panel titled; no tick in e-notation.
+        for s in ["peak -12.5", "peak -15.0", "peak -75.0", "weak", "strong"] {
+            x_of(s);
+        }
+        assert!(
+            !t.iter().any(|(_, b)| b.contains("e-") || b.contains("e1")),
+            "{t:?}"
+        );
+        // The legend labels sit right of every tick label and mark text (outside the plots).
+        let right_of_plots = t
+            .iter()
+            .filter(|(_, b)| !b.starts_with("weak-") && b != "strong" && b != "two panels")
+            .map(|(x, _)| *x)
+            .fold(0.0, f64::max);
+        for l in ["weak-a", "weak-b"] {
+            assert!(
+                x_of(l) > right_of_plots,
+                "{l} at {} vs {right_of_plots}",
+                x_of(l)
+            );
+        }
+        // The strong line has its own y range: its panel's lowest tick is near -75, the
+        // weak panel's near -15.
+        let ticks: Vec<f64> = t
+            .iter()
+            .filter_map(|(_, b)| b.parse::<f64>().ok())
+            .collect();
+        assert!(ticks.iter().any(|&v| v <= -70.0), "{ticks:?}");
+        assert!(
+            ticks.iter().any(|&v| (-16.0..=-10.0).contains(&v)),
+            "{ticks:?}"
+        );
+        // The PNG draws the same figure.
+        assert!(figure_png(&fig).unwrap().len() > 1000);
+        // Without a legend, no label is drawn.
+        let bare = figure_svg(&Figure {
+            legend: false,
+            ..fig.clone()
+        })
+        .unwrap();
+        assert!(!texts(&bare).iter().any(|(_, b)| b == "weak-a"));
+    }
 
     /// Decodes a PNG file's bytes into (width, height, RGB pixels).
     fn decode(bytes: &[u8]) -> (u32, u32, Vec<u8>) {

@@ -377,6 +377,55 @@ mod tests {
     use crate::lab::LabTest;
 
     #[test]
+    fn figure_lines_are_in_mpa_and_percent_with_the_peak_marked_in_either_sign() {
+        // A compression curve: -10, -25 (peak), -20 MPa at e_zz -0.5e-3, -1e-3, -1.2e-3;
+        // the deviator of a triax row at p = -1 MPa is σ_zz + 1 MPa.
+        let row = |e: f64, s: f64| LabRow {
+            cycle: 0,
+            strain: [0.0, 0.0, e],
+            stress: [-1e6, -1e6, s],
+            broken_tension: 0,
+            broken_shear: 0,
+            broken_ends: 0,
+        };
+        let rows = [
+            row(0.0, 0.0),
+            row(-0.5e-3, -10e6),
+            row(-1e-3, -25e6),
+            row(-1.2e-3, -20e6),
+        ];
+        let t = figure_series("ucs-S0", LabTest::Ucs, &rows, FigureSign::TensionPositive);
+        assert_eq!(t.points[2], (-0.1, -25.0));
+        let m = t.mark.unwrap();
+        assert_eq!((m.at, m.text.as_str()), ((-0.1, -25.0), "peak -25.00 MPa"));
+        let c = figure_series(
+            "ucs-S0",
+            LabTest::Ucs,
+            &rows,
+            FigureSign::CompressionPositive,
+        );
+        assert_eq!(c.points[2], (0.1, 25.0));
+        assert_eq!(c.mark.unwrap().text, "peak 25.00 MPa");
+        let d = figure_series(
+            "triax",
+            LabTest::Triax,
+            &rows,
+            FigureSign::CompressionPositive,
+        );
+        assert_eq!(d.points[2], (0.1, 24.0));
+        assert_eq!(
+            FigureSign::CompressionPositive.stress_label(LabTest::Triax),
+            "(sxx + syy)/2 - szz (MPa, compression positive)"
+        );
+        assert_eq!(
+            FigureSign::of(false).strain_label(),
+            "e_zz (%, extension positive)"
+        );
+        assert_eq!(mpa_text(6.7782e6), "6.778 MPa");
+        assert_eq!(mpa_text(-186.7e6), "-186.7 MPa");
+    }
+
+    #[test]
     fn history_lines_read_back_and_bad_ones_say_where() {
         let rows = [
             LabRow {

@@ -829,7 +829,8 @@ fn panels(lines: Vec<(harness::report::plot::Series, Option<f64>)>, triax: bool)
         match first {
             Some(f)
                 if peak(s) <= PANEL_RATIO * peak(f)
-                    && reach(s) <= PANEL_STRAIN_RATIO * reach(f) =>
+                    && reach(s) <= PANEL_STRAIN_RATIO * reach(f)
+                    && reach(f) <= PANEL_STRAIN_RATIO * reach(s) =>
             {
                 groups.last_mut().expect("a first line").push(k)
             }
@@ -1005,6 +1006,41 @@ mod tests {
         runs[8].reached = false;
         let c = consistency(&runs);
         assert_eq!(c.iter().filter(|c| !c.passed).count(), 4, "{c:?}");
+    }
+
+    #[test]
+    fn a_line_much_stronger_or_longer_than_the_others_gets_a_panel_of_its_own() {
+        use harness::report::plot::{Mark, Series};
+        // Peak |q| and strain reach of the five triax confinements at resolution 4.
+        let line = |peak: f64, reach: f64| Series {
+            label: format!("{peak}"),
+            points: vec![(0.0, 0.0), (-reach, peak)],
+            mark: Some(Mark {
+                at: (-reach, peak),
+                text: String::new(),
+            }),
+        };
+        let lines = vec![
+            (line(-76.9, 0.66), Some(-10e6)),
+            (line(-44.9, 0.19), Some(-1e6)),
+            (line(-41.8, 0.18), Some(-500e3)),
+            (line(-40.0, 0.17), Some(-100e3)),
+            (line(-39.7, 0.17), Some(-10e3)),
+        ];
+        let p = panels(lines.clone(), true);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert_eq!(p[0].title, "p = 10 kPa to 1 MPa");
+        // List order kept within a panel.
+        let labels: Vec<&str> = p[0].series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["-44.9", "-41.8", "-40", "-39.7"]);
+        assert_eq!(p[1].title, "p = 10 MPa");
+        // Lines within 1.5x in peak and 2.5x in strain share one untitled panel.
+        let p = panels(lines[1..].to_vec(), true);
+        assert_eq!((p.len(), p[0].title.as_str()), (1, ""));
+        // A line three times longer but no stronger is split off too.
+        let p = panels(vec![lines[1].clone(), (line(-44.0, 0.6), None)], false);
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].title, "|peak| 44.00 MPa");
     }
 
     #[test]
