@@ -502,12 +502,8 @@ fn bench_writes_its_rows_as_json_and_markdown() {
     assert_eq!(&balls[..3], [64, 64, 128]);
     assert_eq!(balls[3], balls[4]);
     assert_eq!(rows[0]["input"], p.to_str().unwrap());
-    assert!(
-        rows[3]["input"]
-            .as_str()
-            .unwrap()
-            .starts_with("brick resolution 3")
-    );
+    // A brick row names its input without the build time of the printed line.
+    assert_eq!(rows[3]["input"], "brick resolution 3 soft-bond S0");
     // Speed-up: 1 on the reference count, the ratio of medians on the other, none for a
     // single run; one final state on both counts.
     assert_eq!(rows[0]["speed_up"].as_f64(), Some(1.0));
@@ -548,4 +544,5 @@ fn bench_writes_its_rows_as_json_and_markdown() {
         md.to_str().unwrap(),
     ]));
     assert!(e.contains("--json and --markdown"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

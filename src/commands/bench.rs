@@ -516,8 +516,16 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         } else {
             String::new()
         };
-        let label = format!("brick resolution {res} soft-bond S0{dt} (built in {built:.1} s)");
-        let rows = print_interleaved(&label, Kind::Brick, &runs);
+        let input = format!("brick resolution {res} soft-bond S0{dt}");
+        let label = format!("{input} (built in {built:.1} s)");
+        // The row names the input without the build time, so rows of two runs compare.
+        let rows = print_interleaved(&label, Kind::Brick, &runs)
+            .into_iter()
+            .map(|r| Row {
+                input: input.clone(),
+                ..r
+            })
+            .collect();
         check_same(&label, &runs)?;
         sink.push(rows)?;
     }
