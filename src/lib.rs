@@ -254,20 +254,33 @@ impl<S: ModelSet> Cli<S> {
                     commands::protocol::run(name, model, &sets, &out, models)
                 }
             }
-            Command::Verify { out, quick, jobs } => {
+            Command::Verify {
+                out,
+                quick,
+                jobs,
+                heartbeat,
+                compression_positive,
+            } => {
                 let suites: Vec<_> = self
                     .conformance
                     .iter()
                     .map(|c| (c.model, c.run.as_deref()))
                     .collect();
-                commands::verify::run(&out, quick, jobs, &suites)
+                let opts = commands::verify::VerifyOptions {
+                    quick,
+                    jobs,
+                    heartbeat,
+                    compression_positive,
+                };
+                commands::verify::run(&out, &opts, &suites)
             }
             Command::Run {
                 scene,
                 out,
                 threads,
                 resume,
-            } => commands::run::run(&scene, out.as_deref(), threads, resume, models),
+                heartbeat,
+            } => commands::run::run(&scene, out.as_deref(), threads, resume, models, heartbeat),
             Command::Bench {
                 packing,
                 checkpoint,
@@ -278,6 +291,8 @@ impl<S: ModelSet> Cli<S> {
                 tile,
                 genesis,
                 timestep_interval,
+                json,
+                markdown,
             } => commands::bench::run(
                 &commands::bench::BenchArgs {
                     packings: packing,
@@ -289,6 +304,8 @@ impl<S: ModelSet> Cli<S> {
                     tile,
                     genesis,
                     timestep_interval,
+                    json,
+                    markdown,
                 },
                 models,
             ),
@@ -349,6 +366,12 @@ enum Command {
         /// Brick lab runs at a time, >= 1 [default: the number of cores].
         #[arg(long)]
         jobs: Option<usize>,
+        /// Seconds between progress lines for lab runs still going (0.1 to 3600) [default: 30].
+        #[arg(long, value_name = "S")]
+        heartbeat: Option<f64>,
+        /// Draw the brick lab figures compression positive (default: tension positive).
+        #[arg(long)]
+        compression_positive: bool,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {
@@ -364,11 +387,14 @@ enum Command {
         /// is rebuilt from the rows the reused states carry (no rows repeated after a crash).
         #[arg(long)]
         resume: bool,
+        /// Seconds between progress lines for lab runs still going (0.1 to 3600) [default: 30].
+        #[arg(long, value_name = "S")]
+        heartbeat: Option<f64>,
     },
     /// Time the stepping loop: ns per contact-step on 1, 2, ... threads, speed-up, peak memory.
     Bench {
-        /// A packing in the shared CSV format (repeatable) [default: ../shared/data/bench-2000.csv
-        /// and bench-20000.csv].
+        /// A packing in the benchmark CSV format (repeatable) [default: bench-2000.csv and
+        /// bench-20000.csv of specimens/data/, built into the binary].
         #[arg(long, value_name = "FILE.csv")]
         packing: Vec<PathBuf>,
         /// A saved state to time as it is, e.g. a bonded brick from `bondlab run` (repeatable;
@@ -404,6 +430,12 @@ enum Command {
         /// the bricks].
         #[arg(long, value_name = "N")]
         timestep_interval: Option<u32>,
+        /// Also write every timing row as JSON to this file ({"rows": [...]}).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Also write every timing row as a Markdown table to this file.
+        #[arg(long, value_name = "FILE")]
+        markdown: Option<PathBuf>,
     },
 }
 

@@ -19,20 +19,38 @@ struct Row {
     check: Check,
 }
 
+/// What `bondlab verify` was asked for.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VerifyOptions {
+    /// Small specimens for the brick lab set and the rigid-block rows.
+    pub quick: bool,
+    /// Brick lab runs at a time (`None`: the number of cores).
+    pub jobs: Option<usize>,
+    /// Seconds between the progress lines of lab runs still going (`None`: 30).
+    pub heartbeat: Option<f64>,
+    /// Draw the brick lab figures compression positive.
+    pub compression_positive: bool,
+}
+
 /// Runs all checks, writing each protocol's CSV and SVG under `OUT/<model>/`, then the
 /// brick lab set ([`super::verify_brick`]) and the rigid-block rows
-/// ([`super::verify_blocks`]); `quick` uses small specimens for both; `jobs`: brick lab runs
-/// at a time (`None`: the number of cores). `suites`: every registered model in listing order,
-/// with the run of its conformance suite when it has a subject.
+/// ([`super::verify_blocks`]); see [`VerifyOptions`]. `suites`: every registered model in
+/// listing order, with the run of its conformance suite when it has a subject.
 ///
 /// The protocol rows run on the built-in models (the closed forms are theirs), so the whole
 /// plan runs whatever models are registered.
 pub fn run(
     out: &Path,
-    quick: bool,
-    jobs: Option<usize>,
+    opts: &VerifyOptions,
     suites: &[(&'static str, Option<&SuiteRun>)],
 ) -> Result<ExitCode> {
+    let VerifyOptions {
+        quick,
+        jobs,
+        heartbeat,
+        compression_positive,
+    } = *opts;
+    let heartbeat = super::run::heartbeat_interval(heartbeat)?;
     let builtins = models::builtin();
     let max = specimens::lab::run::MAX_JOBS;
     if let Some(j) = jobs
@@ -101,7 +119,8 @@ pub fn run(
         let _ = writeln!(markdown, "{suite}");
     }
     // Specimen decks: each adds its failed-check count (and its Markdown).
-    let (brick_md, brick_failed) = super::verify_brick::run(out, quick, jobs)?;
+    let (brick_md, brick_failed) =
+        super::verify_brick::run(out, quick, jobs, heartbeat, compression_positive)?;
     markdown.push_str(&brick_md);
     failed += brick_failed;
     failed += super::verify_blocks::run(out, quick)?;

@@ -33,11 +33,13 @@
 //! variant, else the preferred run of each confinement. The `ucs2` bracket takes the first
 //! step with a `ucs2` run and `ucs` runs at two platen frictions.
 
-use super::output::{bad_file, plot_err, read_run, test_curve};
+use super::output::{
+    FigureSign, bad_file, figure_series, lab_figure, mpa_text, read_run, write_figure,
+};
 use super::{LabOutcome, LabRow, LabSpec, LabSummary, LabTest};
 use crate::checkpoint::atomic_write;
 use crate::error::{Result, SpecimenError};
-use harness::report::plot::{Axes, lines_png, lines_svg};
+use harness::report::plot::Panel;
 use std::cmp::Ordering;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -53,7 +55,8 @@ pub struct Consistency {
     pub passed: bool,
 }
 
-/// Relative tolerance of "the two tension (compression) methods agree" on the peak.
+/// Relative tolerance (of the larger magnitude) of "the two methods agree": on the peak for
+/// `tt` and `tt2`, on Young's modulus for `ucs` and `ucs2` (docs/protocols.md §1.6).
 pub const METHOD_AGREEMENT: f64 = 0.10;
 
 /// The timestep a run was made at, as the checks tell runs apart: whether it was an override
@@ -249,14 +252,15 @@ fn platen_mu(r: &LabSummary) -> f64 {
     r.platen_friction.unwrap_or(f64::NEG_INFINITY)
 }
 
-/// "ucs2 between lubricated and rough platens" for `variant`: with `ucs` at rate 1.0 run at two
-/// or more platen frictions, |peak| of the smoothest ≤ |peak| of `ucs2` ≤ |peak| of the
-/// roughest. `ucs2`'s ends are held in z and free laterally, between frictionless and rough
-/// platens in end restraint, so its strength must fall between theirs; `None` without the runs.
-/// The three runs are of the first [`Step`] (in [`step_order`]) that has a `ucs2` run and `ucs`
-/// runs at two frictions, each the first in list order of its friction there; without such a
-/// step, the [`best`] run of the smoothest and roughest `ucs` and of `ucs2`, and the detail
-/// gives their safeties.
+/// The platen bracket of docs/protocols.md §1.6 for `variant`: with `ucs` at rate 1.0 run at
+/// two or more platen frictions (the protocol's μ = 0.5 and a frictionless μ = 0 run),
+/// |peak of the smoothest| ≤ |peak of `ucs2`| ≤ |peak of the roughest|. `ucs2`'s ends are held
+/// in z and free laterally, so its end restraint lies between frictionless and rough platens,
+/// and so must its strength; this replaces asking the two peaks to agree, which end restraint
+/// does not allow. `None` without the runs. The three runs are of the first [`Step`] (in
+/// [`step_order`]) that has a `ucs2` run and `ucs` runs at two frictions, each the first in
+/// list order of its friction there; without such a step, the [`best`] run of the smoothest
+/// and roughest `ucs` and of `ucs2`, and the detail gives their safeties.
 fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
     let ucs: Vec<&LabSummary> = runs
         .iter()
@@ -302,7 +306,11 @@ fn ucs2_bracket(runs: &[LabSummary], variant: &str) -> Option<Consistency> {
         hi.peak_stress_pa.abs(),
     );
     Some(Consistency {
-        name: format!("ucs2 between smooth and rough platens ({variant})"),
+        name: format!(
+            "|ucs(mu={})| <= |ucs2| <= |ucs(mu={})| peak ({variant})",
+            platen_mu(lo),
+            platen_mu(hi)
+        ),
         detail: format!(
             "ucs platen friction {}: {a:.4e} <= ucs2 {b:.4e} <= ucs platen friction {}: {c:.4e} Pa{}",
             platen_mu(lo),
@@ -350,11 +358,11 @@ fn variants(runs: &[LabSummary]) -> Vec<String> {
 /// The checks of docs/protocols.md §1.6 that the given runs allow (each needs its runs,
 /// reached their stop):
 /// * `tt` vs `tt2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0;
-/// * `ucs` vs `ucs2` peak within [`METHOD_AGREEMENT`], per variant, at rate 1.0 (the `ucs` run
-///   with the protocol's platens, the roughest, see the module docs);
-/// * when `ucs` was also run with smoother platens: `ucs2` between the two (`ucs2_bracket`:
-///   end restraint orders the three; bondlab's addition (docs/protocols.md §1.6), it shows what the `ucs`/`ucs2` gap
-///   is);
+/// * `ucs` vs `ucs2` Young's modulus within [`METHOD_AGREEMENT`], per variant, at rate 1.0
+///   (the `ucs` run with the protocol's platens, the roughest, see the module docs): the
+///   elastic response does not depend on the end restraint, the peak does;
+/// * when `ucs` was also run with smoother platens: the peak bracket
+///   |ucs(μ=0)| ≤ |ucs2| ≤ |ucs(μ=0.5)| (`ucs2_bracket`);
 /// * rate-0.1 peak magnitude ≤ rate-1.0 peak magnitude, per test and variant;
 /// * the compression/tension ratio of S10 and of S20-COH above S0's;
 /// * the `triax` peak deviator magnitude strictly growing with the confinement magnitude.
@@ -375,27 +383,48 @@ pub fn consistency(runs: &[LabSummary]) -> Vec<Consistency> {
         });
     }
     for v in variants(runs) {
-        for (ta, tb) in [("tt", "tt2"), ("ucs", "ucs2")] {
-            let roles = [candidates(runs, ta, &v, 1.0), candidates(runs, tb, &v, 1.0)];
-            if let Some(p) = pick(&roles) {
-                let (a, b) = (p.runs[0], p.runs[1]);
-                let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
-                // Relative to the larger magnitude, so the check is symmetric in a and b.
-                let dev = (pa - pb).abs() / pa.max(pb);
-                let mu = a
-                    .platen_friction
-                    .map_or(String::new(), |m| format!(" (platen friction {m})"));
-                out.push(Consistency {
-                    name: format!("{ta} vs {tb} peak ({v})"),
-                    detail: format!(
-                        "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}{}",
-                        100.0 * dev,
-                        100.0 * METHOD_AGREEMENT,
-                        step_note(&p.runs, p.same_step)
-                    ),
-                    passed: dev <= METHOD_AGREEMENT,
-                });
-            }
+        let tt = [
+            candidates(runs, "tt", &v, 1.0),
+            candidates(runs, "tt2", &v, 1.0),
+        ];
+        if let Some(p) = pick(&tt) {
+            let (a, b) = (p.runs[0], p.runs[1]);
+            let (pa, pb) = (a.peak_stress_pa.abs(), b.peak_stress_pa.abs());
+            // Relative to the larger magnitude, so the check is symmetric in a and b.
+            let dev = (pa - pb).abs() / pa.max(pb);
+            out.push(Consistency {
+                name: format!("tt vs tt2 peak ({v})"),
+                detail: format!(
+                    "{pa:.4e} vs {pb:.4e} Pa: {:.1} % (allowed {:.0} %){}",
+                    100.0 * dev,
+                    100.0 * METHOD_AGREEMENT,
+                    step_note(&p.runs, p.same_step)
+                ),
+                passed: dev <= METHOD_AGREEMENT,
+            });
+        }
+        let ucs = [
+            candidates(runs, "ucs", &v, 1.0),
+            candidates(runs, "ucs2", &v, 1.0),
+        ];
+        if let Some(p) = pick(&ucs) {
+            let (a, b) = (p.runs[0], p.runs[1]);
+            let (ea, eb) = (a.youngs_modulus_pa, b.youngs_modulus_pa);
+            let dev = (ea - eb).abs() / ea.abs().max(eb.abs());
+            let mu = a
+                .platen_friction
+                .map_or(String::new(), |m| format!(" (platen friction {m})"));
+            out.push(Consistency {
+                name: format!("ucs vs ucs2 E ({v})"),
+                detail: format!(
+                    "{ea:.4e} vs {eb:.4e} Pa: {:.1} % (allowed {:.0} %){mu}{}",
+                    100.0 * dev,
+                    100.0 * METHOD_AGREEMENT,
+                    step_note(&p.runs, p.same_step)
+                ),
+                // A NaN modulus (no elastic fit) fails.
+                passed: dev <= METHOD_AGREEMENT,
+            });
         }
         out.extend(ucs2_bracket(runs, &v));
         for t in LabTest::ALL {
@@ -640,12 +669,16 @@ pub fn markdown_checks(checks: &[Consistency]) -> String {
 /// Writes `lab-report.md` and the group figures into `dir` for `runs` alone (in their
 /// order); returns the consistency checks. Runs already in `dir` are not read (see
 /// [`write_combined_report`] for that).
-pub fn write_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<Vec<Consistency>> {
+pub fn write_report(
+    dir: &Path,
+    runs: &[(LabSpec, LabOutcome)],
+    compression_positive: bool,
+) -> Result<Vec<Consistency>> {
     let entries: Vec<Entry> = runs
         .iter()
         .map(|(sp, o)| (sp.test, &o.summary, o.rows.as_slice()))
         .collect();
-    write_files(dir, &entries)
+    write_files(dir, &entries, FigureSign::of(compression_positive))
 }
 
 /// The run index of a folder: the names of the runs its `lab-report.md` covers, one a line,
@@ -721,7 +754,11 @@ pub struct CombinedReport {
 /// run of the same name (its folder; the current scene has just rewritten it) and takes its
 /// place at the end. In a folder with no earlier runs this is [`write_report`] plus the
 /// index.
-pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Result<CombinedReport> {
+pub fn write_combined_report(
+    dir: &Path,
+    runs: &[(LabSpec, LabOutcome)],
+    compression_positive: bool,
+) -> Result<CombinedReport> {
     let earlier: Vec<(LabTest, LabOutcome)> = stored_runs(dir)?
         .into_iter()
         .filter(|o| !runs.iter().any(|(sp, _)| sp.name == o.summary.name))
@@ -741,7 +778,7 @@ pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Resu
         runs.iter()
             .map(|(sp, o)| (sp.test, &o.summary, o.rows.as_slice())),
     );
-    let checks = write_files(dir, &entries)?;
+    let checks = write_files(dir, &entries, FigureSign::of(compression_positive))?;
     let mut index: String = earlier
         .iter()
         .map(|(_, o)| o.summary.name.as_str())
@@ -762,8 +799,90 @@ pub fn write_combined_report(dir: &Path, runs: &[(LabSpec, LabOutcome)]) -> Resu
 /// A run as the report needs it: its test (which curve), its summary, its history.
 type Entry<'a> = (LabTest, &'a LabSummary, &'a [LabRow]);
 
-/// `lab-report.md` and the group figures of `runs`, in their order.
-fn write_files(dir: &Path, runs: &[Entry]) -> Result<Vec<Consistency>> {
+/// How far apart two peaks may be (ratio of magnitudes) and still share a panel of a group
+/// figure: a much stronger line would flatten the others.
+const PANEL_RATIO: f64 = 1.5;
+
+/// The same for the strain reached (ratio of the largest |e_zz|): a much longer line would
+/// squeeze the others into a corner.
+const PANEL_STRAIN_RATIO: f64 = 2.5;
+
+/// The panels of a group figure: the lines sorted by |peak| and cut where a peak passes
+/// [`PANEL_RATIO`] times the first of its panel, or its largest |e_zz| [`PANEL_STRAIN_RATIO`]
+/// times that one's (so the 10 MPa triax curve gets a panel of its own and the low
+/// confinements stay readable); within a panel, the given order. Each panel's title gives
+/// its confinements (`triax`) or its range of peaks.
+fn panels(lines: Vec<(harness::report::plot::Series, Option<f64>)>, triax: bool) -> Vec<Panel> {
+    let peak = |s: &harness::report::plot::Series| s.mark.as_ref().map_or(0.0, |m| m.at.1.abs());
+    let reach = |s: &harness::report::plot::Series| {
+        s.points
+            .iter()
+            .map(|p| p.0.abs())
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+    };
+    let mut order: Vec<usize> = (0..lines.len()).collect();
+    order.sort_by(|&a, &b| peak(&lines[a].0).total_cmp(&peak(&lines[b].0)));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in order {
+        let (s, first) = (&lines[k].0, groups.last().map(|g| &lines[g[0]].0));
+        match first {
+            Some(f)
+                if peak(s) <= PANEL_RATIO * peak(f)
+                    && reach(s) <= PANEL_STRAIN_RATIO * reach(f)
+                    && reach(f) <= PANEL_STRAIN_RATIO * reach(s) =>
+            {
+                groups.last_mut().expect("a first line").push(k)
+            }
+            _ => groups.push(vec![k]),
+        }
+    }
+    let several = groups.len() > 1;
+    groups
+        .into_iter()
+        .map(|mut g| {
+            g.sort_unstable();
+            let title = if !several {
+                String::new()
+            } else if triax {
+                let ps: Vec<f64> = g.iter().filter_map(|&k| lines[k].1).map(f64::abs).collect();
+                let lo = ps.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ps.iter().copied().fold(0.0, f64::max);
+                if lo == hi {
+                    format!("p = {}", confinement_text(lo))
+                } else {
+                    format!("p = {} to {}", confinement_text(lo), confinement_text(hi))
+                }
+            } else {
+                let pk: Vec<f64> = g.iter().map(|&k| peak(&lines[k].0)).collect();
+                let lo = pk.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = pk.iter().copied().fold(0.0, f64::max);
+                if g.len() == 1 {
+                    format!("|peak| {}", mpa_text(hi * 1e6))
+                } else {
+                    format!("|peak| {} to {}", mpa_text(lo * 1e6), mpa_text(hi * 1e6))
+                }
+            };
+            Panel {
+                title,
+                series: g.iter().map(|&k| lines[k].0.clone()).collect(),
+            }
+        })
+        .collect()
+}
+
+/// A confinement magnitude (Pa) in kPa below 1 MPa, else MPa.
+fn confinement_text(p: f64) -> String {
+    if p < 1e6 {
+        format!("{} kPa", p / 1e3)
+    } else {
+        format!("{} MPa", p / 1e6)
+    }
+}
+
+/// `lab-report.md` and the group figures of `runs`, in their order, drawn in `sign`'s
+/// convention.
+fn write_files(dir: &Path, runs: &[Entry], sign: FigureSign) -> Result<Vec<Consistency>> {
     let summaries: Vec<LabSummary> = runs.iter().map(|(_, s, _)| (*s).clone()).collect();
     let checks = consistency(&summaries);
     let mut md = String::from("# Lab tests (docs/protocols.md §1.3–1.4)\n\n");
@@ -774,48 +893,48 @@ fn write_files(dir: &Path, runs: &[Entry]) -> Result<Vec<Consistency>> {
     md.push_str("\n## Consistency checks\n\n");
     md.push_str(&markdown_checks(&checks));
     md.push_str("\n## Figures\n\n");
+    let _ = writeln!(
+        md,
+        "Stresses in MPa and strains in %, {}; each peak marked.\n",
+        match sign {
+            FigureSign::TensionPositive => "tension and extension positive",
+            FigureSign::CompressionPositive => "compression and shortening positive",
+        }
+    );
     type Pick<'a> = &'a dyn Fn(LabTest) -> bool;
-    let groups: [(&str, &str, Pick, &str); 3] = [
+    let groups: [(&str, &str, Pick, LabTest); 3] = [
         (
             "lab-tension.svg",
             "tension (tt, tt2)",
             &|t| t.is_tension(),
-            "szz (Pa)",
+            LabTest::Tt,
         ),
         (
             "lab-compression.svg",
-            "unconfined compression",
+            "unconfined compression (ucs, ucs2)",
             &|t| matches!(t, LabTest::Ucs | LabTest::Ucs2),
-            "szz (Pa)",
+            LabTest::Ucs,
         ),
         (
             "lab-triax.svg",
             "triaxial compression",
             &|t| t == LabTest::Triax,
-            "szz - (sxx + syy)/2 (Pa)",
+            LabTest::Triax,
         ),
     ];
-    for (file, title, pick, ylabel) in groups {
-        let lines: Vec<(String, Vec<(f64, f64)>)> = runs
+    for (file, title, pick, axis_test) in groups {
+        let lines: Vec<_> = runs
             .iter()
             .filter(|(t, _, rows)| pick(*t) && !rows.is_empty())
-            .map(|(t, s, rows)| (s.name.clone(), test_curve(*t, rows)))
+            .map(|(t, s, rows)| (figure_series(&s.name, *t, rows, sign), s.confinement_pa))
             .collect();
         if lines.is_empty() {
             continue;
         }
-        let path = dir.join(file);
-        let axes = Axes {
-            title,
-            x_label: "e_zz (-, extension positive)",
-            y_label: ylabel,
-            size: (1000, 650),
-        };
-        let svg = lines_svg(&lines, &axes).map_err(|e| plot_err(&path, e))?;
-        atomic_write(&path, svg.as_bytes())?;
-        let png = path.with_extension("png");
-        let bytes = lines_png(&lines, &axes).map_err(|e| plot_err(&png, e))?;
-        atomic_write(&png, &bytes)?;
+        let panels = panels(lines, axis_test == LabTest::Triax);
+        let width = if panels.len() > 1 { 1500 } else { 1100 };
+        let fig = lab_figure(title, axis_test, sign, (width, 650), panels, true);
+        write_figure(&dir.join(file), &fig)?;
         let _ = writeln!(md, "![{title}]({file})\n");
     }
     atomic_write(&dir.join("lab-report.md"), md.as_bytes())?;
@@ -890,40 +1009,87 @@ mod tests {
     }
 
     #[test]
-    fn ucs_checks_against_ucs2_and_its_slower_run() {
+    fn a_line_much_stronger_or_longer_than_the_others_gets_a_panel_of_its_own() {
+        use harness::report::plot::{Mark, Series};
+        // Peak |q| and strain reach of the five triax confinements at resolution 4.
+        let line = |peak: f64, reach: f64| Series {
+            label: format!("{peak}"),
+            points: vec![(0.0, 0.0), (-reach, peak)],
+            mark: Some(Mark {
+                at: (-reach, peak),
+                text: String::new(),
+            }),
+        };
+        let lines = vec![
+            (line(-76.9, 0.66), Some(-10e6)),
+            (line(-44.9, 0.19), Some(-1e6)),
+            (line(-41.8, 0.18), Some(-500e3)),
+            (line(-40.0, 0.17), Some(-100e3)),
+            (line(-39.7, 0.17), Some(-10e3)),
+        ];
+        let p = panels(lines.clone(), true);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert_eq!(p[0].title, "p = 10 kPa to 1 MPa");
+        // List order kept within a panel.
+        let labels: Vec<&str> = p[0].series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["-44.9", "-41.8", "-40", "-39.7"]);
+        assert_eq!(p[1].title, "p = 10 MPa");
+        // Lines within 1.5x in peak and 2.5x in strain share one untitled panel.
+        let p = panels(lines[1..].to_vec(), true);
+        assert_eq!((p.len(), p[0].title.as_str()), (1, ""));
+        // A line three times longer but no stronger is split off too.
+        let p = panels(vec![lines[1].clone(), (line(-44.0, 0.6), None)], false);
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].title, "|peak| 44.00 MPa");
+    }
+
+    #[test]
+    fn ucs_checks_its_modulus_against_ucs2_and_its_slower_run() {
         let ok =
             |name: &str, c: &[Consistency]| c.iter().find(|c| c.name == name).map(|c| c.passed);
+        let e = "ucs vs ucs2 E (S0)";
         let mut runs = vec![
             summary("ucs2", "S0", 1.0, None, -30e6),
-            summary("ucs", "S0", 1.0, None, -32e6),
-            summary("ucs", "S0", 0.1, None, -31.9e6),
+            summary("ucs", "S0", 1.0, None, -38e6),
+            summary("ucs", "S0", 0.1, None, -37.9e6),
         ];
+        runs[0].youngs_modulus_pa = 28.1e9;
+        runs[1].youngs_modulus_pa = 26.5e9;
         let c = consistency(&runs);
         assert_eq!(c.len(), 2, "{c:?}");
-        // 2e6 of 32e6 = 6.25 % apart: within 10 %; the slower run is weaker.
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        // The peaks are 21 % apart, which end restraint allows; E 1.6 of 28.1 GPa = 5.7 %:
+        // within 10 %; the slower run is weaker.
+        assert_eq!(ok(e, &c), Some(true), "{c:?}");
+        let d = &c.iter().find(|c| c.name == e).unwrap().detail;
+        assert!(
+            d.starts_with("2.6500e10 vs 2.8100e10 Pa: 5.7 % (allowed 10 %)"),
+            "{d}"
+        );
         assert_eq!(
             ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
             Some(true)
         );
-        // 34e6 vs 30e6: 11.8 % of the larger, a failure; the rate check compares magnitudes
-        // (−34.1 MPa is the stronger compression although the larger number).
-        runs[1].peak_stress_pa = -34e6;
-        runs[2].peak_stress_pa = -34.1e6;
+        // 25 vs 28.1 GPa: 11.0 % of the larger, a failure; the rate check compares magnitudes
+        // (−38.1 MPa is the stronger compression although the larger number).
+        runs[1].youngs_modulus_pa = 25e9;
+        runs[2].peak_stress_pa = -38.1e6;
         let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(false), "{c:?}");
+        assert_eq!(ok(e, &c), Some(false), "{c:?}");
         assert_eq!(
             ok("ucs rate 0.1 peak <= rate 1.0 peak (S0)", &c),
             Some(false)
         );
-        // 9.9 % apart passes; a ucs that did not reach its stop takes no part in the
-        // comparison and is a failure of its own.
-        runs[1].peak_stress_pa = -30e6 / 0.901;
-        let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), Some(true), "{c:?}");
+        // 9.9 % apart passes whichever is the larger; no modulus (NaN) fails; a ucs that did
+        // not reach its stop takes no part and is a failure of its own.
+        runs[1].youngs_modulus_pa = 28.1e9 * 0.901;
+        assert_eq!(ok(e, &consistency(&runs)), Some(true));
+        runs[1].youngs_modulus_pa = 28.1e9 / 0.901;
+        assert_eq!(ok(e, &consistency(&runs)), Some(true));
+        runs[1].youngs_modulus_pa = f64::NAN;
+        assert_eq!(ok(e, &consistency(&runs)), Some(false));
         runs[1].reached = false;
         let c = consistency(&runs);
-        assert_eq!(ok("ucs vs ucs2 peak (S0)", &c), None, "{c:?}");
+        assert_eq!(ok(e, &c), None, "{c:?}");
         assert_eq!(
             ok(&format!("{} reached its stop condition", runs[1].name), &c),
             Some(false)
@@ -937,6 +1103,7 @@ mod tests {
         let mut smooth = summary("ucs", "S0", 1.0, None, -26e6);
         smooth.platen_friction = Some(0.0);
         smooth.name = "ucs-S0-mu0".into();
+        smooth.youngs_modulus_pa = 20e9;
         // The smooth run first: the agreement and rate checks still take the rough one.
         let mut runs = vec![
             smooth,
@@ -945,16 +1112,19 @@ mod tests {
             summary("ucs", "S0", 0.1, None, -37.7e6),
         ];
         let c = consistency(&runs);
-        let bracket = "ucs2 between smooth and rough platens (S0)";
+        let bracket = "|ucs(mu=0)| <= |ucs2| <= |ucs(mu=0.5)| peak (S0)";
         assert_eq!(ok(bracket, &c), Some(true), "{c:?}");
-        // 38.3 vs 31.6: 17.5 % apart, against the rough platens (the smooth ones are 17.7 %
-        // the other way, so picking them would fail too, but for the wrong run).
-        let agree = c
-            .iter()
-            .find(|c| c.name == "ucs vs ucs2 peak (S0)")
-            .unwrap();
+        let d = &c.iter().find(|c| c.name == bracket).unwrap().detail;
         assert!(
-            !agree.passed && agree.detail.contains("3.8300e7"),
+            d.starts_with(
+                "ucs platen friction 0: 2.6000e7 <= ucs2 3.1600e7 <= ucs platen friction 0.5: 3.8300e7 Pa"
+            ),
+            "{d}"
+        );
+        // E of the rough run (1e10, as ucs2's) is compared, not the smooth one's 2e10.
+        let agree = c.iter().find(|c| c.name == "ucs vs ucs2 E (S0)").unwrap();
+        assert!(
+            agree.passed && agree.detail.starts_with("1.0000e10 vs 1.0000e10 Pa: 0.0 %"),
             "{agree:?}"
         );
         assert_eq!(
@@ -962,11 +1132,15 @@ mod tests {
             Some(true),
             "37.7 <= 38.3, not 37.7 <= 26"
         );
-        // ucs2 outside the bracket fails; one platen friction only gives no bracket.
+        // ucs2 above the rough platens or below the smooth ones fails; one platen friction
+        // only gives no bracket.
         runs[1].peak_stress_pa = -40e6;
+        assert_eq!(ok(bracket, &consistency(&runs)), Some(false));
+        runs[1].peak_stress_pa = -25e6;
         assert_eq!(ok(bracket, &consistency(&runs)), Some(false));
         runs.remove(0);
         assert_eq!(ok(bracket, &consistency(&runs)), None);
+        assert!(consistency(&runs).iter().all(|c| !c.name.contains("mu=")));
     }
 
     /// `r` made with the lab key `timestep_safety = f` (Δt scaled from the state's 0.8 one).
@@ -1103,7 +1277,7 @@ mod tests {
             rate.passed && rate.detail == "3.7700e7 vs 3.8300e7 Pa",
             "{rate:?}"
         );
-        let br = check("ucs2 between smooth and rough platens (S0)", &c);
+        let br = check("|ucs(mu=0)| <= |ucs2| <= |ucs(mu=0.5)| peak (S0)", &c);
         assert!(br.passed && br.detail.contains("ucs2 3.1600e7"), "{br:?}");
         let tri = check("triax peak deviator grows with confinement (S0)", &c);
         assert!(
