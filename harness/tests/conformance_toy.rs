@@ -29,6 +29,8 @@ mod bug {
     pub const UNDECLARED_MASS: u8 = 13;
     /// Lets the energy switch leak into the force.
     pub const ENERGY_SWITCH: u8 = 14;
+    /// The subject claims moments the model does not declare (a waived check).
+    pub const CLAIMS_MOMENTS: u8 = 15;
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -341,6 +343,15 @@ fn toy_extreme(bug: u8) -> BoxedStrategy<Toy> {
 }
 
 fn toy(bug: u8) -> Subject<Toy> {
+    let subject = toy_subject(bug);
+    if bug == bug::CLAIMS_MOMENTS {
+        subject.with_moments()
+    } else {
+        subject
+    }
+}
+
+fn toy_subject(bug: u8) -> Subject<Toy> {
     Subject::new(format!("toy (bug {bug})"), toy_params(bug))
         .with_extreme_params(toy_extreme(bug))
         .with_geometries(&[
@@ -378,6 +389,7 @@ fn every_planted_defect_is_caught_by_its_property() {
         (bug::PANIC, "extreme_inputs"),
         (bug::UNDECLARED_MASS, "declared_requirements"),
         (bug::ENERGY_SWITCH, "declared_requirements"),
+        (bug::CLAIMS_MOMENTS, "subject_matches_model"),
     ];
     let config = SuiteConfig::default();
     let mut missed = Vec::new();

@@ -53,7 +53,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 pub(crate) type Check<M> = fn(&Subject<M>, &SuiteConfig, u8) -> (u32, Outcome);
 
 /// Names of every property, in run order.
-pub(crate) const NAMES: [&str; 11] = [
+pub(crate) const NAMES: [&str; 12] = [
     "static_contract",
     "open_contact_is_force_free",
     "coulomb_envelope",
@@ -65,10 +65,11 @@ pub(crate) const NAMES: [&str; 11] = [
     "save_restore",
     "extreme_inputs",
     "declared_requirements",
+    "subject_matches_model",
 ];
 
 /// Every check, in the order of [`NAMES`].
-pub(crate) fn all<M: ContactModel>() -> [Check<M>; 11] {
+pub(crate) fn all<M: ContactModel>() -> [Check<M>; 12] {
     [
         static_contract::<M>,
         open_contact::<M>,
@@ -81,6 +82,7 @@ pub(crate) fn all<M: ContactModel>() -> [Check<M>; 11] {
         save_restore::<M>,
         extreme_inputs::<M>,
         declared_requirements::<M>,
+        subject_matches_model::<M>,
     ]
 }
 
@@ -1098,6 +1100,52 @@ fn declared_requirements<M: ContactModel>(
             );
             ensure(format!("{kf:?}") == format!("{kl:?}"), || {
                 format!("step {k}: effective stiffness {kl:?} with energies off, {kf:?} with")
+            })?;
+        }
+        Ok(())
+    })
+}
+
+/// `subject_matches_model`: the subject's switches agree with what the model does, so that no
+/// property is weakened or skipped without anyone noticing. A subject that says
+/// `.with_moments()` for a model whose [`ContactModel::requirements`] declare no moments would
+/// waive the zero-moment check; a model that bonds (`Method::Bond` succeeds at the touch gap)
+/// under a subject without `.bonding(..)` never gets its bonded histories checked. Any area the
+/// model reports, with or without `.with_area()`, must be finite and positive.
+fn subject_matches_model<M: ContactModel>(
+    s: &Subject<M>,
+    c: &SuiteConfig,
+    i: u8,
+) -> (u32, Outcome) {
+    let strategy = cases(&s.params, s.geometries.clone(), 1, false);
+    run_cases(c, i, strategy, |case: &Case<M>| {
+        let req = case.model.requirements();
+        ensure(!s.carries_moments || req.moments, || {
+            "the subject says .with_moments() but the model's requirements() declare no \
+             moments: declare them, or drop the switch so the suite checks they are zero"
+                .into()
+        })?;
+        let mut r = Run::at_touch(s, case.model.clone(), case.ends);
+        // `.with_area()` promises an area on every contact; a model that reports one only for
+        // some parameter sets (linear's `user_area`) still gets each area it reports checked.
+        if let Some(area) = r.model.area(&r.geometry) {
+            ensure(area.is_finite() && area > 0.0, || {
+                format!("the model reports an area of {area:e} m² (must be finite and > 0)")
+            })?;
+        }
+        if !s.can_bond {
+            let method = Method::Bond {
+                gap: contact_api::GapInterval::up_to(r.geometry.gap.max(r.touch())),
+            };
+            let bonded = r
+                .model
+                .apply_method(&mut r.state, &r.geometry, &method)
+                .is_ok()
+                && r.model.bond_status(&r.state).is_bonded();
+            ensure(!bonded, || {
+                "Method::Bond bonds this model but the subject lacks .bonding(..): its bonded \
+                 histories would never be checked"
+                    .into()
             })?;
         }
         Ok(())

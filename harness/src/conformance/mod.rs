@@ -30,6 +30,7 @@
 //! | `save_restore` | `(model, state)` through postcard and serde_json mid-run restores equal, and the continuation is bit-for-bit identical (every response component, final energies, final state bytes); `current_response` after the restore equals the last response | exact (bits) |
 //! | `extreme_inputs` | stiffness, friction, strength, timestep, mass and radius over many decades: no panic, every output finite | exact |
 //! | `declared_requirements` | the law gives the same bits with the inputs its [`ContactModel::requirements`] leave out set to NaN (`dtheta`, `inertial_mass`) and with `StepInput::energies` off; a law that declares no moments returns exactly zero moments; half the cases with dashpots on | exact (bits) |
+//! | `subject_matches_model` | the subject's switches agree with the model: `.with_moments()` only for a model whose `requirements()` declare moments; `.bonding(..)` whenever `Method::Bond` bonds the model; every area the model reports (with or without `.with_area()`) finite and positive | exact |
 //!
 //! ## What the suite assumes about a subject (the contract of [`Subject`])
 //! * `params` draws **valid** parameter sets with **dashpots off**, in a range where forces and
