@@ -17,7 +17,7 @@ pub mod registry;
 pub mod softbond;
 pub mod springnetwork;
 
-pub use linear::{Linear, LinearState, NormalUpdate};
+pub use linear::{Linear, LinearDissipation, LinearState, NormalUpdate};
 pub use registry::{
     Builtins, EachModel, ModelInfo, ModelSet, ModelVisitor, NoModels, RegistryError, UnknownModel,
     With, builtin, catalog,

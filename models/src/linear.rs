@@ -89,7 +89,13 @@ pub struct Linear {
 }
 
 /// History of one linear contact.
+///
+/// It keeps only the three dissipation totals the law books ([`LinearDissipation`]), 80 bytes
+/// in all, since the force kernel reads and writes every contact's state each cycle. Its
+/// serialized form still carries the whole [`Energies`] record (the other fields zero), so
+/// saved states of earlier versions load unchanged and new ones are the same bytes.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "LinearStateRecord", into = "LinearStateRecord")]
 pub struct LinearState {
     /// Spring force on end 1 (N), contact frame, tension positive (`x ≤ 0`).
     pub force: Vector3<f64>,
@@ -99,8 +105,64 @@ pub struct LinearState {
     pub slipping: bool,
     /// True when the contact was active at the end of the last step.
     pub active: bool,
-    /// Accumulated dissipation (the `strain` field is unused here; see [`Linear::energies`]).
-    pub dissipated: Energies,
+    /// Accumulated dissipation (J).
+    pub dissipated: LinearDissipation,
+}
+
+/// The running dissipation totals of one linear contact (J), each ≥ 0 on monotone loading
+/// (see [`Energies`] for the bookkeeping rules).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinearDissipation {
+    /// Frictional shear-slip dissipation (J).
+    pub slip: f64,
+    /// Viscous dashpot dissipation (J).
+    pub dashpot: f64,
+    /// Shear strain energy lost when the contact separated (J).
+    pub breakage: f64,
+}
+
+/// The serialized layout of [`LinearState`] (the dissipation as a whole [`Energies`]).
+#[derive(Serialize, Deserialize)]
+struct LinearStateRecord {
+    force: Vector3<f64>,
+    dashpot_force: Vector3<f64>,
+    slipping: bool,
+    active: bool,
+    dissipated: Energies,
+}
+
+impl From<LinearStateRecord> for LinearState {
+    fn from(r: LinearStateRecord) -> Self {
+        // The law books no other mechanism, so the other fields are zero in every saved state.
+        LinearState {
+            force: r.force,
+            dashpot_force: r.dashpot_force,
+            slipping: r.slipping,
+            active: r.active,
+            dissipated: LinearDissipation {
+                slip: r.dissipated.slip,
+                dashpot: r.dissipated.dashpot,
+                breakage: r.dissipated.breakage,
+            },
+        }
+    }
+}
+
+impl From<LinearState> for LinearStateRecord {
+    fn from(s: LinearState) -> Self {
+        LinearStateRecord {
+            force: s.force,
+            dashpot_force: s.dashpot_force,
+            slipping: s.slipping,
+            active: s.active,
+            dissipated: Energies {
+                slip: s.dissipated.slip,
+                dashpot: s.dissipated.dashpot,
+                breakage: s.dissipated.breakage,
+                ..Energies::default()
+            },
+        }
+    }
 }
 
 const PROPS: &[PropertySpec] = &[
@@ -463,8 +525,12 @@ impl ContactModel for Linear {
     }
 
     fn energies(&self, s: &LinearState) -> Energies {
-        let mut e = s.dissipated;
-        e.strain = 0.0;
+        let mut e = Energies {
+            slip: s.dissipated.slip,
+            dashpot: s.dissipated.dashpot,
+            breakage: s.dissipated.breakage,
+            ..Energies::default()
+        };
         if self.kn > 0.0 {
             e.strain += s.force.x * s.force.x / (2.0 * self.kn);
         }

@@ -248,3 +248,50 @@ fn property_table_errors_are_clear() {
     m.kn = f64::NAN;
     assert!(m.validate().is_err());
 }
+
+/// The state keeps three dissipation totals in memory, but its saved form is the layout of
+/// earlier versions (the whole energy record): old checkpoints load and new ones are the same
+/// bytes.
+#[test]
+fn state_saves_in_the_earlier_layout() {
+    #[derive(serde::Serialize, serde::Deserialize, PartialEq, Debug)]
+    struct Earlier {
+        force: Vector3<f64>,
+        dashpot_force: Vector3<f64>,
+        slipping: bool,
+        active: bool,
+        dissipated: contact_api::Energies,
+    }
+    let s = LinearState {
+        force: Vector3::new(-1.5, 0.25, -0.125),
+        dashpot_force: Vector3::new(0.5, 0.0, 2.0),
+        slipping: true,
+        active: true,
+        dissipated: models::LinearDissipation {
+            slip: 1e-3,
+            dashpot: 2e-4,
+            breakage: 3e-5,
+        },
+    };
+    let earlier = Earlier {
+        force: s.force,
+        dashpot_force: s.dashpot_force,
+        slipping: true,
+        active: true,
+        dissipated: contact_api::Energies {
+            slip: 1e-3,
+            dashpot: 2e-4,
+            breakage: 3e-5,
+            ..Default::default()
+        },
+    };
+    let bytes = postcard::to_stdvec(&s).unwrap();
+    assert_eq!(bytes, postcard::to_stdvec(&earlier).unwrap());
+    let back: LinearState = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(back, s);
+    // The energies the model reports are the same fields.
+    let e = Linear::default().energies(&back);
+    assert_eq!((e.slip, e.dashpot, e.breakage), (1e-3, 2e-4, 3e-5));
+    assert_eq!(e.bending + e.twisting + e.softening, 0.0);
+    assert!(std::mem::size_of::<LinearState>() <= 80);
+}

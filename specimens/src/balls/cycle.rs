@@ -445,7 +445,7 @@ mod tests {
                 }
                 if cycle == 80 {
                     for s in [&mut fused, &mut reference] {
-                        for m in s.contacts_mut().models_mut() {
+                        for m in s.contacts_mut().distinct_models_mut() {
                             m.kn *= 4.0;
                         }
                     }

@@ -703,8 +703,8 @@ impl<M: ContactModel> Solver<M> {
         let n = self.contacts.len();
         for c in 0..n {
             let g = self.contacts.geometry(c, radius);
-            let (m, st) = self.contacts.model_state_mut(c);
-            f(m, st, &g, &mut self.rng)?;
+            let rng = &mut self.rng;
+            self.contacts.update_contact(c, |m, st| f(m, st, &g, rng))?;
         }
         Ok(())
     }

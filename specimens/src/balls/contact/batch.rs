@@ -412,7 +412,7 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         let len = outputs.len();
         debug_assert!(len <= LANES);
         let pairs = &self.pairs[c0..c0 + len];
-        let models = &self.models[c0..c0 + len];
+        let models = self.models.range(c0, len);
         let dt = self.dt;
         // Stage 1: gather.
         for (l, p) in pairs.iter().enumerate() {
@@ -579,7 +579,7 @@ mod tests {
             dt: 1e-6,
             prime: false,
             pairs: &set.pairs,
-            models: &set.models,
+            models: set.models.view(),
             energies: true,
         };
         let n = set.pairs.len();

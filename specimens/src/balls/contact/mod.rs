@@ -55,8 +55,11 @@ use serde::{Deserialize, Serialize};
 mod batch;
 pub mod frame;
 mod frame_store;
+mod model_store;
 
 use frame_store::{FrameBlock, FrameStore, LANES};
+use model_store::ModelStore;
+pub use model_store::Models;
 pub mod wall;
 
 /// Smallest parallel work unit of the contact loop (contacts per rayon task).
@@ -165,9 +168,11 @@ pub struct ContactOutput {
 struct MergeBuffers<M: ContactModel> {
     pairs: Vec<Pair>,
     frames: FrameStore,
-    models: Vec<M>,
+    models: ModelStore<M>,
     states: Vec<M::State>,
     outputs: Vec<ContactOutput>,
+    /// Old palette entry → new ([`ModelStore::push_from`]).
+    remap: Vec<u32>,
 }
 
 impl<M: ContactModel> Default for MergeBuffers<M> {
@@ -175,7 +180,8 @@ impl<M: ContactModel> Default for MergeBuffers<M> {
         MergeBuffers {
             pairs: Vec::new(),
             frames: FrameStore::default(),
-            models: Vec::new(),
+            models: ModelStore::default(),
+            remap: Vec::new(),
             states: Vec::new(),
             outputs: Vec::new(),
         }
@@ -189,7 +195,8 @@ pub struct ContactSet<M: ContactModel> {
     pairs: Vec<Pair>,
     /// In blocks of the kernel's lane count ([`frame_store`]).
     frames: FrameStore,
-    models: Vec<M>,
+    /// Parameters, stored once per distinct set ([`model_store`]); serialized per contact.
+    models: ModelStore<M>,
     states: Vec<M::State>,
     outputs: Vec<ContactOutput>,
     /// Per-ball adjacency (CSR): contacts of ball `b` are `adj[adj_start[b]..adj_start[b+1]]`,
@@ -225,7 +232,7 @@ impl<M: ContactModel> Default for ContactSet<M> {
         ContactSet {
             pairs: Vec::new(),
             frames: FrameStore::default(),
-            models: Vec::new(),
+            models: ModelStore::default(),
             states: Vec::new(),
             outputs: Vec::new(),
             adj_start: Vec::new(),
@@ -293,16 +300,28 @@ impl<M: ContactModel> ContactSet<M> {
         self.frames.iter()
     }
 
-    /// Model values (the contacts' parameters).
-    pub fn models(&self) -> &[M] {
-        &self.models
+    /// Model values (the contacts' parameters): `models()[c]` is contact `c`'s. They are
+    /// stored once per distinct set ([`Models::distinct`]).
+    pub fn models(&self) -> Models<'_, M> {
+        self.models.view()
     }
 
-    /// Model values, mutable (e.g. to change a property at every contact).
-    pub fn models_mut(&mut self) -> &mut [M] {
+    /// The distinct parameter sets, mutable: a change made to each is made to every contact
+    /// (e.g. to change a property at every contact). Use [`ContactSet::set_model`] for one.
+    pub fn distinct_models_mut(&mut self) -> &mut [M] {
         self.version += 1;
         self.requirements = None;
-        &mut self.models
+        self.models.distinct_mut()
+    }
+
+    /// Sets contact `c`'s parameters (`c < len()`).
+    ///
+    /// # Panics
+    /// When `c` is out of range.
+    pub fn set_model(&mut self, c: usize, model: M) {
+        self.version += 1;
+        self.requirements = None;
+        self.models.set(c, model);
     }
 
     /// Contact states.
@@ -347,12 +366,18 @@ impl<M: ContactModel> ContactSet<M> {
         }
     }
 
-    /// Model and state of contact `c` together (kernel use; `c` in range).
+    /// Calls `f` on contact `c`'s parameters and state (`c` in range); the parameters it
+    /// leaves are stored back, shared with equal ones.
     #[inline]
-    pub(crate) fn model_state_mut(&mut self, c: usize) -> (&mut M, &mut M::State) {
+    pub(crate) fn update_contact<R>(
+        &mut self,
+        c: usize,
+        f: impl FnOnce(&mut M, &mut M::State) -> R,
+    ) -> R {
         self.version += 1;
         self.requirements = None;
-        (&mut self.models[c], &mut self.states[c])
+        let state = &mut self.states[c];
+        self.models.update(c, |m| f(m, state))
     }
 
     /// Number of contacts active at the last step.
@@ -374,7 +399,9 @@ impl<M: ContactModel> ContactSet<M> {
         for c in 0..self.pairs.len() {
             if gaps.contains(self.outputs[c].gap) {
                 let g = self.geometry(c, radius);
-                self.models[c].apply_method(&mut self.states[c], &g, method)?;
+                let state = &mut self.states[c];
+                self.models
+                    .update(c, |m| m.apply_method(state, &g, method))?;
                 n += 1;
             }
         }
@@ -399,6 +426,7 @@ impl<M: ContactModel> ContactSet<M> {
         self.pairs.truncate(w);
         self.frames.truncate(w);
         self.models.truncate(w);
+        self.models.compact();
         self.states.truncate(w);
         self.outputs.truncate(w);
         self.rebuild_adjacency(n_balls);
@@ -459,6 +487,8 @@ impl<M: ContactModel> ContactSet<M> {
         sp.pairs.clear();
         sp.frames.clear();
         sp.models.clear();
+        sp.remap.clear();
+        sp.remap.resize(self.models.distinct(), u32::MAX);
         sp.states.clear();
         sp.outputs.clear();
         let (mut a, mut b) = (0usize, 0usize);
@@ -475,13 +505,13 @@ impl<M: ContactModel> ContactSet<M> {
                     }
                     let keep = in_new
                         || self.outputs[a].active
-                        || self.models[a].bond_status(&self.states[a]).is_bonded();
+                        || self.models.get(a).bond_status(&self.states[a]).is_bonded();
                     if keep {
                         sp.pairs.push(self.pairs[a]);
                         sp.frames.push(&self.frames.get(a));
-                        // Moving out of the old vectors would need Option; clone is cheap for
-                        // plain-data models and happens only at rebuilds.
-                        sp.models.push(self.models[a].clone());
+                        sp.models.push_from(&self.models, a, &mut sp.remap);
+                        // Moving out of the old vector would need Option; clone is cheap for
+                        // plain-data states and happens only at rebuilds.
                         sp.states.push(self.states[a].clone());
                         sp.outputs.push(self.outputs[a]);
                     }
@@ -589,7 +619,7 @@ impl<M: ContactModel> ContactSet<M> {
             dt,
             prime,
             pairs: &self.pairs,
-            models: &self.models,
+            models: self.models.view(),
             energies: self.energies,
         };
         // Every entry is rewritten by the kernel: growing is the only allocation.
@@ -749,7 +779,7 @@ struct ForceKernel<'a, M: ContactModel> {
     dt: f64,
     prime: bool,
     pairs: &'a [Pair],
-    models: &'a [M],
+    models: Models<'a, M>,
     /// [`StepInput::energies`]: whether the laws book their dissipation.
     energies: bool,
 }
@@ -836,7 +866,9 @@ impl<M: ContactModel> ForceKernel<'_, M> {
     ) {
         debug_assert!(base.is_multiple_of(LANES));
         let end = base + outputs.len();
-        let items = self.models[base..end]
+        let items = self
+            .models
+            .range(base, end - base)
             .iter()
             .zip(states.iter_mut())
             .zip(outputs.iter_mut())
@@ -1169,7 +1201,7 @@ mod tests {
                 dt: 1e-6,
                 prime: false,
                 pairs: &set.pairs,
-                models: &set.models,
+                models: set.models.view(),
                 energies: true,
             };
             if avx2 {
