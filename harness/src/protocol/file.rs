@@ -142,7 +142,8 @@ fn neg_inf() -> f64 {
 }
 
 impl MethodEntry {
-    fn method(&self) -> Method {
+    /// The [`Method`] this entry describes.
+    pub fn method(&self) -> Method {
         match *self {
             MethodEntry::Deformability { emod, kratio } => Method::Deformability { emod, kratio },
             MethodEntry::ComputeStiffness { emod, poisson } => {

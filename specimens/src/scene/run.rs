@@ -70,6 +70,13 @@ pub trait Observer: Send {
     fn lab_running(&mut self, _running: &[(&LabJob, LiveStatus)]) {}
     /// A sample of a sweep step finished (in completion order).
     fn sweep_sample(&mut self, _sample: &super::sweep::SweepSample) {}
+    /// Whether the caller wants the run to stop (e.g. on Ctrl-C from the Python package).
+    /// Asked before every step and bond variant and at every progress interval of a `cycle`
+    /// or `solve` step; a genesis or a lab batch already going finishes first, so the run
+    /// stops after the last checkpoint it wrote ([`SceneRun::stopped`]).
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
 }
 
 /// The stop condition of a solve, as [`Observer::goal`] reports it: every given criterion
@@ -180,6 +187,10 @@ pub struct SceneRun {
     /// [`SceneRun::lab`] nor in `lab-report.md`: they differ only in the timestep, and the
     /// sweep's own table compares them).
     pub safety_sweeps: Vec<(super::safety::SafetySpec, Vec<super::safety::SafetyRow>)>,
+    /// True when [`Observer::stop_requested`] ended the run before its last step: the steps
+    /// not run are missing from the fields above, the checkpoints written stay, `history.csv`
+    /// is flushed, and a `cycle` or `solve` step cut short saved nothing.
+    pub stopped: bool,
 }
 
 /// A saved state of any model a scene uses.
@@ -527,6 +538,8 @@ struct Io<'a> {
     phase: String,
     phase_start: u64,
     err: Option<SpecimenError>,
+    /// Set once the observer asked to stop.
+    stop: bool,
 }
 
 impl Io<'_> {
@@ -559,6 +572,7 @@ impl Io<'_> {
                 s.average_ratio(),
                 [st[(0, 0)], st[(1, 1)], st[(2, 2)]],
             );
+            self.stop |= self.obs.stop_requested();
         }
         if self.settings.vtk
             && self.settings.vtk_every > 0
@@ -664,7 +678,7 @@ fn drive<M: ContactModel>(
     }
     let r = s.run(&opts, |s| {
         io.tick(s);
-        if io.err.is_some() {
+        if io.err.is_some() || io.stop {
             ControlFlow::Break(())
         } else {
             ControlFlow::Continue(())
@@ -768,6 +782,7 @@ pub fn run_scene_with(
         phase: String::new(),
         phase_start: 0,
         err: None,
+        stop: false,
     };
     let base = scene.path.parent().unwrap_or(Path::new("."));
     let ckpt = |name: &str| out.join(format!("{name}.ckpt"));
@@ -788,6 +803,10 @@ pub fn run_scene_with(
     };
 
     for (i, step) in scene.steps.iter().enumerate() {
+        io.stop |= io.obs.stop_requested();
+        if io.stop {
+            break;
+        }
         let t = Instant::now();
         match step {
             Step::Genesis { state } => {
@@ -857,6 +876,10 @@ pub fn run_scene_with(
                     None => cur.clone().ok_or_else(|| no_state("bond"))?,
                 };
                 for v in variants {
+                    io.stop |= io.obs.stop_requested();
+                    if io.stop {
+                        break;
+                    }
                     let name = v.state_name();
                     let path = ckpt(&name);
                     let tv = Instant::now();
@@ -986,6 +1009,9 @@ pub fn run_scene_with(
                     ..Default::default()
                 };
                 s.drive(&mut io, &label, opts)?;
+                if io.stop {
+                    break;
+                }
                 s.snapshot(&mut io, &format!("{label}-end"))?;
             }
             Step::Sweep { spec } => {
@@ -1071,6 +1097,9 @@ pub fn run_scene_with(
                     ratio_limit: Some(*ratio),
                 };
                 let r = s.drive(&mut io, &label, opts)?;
+                if io.stop {
+                    break;
+                }
                 s.snapshot(&mut io, &format!("{label}-end"))?;
                 if r.reason != StopReason::Ratio {
                     return Err(invalid(
@@ -1103,5 +1132,6 @@ pub fn run_scene_with(
         lab_checks,
         sweeps,
         safety_sweeps,
+        stopped: io.stop,
     })
 }
