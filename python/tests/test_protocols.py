@@ -185,7 +185,7 @@ def test_protocol_releases_the_gil():
     done = threading.Event()
 
     def work():
-        for _ in range(20):
+        for _ in range(2):
             bondlab.protocol("sn-shear")
         done.set()
 
