@@ -76,7 +76,10 @@ def _table(native: Dict[str, Any], as_dict: bool = False):
         else:
             cols[name] = _np.frombuffer(v, dtype=_np.float64).copy()
     cols["step"] = cols["step"].astype(_np.int64)
-    return _frame(cols, as_dict)
+    t = _frame(cols, as_dict)
+    if _pd is not None and not as_dict:
+        t.attrs["units"] = columns()  # {column: SI unit}, as the CSV's
+    return t
 
 
 def columns() -> Dict[str, str]:

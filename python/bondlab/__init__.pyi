@@ -43,7 +43,8 @@ class ProtocolResult:
     name: str
     model: str
     history: History
-    """Long table, one row per contact per record; CSV columns and units (:func:`columns`)."""
+    """Long table, one row per contact per record; CSV columns and units (:func:`columns`;
+    a DataFrame also carries them as ``attrs["units"]``)."""
     summary: List[Dict[str, Any]]
     """Per contact: peak_tension / peak_compression ``{force N (tension +), stress Pa, step,
     normal_displacement m}``, peak_shear_force N, failure_mode, opening_at_breakage m,

@@ -79,6 +79,7 @@ def test_history_columns_units_and_summary():
     r = bondlab.protocol("pull", model=bondlab.Model("softbond", sb_ten=10e6))
     units = bondlab.columns()
     assert list(r.history.columns) == list(units)
+    assert r.history.attrs["units"] == units
     assert units["normal_stress"] == "Pa" and units["normal_force"] == "N"
     s = r.summary[0]
     # The peak is taken every step, so it is at least every recorded stress; tension positive.
