@@ -27,7 +27,7 @@ use crate::contact::{ContactSet, ContactTemplate};
 use crate::domain::Domain;
 use crate::error::{Result, SpecimenError};
 use crate::history::{HistoryRow, valid_phase};
-use crate::solver::{Solver, SolverParams};
+use crate::solver::{Solver, SolverParams, check_params};
 use crate::wall::Wall;
 use contact_api::ContactModel;
 use nalgebra::Vector3;
@@ -136,21 +136,7 @@ impl<M: ContactModel> Solver<M> {
         bytes: &[u8],
         path: &Path,
     ) -> Result<(Self, Option<Vec<HistoryRow>>)> {
-        let (header, rest): (Header, &[u8]) =
-            postcard::take_from_bytes(bytes).map_err(|e| ck_err(path, format!("header: {e}")))?;
-        if header.magic != MAGIC {
-            return Err(ck_err(path, "not a bondlab checkpoint (bad magic)"));
-        }
-        if header.version != FORMAT_VERSION && header.version != NO_HISTORY_VERSION {
-            return Err(ck_err(
-                path,
-                format!(
-                    "format version {} (this build reads version {FORMAT_VERSION}, and version \
-                     {NO_HISTORY_VERSION} without a history; re-create the file with this build)",
-                    header.version
-                ),
-            ));
-        }
+        let (header, rest) = read_header(bytes, path)?;
         if header.model != M::NAME {
             return Err(ck_err(
                 path,
@@ -184,24 +170,8 @@ impl<M: ContactModel> Solver<M> {
         if !tail.is_empty() {
             return Err(ck_err(path, format!("{} trailing bytes", tail.len())));
         }
+        check_state(&st, path)?;
         let n = st.balls.len();
-        if st.disp.len() != n {
-            return Err(ck_err(path, "inconsistent per-ball array lengths"));
-        }
-        if st
-            .contacts
-            .pairs()
-            .iter()
-            .any(|p| p[0] >= p[1] || p[1] as usize >= n)
-        {
-            return Err(ck_err(path, "contact refers to a missing ball"));
-        }
-        if !st.wall_contacts.check(n, st.walls.len()) {
-            return Err(ck_err(
-                path,
-                "wall contact refers to a missing ball or wall",
-            ));
-        }
         let mut contacts = st.contacts;
         contacts.rebuild_adjacency(n);
         let mut wall_contacts = st.wall_contacts;
@@ -250,6 +220,134 @@ impl<M: ContactModel> Solver<M> {
         let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
         Self::from_checkpoint_bytes_with_history(&bytes, path)
     }
+}
+
+/// `None` when `bytes` start with `magic`, else why not: "not a `what` (bad magic: …)" with
+/// the size of the file and its first bytes. Postcard writes a `[u8; 8]` magic as its 8
+/// bytes, unprefixed, so this is checked on the raw bytes before anything is decoded: a text
+/// file, an empty file or another program's output says what it is not, rather than giving a
+/// decoding error.
+pub(crate) fn magic_mismatch(bytes: &[u8], magic: &[u8; 8], what: &str) -> Option<String> {
+    if bytes.len() >= magic.len() && bytes[..magic.len()] == magic[..] {
+        return None;
+    }
+    let show = |b: &[u8]| -> String {
+        b.iter()
+            .map(|&c| {
+                if c.is_ascii_graphic() || c == b' ' {
+                    char::from(c)
+                } else {
+                    '.'
+                }
+            })
+            .collect()
+    };
+    Some(format!(
+        "not a {what} (bad magic: it would start with the 8 bytes {:?}; this file, {} bytes, \
+         starts with {:?})",
+        show(magic),
+        bytes.len(),
+        show(&bytes[..bytes.len().min(8)])
+    ))
+}
+
+/// Reads and checks the [`Header`] at the start of `bytes` (`path` names the source in
+/// errors); returns it and the bytes after it. A file that does not start with [`MAGIC`] is
+/// "not a bondlab checkpoint" ([`magic_mismatch`]); a version this build does not read names
+/// the versions it reads.
+pub fn read_header<'a>(bytes: &'a [u8], path: &Path) -> Result<(Header, &'a [u8])> {
+    if let Some(why) = magic_mismatch(bytes, &MAGIC, "bondlab checkpoint") {
+        return Err(ck_err(path, why));
+    }
+    let (header, rest): (Header, &[u8]) = postcard::take_from_bytes(bytes).map_err(|e| {
+        ck_err(
+            path,
+            format!("header: {e} (the file starts like a checkpoint but is cut short or corrupt)"),
+        )
+    })?;
+    if header.version != FORMAT_VERSION && header.version != NO_HISTORY_VERSION {
+        return Err(ck_err(
+            path,
+            format!(
+                "format version {} (this build reads version {FORMAT_VERSION}, and version \
+                 {NO_HISTORY_VERSION} without a history; re-create the file with this build)",
+                header.version
+            ),
+        ));
+    }
+    Ok((header, rest))
+}
+
+/// The consistency checks of a decoded state: array lengths agree, indices are in range,
+/// every quantity the cycle reads is finite (and positive where it divides). A corrupt file
+/// that still decodes is rejected here with what is wrong, instead of failing (or
+/// panicking) later in a cycle.
+fn check_state<M: ContactModel>(st: &State<M>, path: &Path) -> Result<()> {
+    let bad = |why: String| Err(ck_err(path, format!("corrupt state: {why}")));
+    if let Err(why) = st.balls.check_loaded() {
+        return bad(why);
+    }
+    let n = st.balls.len();
+    if st.disp.len() != n {
+        return bad(format!(
+            "{} displacement entries for {n} balls",
+            st.disp.len()
+        ));
+    }
+    let d = &st.domain;
+    if Domain::new(d.lo(), d.hi(), d.condition()).is_err()
+        || !d.strain_rate().iter().all(|x| x.is_finite())
+    {
+        return bad(format!(
+            "domain [{:?}, {:?}] with strain rate {:?} (allowed: finite, lo < hi)",
+            d.lo(),
+            d.hi(),
+            d.strain_rate()
+        ));
+    }
+    let finite_pos = |x: f64| x.is_finite() && x > 0.0;
+    if !(finite_pos(st.skin) && finite_pos(st.dt) && st.time.is_finite()) {
+        return bad(format!(
+            "skin {} m, timestep {} s, time {} s (allowed: finite, skin and timestep > 0)",
+            st.skin, st.dt, st.time
+        ));
+    }
+    if !(st.lengths_at_build.iter().all(|x| x.is_finite())
+        && st.disp.iter().all(|v| v.iter().all(|x| x.is_finite())))
+    {
+        return bad("Verlet-list bookkeeping is not finite".into());
+    }
+    if let Err(e) = check_params(&st.params) {
+        return bad(format!("solver settings: {e}"));
+    }
+    if let Err(e) = st.template.model.validate() {
+        return bad(format!("contact template: {e}"));
+    }
+    let c = &st.contacts;
+    let nc = c.pairs().len();
+    let lens = [
+        c.frames().len(),
+        c.models().len(),
+        c.states().len(),
+        c.outputs().len(),
+    ];
+    if lens.iter().any(|&l| l != nc) {
+        return bad(format!(
+            "{nc} contacts with {lens:?} frames, models, states and outputs"
+        ));
+    }
+    if c.pairs().iter().any(|p| p[0] >= p[1] || p[1] as usize >= n) {
+        return bad("contact refers to a missing ball".into());
+    }
+    for (k, w) in st.walls.iter().enumerate() {
+        if let Err(why) = w.check_loaded() {
+            return bad(format!("wall {k}: {why}"));
+        }
+    }
+    if !st.wall_contacts.check(n, st.walls.len()) {
+        return bad("wall contact refers to a missing ball or wall".into());
+    }
+    Ok(())
 }
 
 /// `PATH.tmp`, where atomic writes of `path` go first.

@@ -144,6 +144,43 @@ impl PhaseTimes {
     }
 }
 
+/// Checks solver settings against the ranges [`SolverParams`] documents (used by
+/// [`Solver::new`] and when a checkpoint is loaded).
+pub(crate) fn check_params(params: &SolverParams) -> Result<()> {
+    check_range("damping", params.damping, 0.0, 0.999_999, "[0, 1)")?;
+    match params.timestep {
+        Timestep::Auto { safety, interval } => {
+            check_range("timestep safety factor", safety, 1e-6, 1.0, "(0, 1]")?;
+            if interval == 0 {
+                return Err(crate::error::invalid("timestep interval", 0, ">= 1"));
+            }
+        }
+        Timestep::Fixed(dt) => {
+            check_range(
+                "fixed timestep (s)",
+                dt,
+                f64::MIN_POSITIVE,
+                f64::MAX,
+                "(0, inf)",
+            )?;
+        }
+    }
+    for k in 0..3 {
+        check_range(
+            "gravity (m/s^2)",
+            params.gravity[k],
+            f64::MIN,
+            f64::MAX,
+            "finite",
+        )?;
+    }
+    check_range("proximity (m)", params.proximity, 0.0, f64::MAX, "[0, inf)")?;
+    if let Some(s) = params.skin {
+        check_range("skin (m)", s, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?;
+    }
+    Ok(())
+}
+
 /// A ball assembly with contacts of model `M` (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Solver<M: ContactModel> {
@@ -180,34 +217,7 @@ impl<M: ContactModel> Solver<M> {
         template: ContactTemplate<M>,
         params: SolverParams,
     ) -> Result<Self> {
-        check_range("damping", params.damping, 0.0, 0.999_999, "[0, 1)")?;
-        match params.timestep {
-            Timestep::Auto { safety, interval } => {
-                check_range("timestep safety factor", safety, 1e-6, 1.0, "(0, 1]")?;
-                if interval == 0 {
-                    return Err(crate::error::invalid("timestep interval", 0, ">= 1"));
-                }
-            }
-            Timestep::Fixed(dt) => {
-                check_range(
-                    "fixed timestep (s)",
-                    dt,
-                    f64::MIN_POSITIVE,
-                    f64::MAX,
-                    "(0, inf)",
-                )?;
-            }
-        }
-        for k in 0..3 {
-            check_range(
-                "gravity (m/s^2)",
-                params.gravity[k],
-                f64::MIN,
-                f64::MAX,
-                "finite",
-            )?;
-        }
-        check_range("proximity (m)", params.proximity, 0.0, f64::MAX, "[0, inf)")?;
+        check_params(&params)?;
         template.model.validate()?;
         let skin = match params.skin {
             Some(s) => check_range("skin (m)", s, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?,

@@ -57,6 +57,11 @@ impl<M: BlockModel> BlockAssembly<M> {
     /// errors. Rejects a wrong magic, version or model, trailing bytes, per-block arrays of
     /// different lengths and contacts that refer to a missing block.
     pub fn from_checkpoint_bytes(bytes: &[u8], path: &Path) -> BlockResult<Self> {
+        if let Some(why) =
+            crate::checkpoint::magic_mismatch(bytes, &BLOCK_MAGIC, "bondlab block checkpoint")
+        {
+            return Err(ck(path, why).into());
+        }
         let (h, rest): (BlockHeader, &[u8]) =
             postcard::take_from_bytes(bytes).map_err(|e| ck(path, format!("header: {e}")))?;
         if h.magic != BLOCK_MAGIC {

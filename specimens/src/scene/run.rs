@@ -25,7 +25,7 @@
 
 use super::{GenesisModel, OutputSettings, Scene, Step};
 use crate::bonding::{BondVariant, bond_variant};
-use crate::checkpoint::{Header, MAGIC};
+use crate::checkpoint::read_header;
 use crate::contact::ContactTemplate;
 use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{
@@ -368,6 +368,164 @@ impl<M: ContactModel> SceneSolver for Solver<M> {
 
 type Current = Option<AnyState>;
 
+/// What a step needs of the state it starts from, as far as the scene text tells.
+#[derive(Debug, Clone, PartialEq)]
+enum Made {
+    /// Bonded by a `bond` step: soft-bond contacts.
+    Bonded,
+    /// Made by the genesis: contacts of the genesis model.
+    Genesis,
+    /// Read from a file or carried through a save of a state of unknown kind.
+    Unknown,
+}
+
+/// Checks the whole scene before any work starts: every `from` and `restore` names a state
+/// an earlier step saves (or one already in the output folder `out`, from an earlier run),
+/// a `restore` file exists, every step that works on the current state has one, and every
+/// `lab` and `safety_sweep` step starts from a bonded state where the scene says what the
+/// state is. Without this, a bad name in step 2 is found only after step 1's genesis has run.
+pub(crate) fn check_steps(scene: &Scene, out: &Path) -> Result<()> {
+    let base = scene.path.parent().unwrap_or(Path::new("."));
+    let genesis_made = if scene.genesis_model.name == SoftBond::NAME {
+        Made::Unknown
+    } else {
+        Made::Genesis
+    };
+    let mut saved: Vec<(String, Made)> = Vec::new();
+    let mut cur: Option<Made> = None;
+    let here = |i: usize, step: &Step, key: &str| {
+        format!(
+            "{}: step {} ({}) `{key}`",
+            scene.path.display(),
+            i + 1,
+            step.kind()
+        )
+    };
+    let names = |saved: &[(String, Made)]| -> String {
+        if saved.is_empty() {
+            "none yet".into()
+        } else {
+            saved
+                .iter()
+                .map(|(n, _)| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    // The kind of state `name`, or an error when neither the scene nor the folder has it.
+    let find = |saved: &[(String, Made)], i: usize, step: &Step, key: &str, name: &str| {
+        if let Some((_, m)) = saved.iter().rev().find(|(n, _)| n == name) {
+            return Ok(m.clone());
+        }
+        let file = out.join(format!("{name}.ckpt"));
+        if file.is_file() {
+            return Ok(Made::Unknown);
+        }
+        Err(invalid(
+            &here(i, step, key),
+            name,
+            &format!(
+                "a state saved by an earlier step (so far: {}) or a file {} from an earlier run",
+                names(saved),
+                file.display()
+            ),
+        ))
+    };
+    let need_current = |cur: &Option<Made>, i: usize, step: &Step| {
+        cur.clone().ok_or_else(|| {
+            invalid(
+                &here(i, step, "kind"),
+                "no current state",
+                "a genesis, bond or restore step before it (or a `from`)",
+            )
+        })
+    };
+    let bonded = |m: &Made, i: usize, step: &Step, key: &str| {
+        if *m == Made::Genesis {
+            return Err(invalid(
+                &here(i, step, key),
+                format!(
+                    "a state of the genesis model `{}`",
+                    scene.genesis_model.name
+                ),
+                "a bonded (softbond) state, saved by a bond step",
+            ));
+        }
+        Ok(())
+    };
+    for (i, step) in scene.steps.iter().enumerate() {
+        match step {
+            Step::Genesis { state } => {
+                saved.push((state.clone(), genesis_made.clone()));
+                cur = Some(genesis_made.clone());
+            }
+            Step::Bond { from, variants } => {
+                match from {
+                    Some(n) => {
+                        find(&saved, i, step, "from", n)?;
+                    }
+                    None => {
+                        need_current(&cur, i, step)?;
+                    }
+                }
+                for v in variants {
+                    saved.push((v.state_name(), Made::Bonded));
+                }
+                cur = Some(Made::Bonded);
+            }
+            Step::Save { state } => {
+                let m = need_current(&cur, i, step)?;
+                saved.push((state.clone(), m));
+            }
+            Step::Restore { state, file } => {
+                cur = Some(match (state, file) {
+                    (Some(n), _) => find(&saved, i, step, "state", n)?,
+                    (None, Some(f)) => {
+                        let p = base.join(f);
+                        if !p.is_file() {
+                            return Err(invalid(
+                                &here(i, step, "file"),
+                                p.display(),
+                                "an existing checkpoint file (relative to the scene file)",
+                            ));
+                        }
+                        Made::Unknown
+                    }
+                    (None, None) => Made::Unknown,
+                });
+            }
+            Step::Cycle { .. } | Step::Solve { .. } | Step::Vtk { .. } => {
+                need_current(&cur, i, step)?;
+            }
+            Step::Lab { from, .. } | Step::SafetySweep { from, .. } => {
+                let m = match from {
+                    Some(n) => find(&saved, i, step, "from", n)?,
+                    None => need_current(&cur, i, step)?,
+                };
+                bonded(&m, i, step, if from.is_some() { "from" } else { "kind" })?;
+            }
+            Step::Sweep { .. } => {}
+        }
+    }
+    Ok(())
+}
+
+/// Creates the output folder `out` and checks that a file can be written in it, before any
+/// work starts (rather than after a genesis, at its first checkpoint).
+pub(crate) fn check_writable(out: &Path) -> Result<()> {
+    let refuse = |e: std::io::Error| {
+        invalid(
+            "output folder",
+            format!("{} ({e})", out.display()),
+            "a folder this program can create and write files in",
+        )
+    };
+    std::fs::create_dir_all(out).map_err(refuse)?;
+    let probe = out.join(format!(".bondlab-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(refuse)?;
+    std::fs::remove_file(&probe).map_err(refuse)
+}
+
 /// Loads a checkpoint of a built-in model (its header says which).
 pub fn load_state(path: &Path) -> Result<AnyState> {
     Ok(load_state_with_history(path)?.0)
@@ -393,17 +551,7 @@ pub fn load_state_with_history_in(
         path: path.display().to_string(),
         source: e,
     })?;
-    let (h, _): (Header, &[u8]) =
-        postcard::take_from_bytes(&bytes).map_err(|e| SpecimenError::Checkpoint {
-            path: path.display().to_string(),
-            reason: format!("header: {e}"),
-        })?;
-    if h.magic != MAGIC {
-        return Err(SpecimenError::Checkpoint {
-            path: path.display().to_string(),
-            reason: "not a bondlab checkpoint (bad magic)".into(),
-        });
-    }
+    let (h, _) = read_header(&bytes, path)?;
     Ok(if h.model == SoftBond::NAME {
         let (s, rows) = Solver::from_checkpoint_bytes_with_history(&bytes, path)?;
         (AnyState::SoftBond(Box::new(s)), rows)
@@ -748,10 +896,8 @@ pub fn run_scene_with(
     }
     let heartbeat = opts.heartbeat;
     let out = opts.out.clone();
-    std::fs::create_dir_all(&out).map_err(|e| SpecimenError::Io {
-        path: out.display().to_string(),
-        source: e,
-    })?;
+    check_steps(scene, &out)?;
+    check_writable(&out)?;
     let hist_path = out.join("history.csv");
     let mut io = Io {
         out: out.clone(),

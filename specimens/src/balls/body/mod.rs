@@ -174,6 +174,55 @@ impl Balls {
         group, group_mut, u32, "group tags (user-defined)";
     }
 
+    /// Checks a state read from a file (checkpoint loading): every per-ball array has one
+    /// entry per ball, radii, masses and inertias are finite and positive, and positions,
+    /// velocities, spins, forces, moments and applied loads are finite. The error names the
+    /// first ball and quantity at fault.
+    pub(crate) fn check_loaded(&self) -> std::result::Result<(), String> {
+        let n = self.pos.len();
+        let lens = [
+            ("velocity", self.vel.len()),
+            ("spin", self.spin.len()),
+            ("radius", self.radius.len()),
+            ("mass", self.mass.len()),
+            ("inertia", self.inertia.len()),
+            ("force", self.force.len()),
+            ("moment", self.moment.len()),
+            ("applied force", self.applied_force.len()),
+            ("applied moment", self.applied_moment.len()),
+            ("fixity", self.fixity.len()),
+            ("group", self.group.len()),
+        ];
+        if let Some((what, l)) = lens.iter().find(|(_, l)| *l != n) {
+            return Err(format!("{l} {what} entries for {n} balls"));
+        }
+        for b in 0..n {
+            for (what, x) in [
+                ("radius", self.radius[b]),
+                ("mass", self.mass[b]),
+                ("inertia", self.inertia[b]),
+            ] {
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(format!("ball {b}: {what} {x} (allowed: finite, > 0)"));
+                }
+            }
+            for (what, v) in [
+                ("position", &self.pos[b]),
+                ("velocity", &self.vel[b]),
+                ("spin", &self.spin[b]),
+                ("force", &self.force[b]),
+                ("moment", &self.moment[b]),
+                ("applied force", &self.applied_force[b]),
+                ("applied moment", &self.applied_moment[b]),
+            ] {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(format!("ball {b}: {what} is not finite"));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Total solid volume `Σ 4πr³/3` (m³), overlaps not subtracted.
     pub fn solid_volume(&self) -> f64 {
         self.radius.iter().map(|r| 4.0 / 3.0 * PI * r * r * r).sum()

@@ -99,6 +99,39 @@ fn check_vec(what: &str, v: &Vector3<f64>) -> Result<()> {
 }
 
 impl Wall {
+    /// Checks a wall read from a file (checkpoint loading): facet indices inside the vertex
+    /// list, one normal per facet, every vector finite.
+    pub(crate) fn check_loaded(&self) -> std::result::Result<(), String> {
+        let nv = self.vertices.len();
+        if self.facets.is_empty() || self.normals.len() != self.facets.len() {
+            return Err(format!(
+                "wall `{}`: {} facets, {} normals",
+                self.name,
+                self.facets.len(),
+                self.normals.len()
+            ));
+        }
+        if let Some(f) = self
+            .facets
+            .iter()
+            .find(|f| f.iter().any(|&i| i as usize >= nv))
+        {
+            return Err(format!(
+                "wall `{}`: facet {f:?} refers to a missing vertex ({nv} vertices)",
+                self.name
+            ));
+        }
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        let all = self.vertices.iter().chain(&self.normals);
+        if !all
+            .chain([&self.velocity, &self.translation, &self.moved])
+            .all(finite)
+        {
+            return Err(format!("wall `{}`: a vector is not finite", self.name));
+        }
+        Ok(())
+    }
+
     /// A wall from its vertices (m, global) and triangular facets (indices into `vertices`,
     /// counter-clockwise seen from the active side). Errors: empty name, no facet, a non-finite
     /// vertex, an index out of range, or a degenerate facet (area below `1e-12` × the square of
