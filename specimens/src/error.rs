@@ -63,6 +63,23 @@ pub enum SpecimenError {
         /// First offending ball.
         ball: usize,
     },
+    /// The divergence guard stopped a run ([`crate::guard`]): the state became non-finite,
+    /// or its kinetic energy outgrew the energy budget of the run.
+    #[error(
+        "the run diverged at cycle {cycle} (timestep {timestep:.3e} s), at {at}: {why}; most likely at fault: {knob}. The state was not saved: the checkpoints on disk are those of the last good step"
+    )]
+    Diverged {
+        /// Cycle count when detected.
+        cycle: u64,
+        /// The ball or contact at fault (e.g. `ball 17 (velocity not finite)`).
+        at: String,
+        /// The timestep of the cycle (s).
+        timestep: f64,
+        /// What the guard saw.
+        why: String,
+        /// The setting most likely at fault, and what to do about it.
+        knob: String,
+    },
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -57,7 +57,16 @@ pub fn parse_packing(text: &str, density: f64, name: &str) -> Result<Packing> {
                 "7 (x,y,z,radius,vx,vy,vz)",
             ));
         }
-        let i = balls.add(Vector3::new(vals[0], vals[1], vals[2]), vals[3], density)?;
+        let i = balls
+            .add(Vector3::new(vals[0], vals[1], vals[2]), vals[3], density)
+            .map_err(|e| at_line(e, &format!("{name}:{}", ln + 1)))?;
+        if !(vals[4].is_finite() && vals[5].is_finite() && vals[6].is_finite()) {
+            return Err(invalid(
+                &format!("{name}:{} ball velocity (m/s)", ln + 1),
+                format!("[{}, {}, {}]", vals[4], vals[5], vals[6]),
+                "finite",
+            ));
+        }
         balls.vel_mut()[i] = Vector3::new(vals[4], vals[5], vals[6]);
     }
     let l = edge.ok_or_else(|| SpecimenError::InvalidInput {
@@ -65,8 +74,25 @@ pub fn parse_packing(text: &str, density: f64, name: &str) -> Result<Packing> {
         value: "missing".into(),
         allowed: "a first comment line containing `[0, L]`".into(),
     })?;
-    let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(l))?;
+    let domain = Domain::periodic(Vector3::zeros(), Vector3::repeat(l))
+        .map_err(|e| at_line(e, &format!("{name}: cube edge")))?;
     Ok(Packing { balls, domain })
+}
+
+/// `e` with `place` (file and line) put before what it is about.
+fn at_line(e: SpecimenError, place: &str) -> SpecimenError {
+    match e {
+        SpecimenError::InvalidInput {
+            what,
+            value,
+            allowed,
+        } => SpecimenError::InvalidInput {
+            what: format!("{place} {what}"),
+            value,
+            allowed,
+        },
+        other => other,
+    }
 }
 
 /// The benchmark packings shipped in `specimens/data/`: file name and text, byte for byte the

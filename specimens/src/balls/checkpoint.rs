@@ -195,6 +195,7 @@ impl<M: ContactModel> Solver<M> {
             walls: st.walls,
             wall_contacts,
             dt_next: None,
+            guard: Default::default(),
         };
         Ok((solver, history))
     }

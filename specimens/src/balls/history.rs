@@ -200,6 +200,25 @@ impl History {
                 allowed: "non-empty, no commas or line breaks".into(),
             });
         }
+        let values = [
+            s.time,
+            s.stress[0],
+            s.stress[1],
+            s.stress[2],
+            s.ratio,
+            s.porosity,
+        ];
+        if !(values.iter().all(|x| x.is_finite()) && s.coordination.is_finite()) {
+            // A diverged state (crate::guard) never reaches the file.
+            return Err(SpecimenError::InvalidInput {
+                what: format!("history row at cycle {} ({phase})", s.cycle),
+                value: format!(
+                    "time {:e} s, stress {:?} Pa, ratio {:e}, porosity {}, coordination {}",
+                    s.time, s.stress, s.ratio, s.porosity, s.coordination
+                ),
+                allowed: "finite values (the state diverged: see the divergence guard)".into(),
+            });
+        }
         if self.out.is_none() {
             self.rewrite()?;
         }

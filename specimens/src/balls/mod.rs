@@ -6,7 +6,7 @@
 //! merged into the contact list ([`contact`]), the force kernel of every ball–ball and
 //! ball–facet contact ([`contact`], [`wall`]), and the gather of the loads on the balls
 //! ([`body`]). [`solver`] runs it; [`measure`] reads stresses, porosity and energies off it;
-//! [`checkpoint`], [`history`] and [`vtk`] write it out.
+//! [`checkpoint`], [`history`] and [`vtk`] write it out; [`guard`] stops a run that diverges.
 
 pub mod body;
 pub mod broadphase;
@@ -14,6 +14,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod cycle;
 pub mod domain;
+pub mod guard;
 pub mod history;
 pub mod measure;
 pub mod solver;

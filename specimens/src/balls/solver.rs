@@ -205,6 +205,8 @@ pub struct Solver<M: ContactModel> {
     /// next cycle (the contacts' change counter at that time, the smallest per-ball step
     /// before the safety factor); see [`Solver::fused_timestep_due`].
     pub(crate) dt_next: Option<(u64, f64)>,
+    /// The energy budget of the current run ([`crate::guard`]); not saved.
+    pub(crate) guard: crate::guard::Guard,
 }
 
 impl<M: ContactModel> Solver<M> {
@@ -247,6 +249,7 @@ impl<M: ContactModel> Solver<M> {
             walls: Vec::new(),
             wall_contacts: WallContactSet::default(),
             dt_next: None,
+            guard: Default::default(),
         };
         cycle::apply_boundaries(&mut s.balls, &s.domain);
         s.rebuild()?;
@@ -559,15 +562,8 @@ impl<M: ContactModel> Solver<M> {
         );
         lap(&mut times.integrate);
         if !max_d2.is_finite() {
-            let ball = self
-                .disp
-                .iter()
-                .position(|d| !d.norm_squared().is_finite())
-                .unwrap_or(0);
-            return Err(SpecimenError::NonFinite {
-                cycle: self.cycles,
-                ball,
-            });
+            // The divergence guard's first test (crate::guard): no extra pass.
+            return Err(self.non_finite_error());
         }
         let dl = self.domain.lengths() - self.lengths_at_build;
         let mut drift = 2.0 * max_d2.sqrt();
@@ -651,8 +647,10 @@ impl<M: ContactModel> Solver<M> {
             return Err(crate::error::invalid("calm interval", 0, ">= 1"));
         }
         let mut done = 0;
+        self.guard_start();
         while done < opts.max_cycles {
             self.step()?;
+            self.guard_check()?;
             done += 1;
             if let Some(m) = opts.calm_every
                 && done.is_multiple_of(m)
@@ -765,6 +763,7 @@ impl<M: ContactModel> Solver<M> {
             walls: self.walls,
             wall_contacts,
             dt_next: None,
+            guard: Default::default(),
         };
         s.reset_motion();
         Ok(s)

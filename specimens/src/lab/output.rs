@@ -320,6 +320,19 @@ pub fn write_run(
     vtk: bool,
     sign: FigureSign,
 ) -> Result<()> {
+    // A diverged state (crate::guard) never reaches the files: strains and stresses are
+    // finite in every row (the secant modulus and Poisson's ratio are NaN by definition at
+    // zero axial strain, and stay so).
+    if let Some(r) = rows
+        .iter()
+        .find(|r| !r.strain.iter().chain(&r.stress).all(|x| x.is_finite()))
+    {
+        return Err(crate::error::invalid(
+            &format!("{}: history row at cycle {}", dir.display(), r.cycle),
+            format!("strain {:?}, stress {:?} Pa", r.strain, r.stress),
+            "finite values (the state diverged: see the divergence guard)",
+        ));
+    }
     let mut csv = String::with_capacity(64 + rows.len() * 160);
     csv.push_str(HEADER);
     csv.push('\n');

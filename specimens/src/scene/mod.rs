@@ -107,7 +107,7 @@ pub mod safety;
 pub mod sweep;
 
 pub use run::{
-    AnyState, Goal, Observer, OtherState, Quiet, RunOptions, SceneRun, StateReport,
+    AnyState, Goal, Observer, OtherState, Quiet, RunOptions, SceneRun, StateReport, check_steps,
     genesis_template_for, load_state, load_state_in, load_state_with_history,
     load_state_with_history_in, run_scene, run_scene_with,
 };

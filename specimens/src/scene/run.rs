@@ -384,7 +384,7 @@ enum Made {
 /// a `restore` file exists, every step that works on the current state has one, and every
 /// `lab` and `safety_sweep` step starts from a bonded state where the scene says what the
 /// state is. Without this, a bad name in step 2 is found only after step 1's genesis has run.
-pub(crate) fn check_steps(scene: &Scene, out: &Path) -> Result<()> {
+pub fn check_steps(scene: &Scene, out: &Path) -> Result<()> {
     let base = scene.path.parent().unwrap_or(Path::new("."));
     let genesis_made = if scene.genesis_model.name == SoftBond::NAME {
         Made::Unknown
