@@ -31,7 +31,7 @@ variants = [ { tag = "S0" }, { tag = "S10", soft = 10.0, cut = 0.0 } ]
 
 [[steps]]
 kind = "cycle"
-cycles = 400
+cycles = 3000
 
 [[steps]]
 kind = "save"
@@ -41,7 +41,6 @@ state = "end"
 kind = "lab"
 test = "tt2"
 from = "bonded-S0"
-max_cycles = 1500
 "#;
 
 fn scratch() -> PathBuf {
@@ -53,11 +52,16 @@ fn scratch() -> PathBuf {
 
 fn command(scene: &Path, out: &Path, resume: bool) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_bondlab"));
-    c.args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .args(["--threads", "2"])
-        .env("CI", "1")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
+    c.args([
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .args(["--threads", "2"])
+    .env("CI", "1")
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped());
     if resume {
         c.arg("--resume");
     }
@@ -130,7 +134,13 @@ fn a_scene_killed_several_times_and_resumed_ends_bit_identical() {
         String::from_utf8_lossy(&out.stderr)
     );
     let want = results(&reference);
-    for f in ["iso.ckpt", "bonded-S0.ckpt", "bonded-S10.ckpt", "end.ckpt", "history.csv"] {
+    for f in [
+        "iso.ckpt",
+        "bonded-S0.ckpt",
+        "bonded-S10.ckpt",
+        "end.ckpt",
+        "history.csv",
+    ] {
         assert!(want.contains_key(f), "{f} in {:?}", want.keys());
     }
     assert!(want.keys().any(|k| k.ends_with("summary.json")));
@@ -148,24 +158,36 @@ fn a_scene_killed_several_times_and_resumed_ends_bit_identical() {
     let mut rng = Mix(seed);
     let crashed = dir.join("crashed");
     let mut kills = 0;
-    for k in 0..3 {
-        // Somewhere in the first 90 % of a whole run: a resumed run skips what is done, so
-        // later kills land further on.
-        let after = full.mul_f64(0.05 + 0.85 * rng.unit());
-        let mut child = command(&scene, &crashed, k > 0).spawn().unwrap();
+    let mut scale = 1.0;
+    for attempt in 0..16 {
+        if kills == 3 {
+            break;
+        }
+        // Somewhere in the first 90 % of a whole run (a resumed run skips what is done, so
+        // later kills land further on). A run that ends before its kill leaves nothing to
+        // resume: start the sequence again, with shorter times.
+        let after = full.mul_f64(scale * (0.02 + 0.88 * rng.unit()));
+        let mut child = command(&scene, &crashed, kills > 0).spawn().unwrap();
         std::thread::sleep(after);
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
             kills += 1;
-            println!("kill {}: after {after:?}", k + 1);
+            let done: Vec<&str> = ["iso", "bonded-S10", "end"]
+                .into_iter()
+                .filter(|s| crashed.join(format!("{s}.ckpt")).exists())
+                .collect();
+            println!("kill {kills}: after {after:?}, states on disk: {done:?}");
+        } else {
+            let status = child.wait().unwrap();
+            assert!(status.success(), "attempt {attempt} failed: {status:?}");
+            println!("attempt {attempt}: finished within {after:?}; starting again");
+            std::fs::remove_dir_all(&crashed).unwrap();
+            kills = 0;
+            scale *= 0.7;
         }
-        let status = child.wait().unwrap();
-        assert!(
-            status.success() || status.code().is_none(),
-            "run {k} failed: {status:?}"
-        );
     }
-    assert!(kills >= 2, "only {kills} of the 3 runs were still going when killed");
+    assert_eq!(kills, 3, "three kills in a row");
     let out = command(&scene, &crashed, true).output().unwrap();
     assert!(
         out.status.success(),
@@ -179,7 +201,10 @@ fn a_scene_killed_several_times_and_resumed_ends_bit_identical() {
         "the same result files"
     );
     for (name, bytes) in &want {
-        assert!(got[name] == *bytes, "{name} differs after {kills} kills (seed {seed})");
+        assert!(
+            got[name] == *bytes,
+            "{name} differs after {kills} kills (seed {seed})"
+        );
     }
     // No row lost or duplicated: the same rows, and every (phase, cycle) once.
     let hist = String::from_utf8(got["history.csv"].clone()).unwrap();
