@@ -144,6 +144,43 @@ impl PhaseTimes {
     }
 }
 
+/// Checks solver settings against the ranges [`SolverParams`] documents (used by
+/// [`Solver::new`] and when a checkpoint is loaded).
+pub(crate) fn check_params(params: &SolverParams) -> Result<()> {
+    check_range("damping", params.damping, 0.0, 0.999_999, "[0, 1)")?;
+    match params.timestep {
+        Timestep::Auto { safety, interval } => {
+            check_range("timestep safety factor", safety, 1e-6, 1.0, "(0, 1]")?;
+            if interval == 0 {
+                return Err(crate::error::invalid("timestep interval", 0, ">= 1"));
+            }
+        }
+        Timestep::Fixed(dt) => {
+            check_range(
+                "fixed timestep (s)",
+                dt,
+                f64::MIN_POSITIVE,
+                f64::MAX,
+                "(0, inf)",
+            )?;
+        }
+    }
+    for k in 0..3 {
+        check_range(
+            "gravity (m/s^2)",
+            params.gravity[k],
+            f64::MIN,
+            f64::MAX,
+            "finite",
+        )?;
+    }
+    check_range("proximity (m)", params.proximity, 0.0, f64::MAX, "[0, inf)")?;
+    if let Some(s) = params.skin {
+        check_range("skin (m)", s, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?;
+    }
+    Ok(())
+}
+
 /// A ball assembly with contacts of model `M` (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Solver<M: ContactModel> {
@@ -168,6 +205,8 @@ pub struct Solver<M: ContactModel> {
     /// next cycle (the contacts' change counter at that time, the smallest per-ball step
     /// before the safety factor); see [`Solver::fused_timestep_due`].
     pub(crate) dt_next: Option<(u64, f64)>,
+    /// The energy budget of the current run ([`crate::guard`]); not saved.
+    pub(crate) guard: crate::guard::Guard,
 }
 
 impl<M: ContactModel> Solver<M> {
@@ -180,34 +219,7 @@ impl<M: ContactModel> Solver<M> {
         template: ContactTemplate<M>,
         params: SolverParams,
     ) -> Result<Self> {
-        check_range("damping", params.damping, 0.0, 0.999_999, "[0, 1)")?;
-        match params.timestep {
-            Timestep::Auto { safety, interval } => {
-                check_range("timestep safety factor", safety, 1e-6, 1.0, "(0, 1]")?;
-                if interval == 0 {
-                    return Err(crate::error::invalid("timestep interval", 0, ">= 1"));
-                }
-            }
-            Timestep::Fixed(dt) => {
-                check_range(
-                    "fixed timestep (s)",
-                    dt,
-                    f64::MIN_POSITIVE,
-                    f64::MAX,
-                    "(0, inf)",
-                )?;
-            }
-        }
-        for k in 0..3 {
-            check_range(
-                "gravity (m/s^2)",
-                params.gravity[k],
-                f64::MIN,
-                f64::MAX,
-                "finite",
-            )?;
-        }
-        check_range("proximity (m)", params.proximity, 0.0, f64::MAX, "[0, inf)")?;
+        check_params(&params)?;
         template.model.validate()?;
         let skin = match params.skin {
             Some(s) => check_range("skin (m)", s, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?,
@@ -237,6 +249,7 @@ impl<M: ContactModel> Solver<M> {
             walls: Vec::new(),
             wall_contacts: WallContactSet::default(),
             dt_next: None,
+            guard: Default::default(),
         };
         cycle::apply_boundaries(&mut s.balls, &s.domain);
         s.rebuild()?;
@@ -549,15 +562,8 @@ impl<M: ContactModel> Solver<M> {
         );
         lap(&mut times.integrate);
         if !max_d2.is_finite() {
-            let ball = self
-                .disp
-                .iter()
-                .position(|d| !d.norm_squared().is_finite())
-                .unwrap_or(0);
-            return Err(SpecimenError::NonFinite {
-                cycle: self.cycles,
-                ball,
-            });
+            // The divergence guard's first test (crate::guard): no extra pass.
+            return Err(self.non_finite_error());
         }
         let dl = self.domain.lengths() - self.lengths_at_build;
         let mut drift = 2.0 * max_d2.sqrt();
@@ -641,8 +647,10 @@ impl<M: ContactModel> Solver<M> {
             return Err(crate::error::invalid("calm interval", 0, ">= 1"));
         }
         let mut done = 0;
+        self.guard_start();
         while done < opts.max_cycles {
             self.step()?;
+            self.guard_check()?;
             done += 1;
             if let Some(m) = opts.calm_every
                 && done.is_multiple_of(m)
@@ -755,6 +763,7 @@ impl<M: ContactModel> Solver<M> {
             walls: self.walls,
             wall_contacts,
             dt_next: None,
+            guard: Default::default(),
         };
         s.reset_motion();
         Ok(s)
