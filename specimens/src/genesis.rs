@@ -63,7 +63,7 @@ pub fn distribute(
 }
 
 /// Parameters of the brick genesis; `Default` is docs/protocols.md §1.1 (resolution 10).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BrickParams {
     /// Balls across the lateral width (-), > 0.
     pub resolution: f64,

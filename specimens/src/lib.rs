@@ -110,3 +110,19 @@ pub mod scene;
 #[cfg(test)]
 mod test_packing;
 pub use measure::{Servo, ServoStatus};
+
+/// The environment variable that makes every wall time written to an output file 0
+/// ([`wall_seconds`]): set it to `zero` so that two runs of a scene, on any number of
+/// processes or threads, can be compared file by file, byte for byte.
+pub const WALL_TIMES_ENV: &str = "BONDLAB_WALL_TIMES";
+
+/// Seconds since `since` (wall clock), or 0 when [`WALL_TIMES_ENV`] is `zero`. Every wall
+/// time that reaches a file goes through here; the numbers of a run never depend on it.
+pub fn wall_seconds(since: std::time::Instant) -> f64 {
+    static ZERO: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    if *ZERO.get_or_init(|| std::env::var(WALL_TIMES_ENV).is_ok_and(|v| v == "zero")) {
+        0.0
+    } else {
+        since.elapsed().as_secs_f64()
+    }
+}

@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
 pub mod bench;
+#[cfg(feature = "mpi")]
+pub mod ensemble;
 pub mod eta;
 pub mod models;
 pub mod protocol;

@@ -10,6 +10,7 @@ use super::eta::{TrendEta, human};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use specimens::lab::{LabJob, LabSummary, LiveStatus, heartbeat_line};
+use specimens::scene::ensemble::Link;
 use specimens::scene::{self, Goal, Observer, RunOptions, StateReport};
 use std::io::IsTerminal;
 use std::path::Path;
@@ -188,7 +189,10 @@ pub fn state_line(r: &StateReport) -> String {
 }
 
 /// Runs the scene at `path` into `out` (default `out/<scene name>`); its genesis model and
-/// checkpoints may be of any model of `models`.
+/// checkpoints may be of any model of `models`. Built with the `mpi` feature and started by
+/// `mpiexec.mpich -n N`, rank 0 runs the scene and spreads its independent work over the
+/// ranks ([`specimens::scene::ensemble`]) while the others serve it, each with `threads`
+/// threads; the files are those of the single-process run.
 pub fn run(
     path: &Path,
     out: Option<&Path>,
@@ -196,6 +200,80 @@ pub fn run(
     resume: bool,
     models: &impl models::ModelSet,
     heartbeat: Option<f64>,
+) -> Result<ExitCode> {
+    let threads = match threads {
+        Some(0) => anyhow::bail!("--threads: 0 (allowed: >= 1)"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    #[cfg(feature = "mpi")]
+    {
+        let mut mpi = super::ensemble::Mpi::start()?;
+        if mpi.link().size() > 1 {
+            return run_ranks(&mut mpi, path, out, threads, resume, models, heartbeat);
+        }
+    }
+    run_here(path, out, threads, resume, models, heartbeat, None)
+}
+
+/// One rank of an ensemble: rank 0 runs the scene and then stops the others (or, when they
+/// may be busy with work it gave up on, ends them all); the others serve it.
+#[cfg(feature = "mpi")]
+fn run_ranks(
+    mpi: &mut super::ensemble::Mpi,
+    path: &Path,
+    out: Option<&Path>,
+    threads: usize,
+    resume: bool,
+    models: &impl models::ModelSet,
+    heartbeat: Option<f64>,
+) -> Result<ExitCode> {
+    use specimens::scene::ensemble;
+    let rank = mpi.link().rank();
+    if rank != 0 {
+        let scratch =
+            std::env::temp_dir().join(format!("bondlab-rank{rank}-{}", std::process::id()));
+        let link = mpi.link();
+        let served = specimens::bench::in_pool(threads, || ensemble::serve(link, &scratch));
+        let _ = std::fs::remove_dir_all(&scratch);
+        return match served {
+            Ok(()) => Ok(ExitCode::SUCCESS),
+            Err(e) => {
+                // Rank 0 waits for this rank's units: only ending every rank frees it.
+                eprintln!("error: rank {rank} on {}: {e}", mpi.link().host());
+                mpi.abort(2)
+            }
+        };
+    }
+    let result = run_here(
+        path,
+        out,
+        threads,
+        resume,
+        models,
+        heartbeat,
+        Some(mpi.link()),
+    );
+    if result.is_err() && ensemble::broken() {
+        if let Err(e) = &result {
+            eprintln!("error: {e}");
+        }
+        mpi.abort(2)
+    }
+    ensemble::stop_workers(mpi.link())?;
+    result
+}
+
+/// Runs the scene at `path` into `out` (default `out/<scene name>`); its genesis model and
+/// checkpoints may be of any model of `models`.
+fn run_here(
+    path: &Path,
+    out: Option<&Path>,
+    threads: usize,
+    resume: bool,
+    models: &impl models::ModelSet,
+    heartbeat: Option<f64>,
+    link: Option<&mut (dyn Link + '_)>,
 ) -> Result<ExitCode> {
     let heartbeat = heartbeat_interval(heartbeat)?;
     // A block scene (top-level `kind = "blocks"`) has its own format and runner.
@@ -208,13 +286,12 @@ pub fn run(
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| Path::new("out").join(&scene.name));
-    let threads = match threads {
-        Some(0) => anyhow::bail!("--threads: 0 (allowed: >= 1)"),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    let ranks = match link.as_deref() {
+        Some(l) if l.size() > 1 => format!(" on each of {} ranks", l.size()),
+        _ => String::new(),
     };
     println!(
-        "scene {} ({}), {} step(s), {threads} thread(s), output {}",
+        "scene {} ({}), {} step(s), {threads} thread(s){ranks}, output {}",
         scene.name,
         path.display(),
         scene.steps.len(),
@@ -230,7 +307,7 @@ pub fn run(
         eta: None,
     };
     let result = specimens::bench::in_pool(threads, || {
-        scene::run_scene_with(&scene, &opts, &mut bars, models)
+        scene::run_scene_spread(&scene, &opts, &mut bars, models, link)
     });
     bars.phase_done();
     let run = result?;

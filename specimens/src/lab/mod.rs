@@ -183,7 +183,7 @@ impl LabTest {
 }
 
 /// What to run: a test, its strain rate and, for `triax`, the confinement.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LabSpec {
     /// The test.
     pub test: LabTest,

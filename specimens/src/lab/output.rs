@@ -332,7 +332,6 @@ pub fn write_run(
         path: dir.join("summary.json").display().to_string(),
         source: std::io::Error::other(e),
     })?;
-    atomic_write(&dir.join("summary.json"), json.as_bytes())?;
     let svg = dir.join("stress_strain.svg");
     if !rows.is_empty() {
         let title = format!(
@@ -368,7 +367,8 @@ pub fn write_run(
         }
         pvd.write(&dir.join("lab.pvd"))?;
     }
-    Ok(())
+    // Last: a folder with `summary.json` holds a whole run (`--resume` keeps such runs).
+    atomic_write(&dir.join("summary.json"), json.as_bytes())
 }
 
 #[cfg(test)]

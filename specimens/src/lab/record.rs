@@ -75,7 +75,7 @@ pub fn csv_line(row: &LabRow, test: LabTest) -> String {
 
 /// A number of `summary.json` that serde_json wrote as `null` (it writes NaN and ±∞ so) read
 /// back as NaN, the value the summary means by it ("never got there").
-fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+pub(crate) fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 

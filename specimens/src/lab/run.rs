@@ -68,7 +68,7 @@ fn run_test_live<M: ContactModel>(
         }
     };
     let mut facts = facts;
-    facts.wall_seconds = t0.elapsed().as_secs_f64();
+    facts.wall_seconds = crate::wall_seconds(t0);
     facts.timestep_safety_overridden = params.timestep_safety.is_some();
     facts.timestep_interval_overridden = params.timestep_interval.is_some();
     let summary = summarise(spec, &rows, &facts);
@@ -80,7 +80,7 @@ fn run_test_live<M: ContactModel>(
 }
 
 /// One run of a list: the state it starts from, the test, and its settings.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LabJob {
     /// Index of the starting state in the `states` given to [`run_list`].
     pub state: usize,

@@ -102,6 +102,7 @@
 //! Unknown keys, wrong types and out-of-range values are errors naming the file, the line and
 //! the key ([`SceneError`]).
 
+pub mod ensemble;
 mod run;
 pub mod safety;
 pub mod sweep;
@@ -109,7 +110,7 @@ pub mod sweep;
 pub use run::{
     AnyState, Goal, Observer, OtherState, Quiet, RunOptions, SceneRun, StateReport,
     genesis_template_for, load_state, load_state_in, load_state_with_history,
-    load_state_with_history_in, run_scene, run_scene_with,
+    load_state_with_history_in, run_scene, run_scene_spread, run_scene_with,
 };
 
 use crate::bonding::BondVariant;

@@ -33,10 +33,7 @@ use crate::genesis::{
 };
 use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
-use crate::lab::{
-    LabJob, LabOutcome, LabParams, LabSpec, LabSummary, LiveStatus, Running, default_jobs,
-    run_list_watched,
-};
+use crate::lab::{LabJob, LabOutcome, LabParams, LabSpec, LabSummary, LiveStatus, default_jobs};
 use crate::solver::{self, Solver, StopReason};
 use crate::vtk::{Pvd, write_balls_vtu, write_contacts_vtu};
 use contact_api::{Access, ContactModel, Method, PropertyValue};
@@ -738,6 +735,20 @@ pub fn run_scene_with(
     obs: &mut dyn Observer,
     models: &impl ModelSet,
 ) -> Result<SceneRun> {
+    run_scene_spread(scene, opts, obs, models, None)
+}
+
+/// [`run_scene_with`] on rank 0 of an ensemble: the independent work of `lab`, `sweep` and
+/// `safety_sweep` steps is spread over the ranks of `link` ([`super::ensemble`]; the other
+/// ranks run [`super::ensemble::serve`]), the files written are those of the run on one
+/// process. `None` (or a link of one rank) runs everything here.
+pub fn run_scene_spread(
+    scene: &Scene,
+    opts: &RunOptions,
+    obs: &mut dyn Observer,
+    models: &impl ModelSet,
+    mut link: Option<&mut (dyn super::ensemble::Link + '_)>,
+) -> Result<SceneRun> {
     let t0 = Instant::now();
     check_genesis_model(scene, models)?;
     if opts.progress_every == 0 {
@@ -941,35 +952,18 @@ pub fn run_scene_with(
                         batch_states.drain(..).map(|(_, s)| s).collect();
                     let list = std::mem::take(&mut batch);
                     let jobs = scene.jobs.unwrap_or_else(default_jobs);
-                    io.obs.phase(
-                        &format!(
-                            "lab: {} run(s), {} at a time",
-                            list.len(),
-                            jobs.min(list.len())
-                        ),
-                        None,
-                    );
-                    // Both closures tell the observer; they run one at a time on this thread.
-                    let obs = std::cell::RefCell::new(&mut io.obs);
-                    let results = run_list_watched(
+                    let results = super::ensemble::lab_batch(
+                        &mut *io.obs,
                         &states,
                         &list,
-                        Some(&out),
+                        &out,
                         jobs,
-                        |_, r| {
-                            if let Ok(o) = r {
-                                obs.borrow_mut().lab(&o.summary);
-                            }
-                        },
-                        Some((heartbeat, |running: &[Running]| {
-                            let going: Vec<(&LabJob, LiveStatus)> =
-                                running.iter().map(|r| (&list[r.index], r.status)).collect();
-                            obs.borrow_mut().lab_running(&going);
-                        })),
-                    );
-                    io.obs.phase_done();
-                    for (job, r) in list.into_iter().zip(results?) {
-                        lab.push((job.spec, r?));
+                        heartbeat,
+                        opts.resume,
+                        link.as_deref_mut(),
+                    )?;
+                    for (job, r) in list.into_iter().zip(results) {
+                        lab.push((job.spec, r));
                     }
                 }
             }
@@ -993,32 +987,14 @@ pub fn run_scene_with(
                 if let Some(j) = scene.jobs {
                     spec.jobs = j;
                 }
-                let spec = &spec;
-                io.obs.phase(&format!("sweep {}", spec.name), None);
-                // Samples finish on worker threads; the observer (not `Send`) hears of them
-                // here, as they arrive.
-                let (tx, rx) = std::sync::mpsc::channel();
-                let genesis = scene.genesis;
-                let result = std::thread::scope(|sc| {
-                    let worker = sc.spawn(|| {
-                        let tx = tx;
-                        super::sweep::run_sweep(&genesis, spec, &out, &|x| {
-                            let _ = tx.send(x.clone());
-                        })
-                    });
-                    for x in rx.iter() {
-                        io.obs.sweep_sample(&x);
-                    }
-                    worker.join()
-                });
-                io.obs.phase_done();
-                let (_, rows) = result.map_err(|_| {
-                    invalid(
-                        &format!("step {} (sweep)", i + 1),
-                        "a worker panicked",
-                        "no panic",
-                    )
-                })??;
+                let rows = super::ensemble::sweep_step(
+                    &mut *io.obs,
+                    &scene.genesis,
+                    &spec,
+                    &out,
+                    opts.resume,
+                    link.as_deref_mut(),
+                )?;
                 sweeps.push((spec.clone(), rows));
             }
             Step::SafetySweep { from, spec } => {
@@ -1055,9 +1031,14 @@ pub fn run_scene_with(
                     ),
                     None,
                 );
-                let obs = &mut io.obs;
-                let rows =
-                    super::safety::run_safety_sweep(state.as_ref(), &spec, &out, |r| obs.lab(r));
+                let rows = super::ensemble::safety_step(
+                    &mut *io.obs,
+                    state.as_ref(),
+                    &spec,
+                    &out,
+                    opts.resume,
+                    link.as_deref_mut(),
+                );
                 io.obs.phase_done();
                 safety_sweeps.push((spec, rows?));
             }

@@ -304,21 +304,11 @@ pub fn rows(spec: &SafetySpec, summaries: &[LabSummary]) -> Vec<SafetyRow> {
     rows
 }
 
-/// Runs the sweep from `state` (a bonded state with an automatic timestep: a fixed one is an
-/// error naming `timestep_safety`; every run sets the safety and the interval, so the state's
-/// own interval plays no part), writing under `out/<spec.name>/`; `done` sees every
-/// run's summary as it finishes (any order). Returns the rows in the spec's order.
-pub fn run_safety_sweep<M: ContactModel>(
-    state: &Solver<M>,
-    spec: &SafetySpec,
-    out: &Path,
-    mut done: impl FnMut(&LabSummary),
-) -> Result<Vec<SafetyRow>> {
-    spec.validate()?;
-    let dir = out.join(&spec.name);
-    // Runs in the order of `summaries` for [`rows`]; the workers take them smallest safety
-    // first (the longest runs), then smallest interval (the dearest cycles), compression
-    // before tension (more cycles).
+/// The runs of a sweep, in the order of [`rows`]' summaries (the k-th pair's tension run at
+/// `2k`, its compression run at `2k + 1`), and the order the workers take them: smallest
+/// safety first (the longest runs), then smallest interval (the dearest cycles), compression
+/// before tension (more cycles).
+pub fn runs(spec: &SafetySpec) -> (Vec<LabJob>, Vec<usize>) {
     let pairs = spec.pairs();
     let mut list: Vec<LabJob> = Vec::new();
     for &(f, n) in &pairs {
@@ -343,6 +333,30 @@ pub fn run_safety_sweep<M: ContactModel>(
             .then(na.cmp(&nb))
             .then((b % 2).cmp(&(a % 2)))
     });
+    (list, order)
+}
+
+/// The rows from every run's summary (in [`runs`]' list order) and the files `samples.csv`,
+/// `safety.md` and `safety.svg` in `dir`.
+pub fn finish(spec: &SafetySpec, summaries: &[LabSummary], dir: &Path) -> Result<Vec<SafetyRow>> {
+    let rows = rows(spec, summaries);
+    write_files(spec, &rows, dir)?;
+    Ok(rows)
+}
+
+/// Runs the sweep from `state` (a bonded state with an automatic timestep: a fixed one is an
+/// error naming `timestep_safety`; every run sets the safety and the interval, so the state's
+/// own interval plays no part), writing under `out/<spec.name>/`; `done` sees every
+/// run's summary as it finishes (any order). Returns the rows in the spec's order.
+pub fn run_safety_sweep<M: ContactModel>(
+    state: &Solver<M>,
+    spec: &SafetySpec,
+    out: &Path,
+    mut done: impl FnMut(&LabSummary),
+) -> Result<Vec<SafetyRow>> {
+    spec.validate()?;
+    let dir = out.join(&spec.name);
+    let (list, order) = runs(spec);
     let ordered: Vec<LabJob> = order.iter().map(|&k| list[k].clone()).collect();
     let jobs = if spec.jobs == 0 {
         default_jobs()
@@ -365,9 +379,7 @@ pub fn run_safety_sweep<M: ContactModel>(
         summaries[k] = Some(r?.summary);
     }
     let summaries: Vec<LabSummary> = summaries.into_iter().flatten().collect();
-    let rows = rows(spec, &summaries);
-    write_files(spec, &rows, &dir)?;
-    Ok(rows)
+    finish(spec, &summaries, &dir)
 }
 
 /// `samples.csv`, `safety.md` and `safety.svg`.

@@ -11,7 +11,8 @@
 //! itself, so the numbers do not depend on `jobs`; only the wall times do, as the samples
 //! share the cores).
 //!
-//! Files, under `DIR/<step name>/`: `res-<R>-seed-<S>/<test>/…` (every lab output),
+//! Files, under `DIR/<step name>/`: `res-<R>-seed-<S>/<test>/…` (every lab output) and
+//! `res-<R>-seed-<S>/sample.json` (the sample, written last, so `--resume` keeps it),
 //! `samples.csv` (one row per sample), `resolution.md` (the table) and `resolution.svg` (peaks
 //! against wall time, one point per resolution).
 
@@ -25,7 +26,7 @@ use crate::bonding::{BondVariant, bond_variant};
 use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{BrickParams, brick_genesis};
 use crate::lab::output::plot_err;
-use crate::lab::{LabParams, LabSpec, LabTest, run_test};
+use crate::lab::{LabParams, LabSpec, LabTest, default_jobs, run_test};
 
 /// What a sweep step runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,7 +43,8 @@ pub struct SweepSpec {
     pub tests: [LabTest; 2],
     /// Strain rate of both tests (1/s), > 0.
     pub rate: f64,
-    /// Samples run at once; 0: one per core (a scene's top-level `jobs` key sets it).
+    /// Samples run at once; 0: one per thread of the current pool (`--threads`; a scene's
+    /// top-level `jobs` key sets it).
     pub jobs: usize,
 }
 
@@ -58,10 +60,13 @@ pub struct SweepSample {
     /// Genesis cycles (relaxation + servo).
     pub genesis_cycles: u64,
     /// Young's modulus of the tension test (Pa).
+    #[serde(deserialize_with = "crate::lab::record::nan_if_null")]
     pub youngs_modulus_pa: f64,
     /// Tensile peak (Pa, positive).
+    #[serde(deserialize_with = "crate::lab::record::nan_if_null")]
     pub tension_peak_pa: f64,
     /// Compressive peak (Pa, negative).
+    #[serde(deserialize_with = "crate::lab::record::nan_if_null")]
     pub compression_peak_pa: f64,
     /// Both tests reached their stop condition.
     pub reached: bool,
@@ -167,9 +172,9 @@ fn run_one(
         ..*genesis
     };
     let (iso, g) = brick_genesis(&p)?;
-    let genesis_seconds = t0.elapsed().as_secs_f64();
+    let genesis_seconds = crate::wall_seconds(t0);
     let (bonded, _) = bond_variant(iso, &spec.variant)?;
-    let sample_dir = dir.join(format!("res-{resolution}-seed-{seed}"));
+    let sample_dir = dir.join(sample_folder(resolution, seed));
     let mut out = Vec::new();
     for test in spec.tests {
         let lab = LabSpec::new(test, spec.rate, None, &spec.variant.tag);
@@ -180,7 +185,7 @@ fn run_one(
             Some(&sample_dir),
         )?);
     }
-    Ok(SweepSample {
+    let sample = SweepSample {
         resolution,
         seed,
         balls: bonded.balls().len(),
@@ -190,12 +195,90 @@ fn run_one(
         compression_peak_pa: out[1].summary.peak_stress_pa,
         reached: out.iter().all(|o| o.summary.reached),
         genesis_seconds,
-        total_seconds: t0.elapsed().as_secs_f64(),
-    })
+        total_seconds: crate::wall_seconds(t0),
+    };
+    let path = sample_dir.join(SAMPLE_FILE);
+    let json = serde_json::to_string_pretty(&sample).map_err(|e| SpecimenError::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(e),
+    })?;
+    crate::checkpoint::atomic_write(&path, json.as_bytes())?;
+    Ok(sample)
+}
+
+/// The file in a sample's folder that holds its [`SweepSample`] (JSON, NaN as `null`),
+/// written last: a folder with it holds a whole sample (`--resume` keeps such samples).
+pub const SAMPLE_FILE: &str = "sample.json";
+
+/// The samples of a sweep, `(resolution, seed)`, resolution-major in seed order (the order
+/// of the report).
+pub fn samples_of(spec: &SweepSpec) -> Vec<(f64, u64)> {
+    spec.resolutions
+        .iter()
+        .flat_map(|&r| spec.seeds.iter().map(move |&s| (r, s)))
+        .collect()
+}
+
+/// The folder of a sample, relative to the sweep's folder.
+pub fn sample_folder(resolution: f64, seed: u64) -> String {
+    format!("res-{resolution}-seed-{seed}")
+}
+
+/// The sample stored in `folder` ([`SAMPLE_FILE`]), if it is there and readable.
+pub fn stored_sample(folder: &Path) -> Option<SweepSample> {
+    let text = std::fs::read_to_string(folder.join(SAMPLE_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs the samples `which` (indices into [`samples_of`]) `jobs` at a time in the current
+/// rayon pool, the largest resolutions first, each writing its folder under `dir`; `done`
+/// sees every sample's index and result as it finishes (any order, any thread). Returns the
+/// results by index, in the order of `which` sorted; a failed sample does not stop the
+/// others.
+pub fn run_samples(
+    genesis: &BrickParams,
+    spec: &SweepSpec,
+    dir: &Path,
+    which: &[usize],
+    jobs: usize,
+    done: &(dyn Fn(usize, &Result<SweepSample>) + Sync),
+) -> Result<Vec<(usize, Result<SweepSample>)>> {
+    let work = samples_of(spec);
+    let jobs = if jobs == 0 { default_jobs() } else { jobs };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| SpecimenError::ThreadPool(e.to_string()))?;
+    // Largest resolutions first (the order of the list is the order of the report), so the
+    // long samples do not end up last on one thread.
+    let mut order: Vec<usize> = which.to_vec();
+    order.sort_by(|&a, &b| work[b].0.total_cmp(&work[a].0).then(a.cmp(&b)));
+    let mut ran: Vec<(usize, Result<SweepSample>)> = pool.install(|| {
+        order
+            .par_iter()
+            .map(|&k| {
+                let (r, s) = work[k];
+                let x = run_one(genesis, spec, r, s, dir);
+                done(k, &x);
+                (k, x)
+            })
+            .collect()
+    });
+    ran.sort_by_key(|(k, _)| *k);
+    Ok(ran)
+}
+
+/// The rows of `samples` (every sample of the sweep, in [`samples_of`] order) and the files
+/// `samples.csv`, `resolution.md` and `resolution.svg` in `dir`.
+pub fn finish(spec: &SweepSpec, samples: &[SweepSample], dir: &Path) -> Result<Vec<SweepRow>> {
+    let rows = rows(spec, samples);
+    write_files(spec, samples, &rows, dir)?;
+    Ok(rows)
 }
 
 /// Runs the sweep, writing its files under `out/<spec.name>/`; `done` sees every sample as it
-/// finishes (any order). Returns the samples (resolution-major, seed order) and the rows.
+/// finishes (any order). Returns the samples (resolution-major, seed order) and the rows; the
+/// first failed sample (in that order) is the error, after the others have run.
 pub fn run_sweep(
     genesis: &BrickParams,
     spec: &SweepSpec,
@@ -204,39 +287,14 @@ pub fn run_sweep(
 ) -> Result<(Vec<SweepSample>, Vec<SweepRow>)> {
     spec.validate()?;
     let dir = out.join(&spec.name);
-    let work: Vec<(f64, u64)> = spec
-        .resolutions
-        .iter()
-        .flat_map(|&r| spec.seeds.iter().map(move |&s| (r, s)))
-        .collect();
-    let jobs = if spec.jobs == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        spec.jobs
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| SpecimenError::ThreadPool(e.to_string()))?;
-    // Largest resolutions first (the order of the list is the order of the report), so the
-    // long samples do not end up last on one thread.
-    let mut order: Vec<usize> = (0..work.len()).collect();
-    order.sort_by(|&a, &b| work[b].0.total_cmp(&work[a].0).then(a.cmp(&b)));
-    let mut ran: Vec<(usize, SweepSample)> = pool.install(|| {
-        order
-            .par_iter()
-            .map(|&k| {
-                let (r, s) = work[k];
-                let x = run_one(genesis, spec, r, s, &dir)?;
-                done(&x);
-                Ok((k, x))
-            })
-            .collect::<Result<Vec<_>>>()
+    let all: Vec<usize> = (0..samples_of(spec).len()).collect();
+    let ran = run_samples(genesis, spec, &dir, &all, spec.jobs, &|_, x| {
+        if let Ok(x) = x {
+            done(x);
+        }
     })?;
-    ran.sort_by_key(|(k, _)| *k);
-    let samples: Vec<SweepSample> = ran.into_iter().map(|(_, x)| x).collect();
-    let rows = rows(spec, &samples);
-    write_files(spec, &samples, &rows, &dir)?;
+    let samples: Vec<SweepSample> = ran.into_iter().map(|(_, x)| x).collect::<Result<_>>()?;
+    let rows = finish(spec, &samples, &dir)?;
     Ok((samples, rows))
 }
 
