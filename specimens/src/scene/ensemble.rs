@@ -56,6 +56,8 @@ pub trait Link: Send {
 }
 
 /// The work of one step, as every rank sees it; each runs the units of it that it is given.
+// One per step, sent once to each rank: the size of a variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Work {
     /// Lab runs, `at_a_time` at once: job `k` on a copy of its starting state (the states
@@ -76,6 +78,7 @@ pub enum Work {
 }
 
 /// What rank 0 tells another rank.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 enum ToWorker {
     /// Run `units` of `work` (the dearest first), into the folder `dir` of the step.
@@ -136,6 +139,14 @@ pub fn unframe(bytes: &[u8]) -> Result<Vec<&[u8]>> {
         return Err(bad());
     }
     Ok(parts)
+}
+
+/// A unit's result as rank 0 keeps it: the value, or the error's text.
+fn owned<R: Clone>(r: &Result<R>) -> std::result::Result<R, String> {
+    match r {
+        Ok(x) => Ok(x.clone()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 fn json_err(what: &str, e: serde_json::Error) -> SpecimenError {
@@ -286,10 +297,7 @@ pub(crate) fn lab_batch(
             let local = |mine: &[usize], tell: &Tell<LabOutcome>| {
                 let sub: Vec<LabJob> = mine.iter().map(|&k| list[k].clone()).collect();
                 match run_list(states, &sub, Some(dir), jobs, |i, r| {
-                    tell.tell(
-                        mine[i],
-                        r.as_ref().map(Clone::clone).map_err(|e| e.to_string()),
-                    );
+                    tell.tell(mine[i], owned(r));
                 }) {
                     Ok(_) => {}
                     Err(e) => mine.iter().for_each(|&k| tell.tell(k, Err(e.to_string()))),
@@ -409,7 +417,7 @@ pub(crate) fn sweep_step(
             let local = |mine: &[usize], tell: &Tell<SweepSample>| {
                 let jobs = if spec.jobs == 0 { threads } else { spec.jobs };
                 if let Err(e) = sweep::run_samples(genesis, spec, &dir, mine, jobs, &|k, x| {
-                    tell.tell(k, x.as_ref().map(Clone::clone).map_err(|e| e.to_string()));
+                    tell.tell(k, owned(x));
                 }) {
                     mine.iter().for_each(|&k| tell.tell(k, Err(e.to_string())));
                 }
@@ -974,5 +982,170 @@ mod tests {
             assign(&cost, &[0, 1, 2, 3, 4], 1),
             vec![vec![0, 2, 3, 4, 1]]
         );
+    }
+
+    /// Ranks in one process: channels in place of MPI.
+    struct Mock {
+        rank: usize,
+        to: Vec<std::sync::mpsc::Sender<(usize, Vec<u8>)>>,
+        rx: std::sync::mpsc::Receiver<(usize, Vec<u8>)>,
+    }
+
+    impl Link for Mock {
+        fn size(&self) -> usize {
+            self.to.len()
+        }
+        fn rank(&self) -> usize {
+            self.rank
+        }
+        fn host(&self) -> String {
+            format!("mock{}", self.rank)
+        }
+        fn send(&mut self, to: usize, bytes: &[u8]) -> Result<()> {
+            self.to[to]
+                .send((self.rank, bytes.to_vec()))
+                .expect("rank alive");
+            Ok(())
+        }
+        fn try_receive(&mut self) -> Result<Option<(usize, Vec<u8>)>> {
+            Ok(self.rx.try_recv().ok())
+        }
+        fn receive_from_root(&mut self) -> Result<Vec<u8>> {
+            Ok(self.rx.recv().expect("rank 0 alive").1)
+        }
+    }
+
+    fn ranks(n: usize) -> Vec<Mock> {
+        let (to, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| std::sync::mpsc::channel()).unzip();
+        rxs.into_iter()
+            .enumerate()
+            .map(|(rank, rx)| Mock {
+                rank,
+                to: to.clone(),
+                rx,
+            })
+            .collect()
+    }
+
+    /// Runs `list` on two mock ranks into `dir`.
+    fn on_two(
+        state: &Solver<SoftBond>,
+        list: &[LabJob],
+        dir: &Path,
+        resume: bool,
+    ) -> Result<Vec<LabOutcome>> {
+        let mut r = ranks(2);
+        let mut worker = r.pop().unwrap();
+        let mut root = r.pop().unwrap();
+        let scratch = dir.with_extension("scratch");
+        std::thread::scope(|sc| {
+            let w = sc.spawn(|| serve(&mut worker, &scratch));
+            let out = lab_batch(
+                &mut super::super::Quiet,
+                std::slice::from_ref(state),
+                list,
+                dir,
+                1,
+                Duration::from_secs(3600),
+                resume,
+                Some(&mut root),
+            );
+            stop_workers(&mut root).unwrap();
+            w.join().unwrap().unwrap();
+            out
+        })
+    }
+
+    #[test]
+    fn two_ranks_give_the_runs_of_one_and_name_a_failed_unit_with_its_rank() {
+        use crate::bench::{BrickBench, bonded_brick};
+        use crate::lab::{LabParams, LabSpec};
+        let state = bonded_brick(&BrickBench {
+            resolution: 4.0,
+            relax_cycles: 100,
+            strain_rate: 0.0,
+            timestep_interval: 1,
+        })
+        .unwrap();
+        let job = |test, rate| LabJob {
+            state: 0,
+            spec: LabSpec::new(test, rate, None, "S0"),
+            params: LabParams {
+                vtk: false,
+                ..LabParams::default()
+            },
+        };
+        // Costs: ucs2 at 5/s first (rank 0), tt2 at 2/s next (rank 1), tt2 at 5/s (rank 1).
+        let list = vec![
+            job(LabTest::Tt2, 5.0),
+            job(LabTest::Ucs2, 5.0),
+            job(LabTest::Tt2, 2.0),
+        ];
+        assert_eq!(
+            assign(
+                &list
+                    .iter()
+                    .map(|j| expected_lab_cost(j, 100))
+                    .collect::<Vec<_>>(),
+                &[0, 1, 2],
+                2
+            ),
+            vec![vec![1], vec![2, 0]]
+        );
+        let base = std::env::temp_dir().join(format!("bondlab-ensemble-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let (one, two) = (base.join("one"), base.join("two"));
+        let serial = lab_batch(
+            &mut super::super::Quiet,
+            std::slice::from_ref(&state),
+            &list,
+            &one,
+            1,
+            Duration::from_secs(3600),
+            false,
+            None,
+        )
+        .unwrap();
+        let spread = on_two(&state, &list, &two, false).unwrap();
+        for (a, b) in serial.iter().zip(&spread) {
+            assert_eq!(a.rows, b.rows, "{}", a.summary.name);
+            let strip = |s: &LabSummary| {
+                serde_json::to_string(&LabSummary {
+                    wall_seconds: 0.0,
+                    ..s.clone()
+                })
+                .unwrap()
+            };
+            assert_eq!(strip(&a.summary), strip(&b.summary));
+            for f in ["history.csv", "stress_strain.svg", "stress_strain.png"] {
+                let read = |d: &Path| std::fs::read(d.join(&a.summary.name).join(f)).unwrap();
+                assert_eq!(read(&one), read(&two), "{} {f}", a.summary.name);
+            }
+        }
+        // A run that fails on rank 1 is named with its rank; the others are written, and
+        // a resume runs only the missing one.
+        let mut bad = list.clone();
+        bad[2].params.sample_strain = 1.0;
+        let three = base.join("three");
+        let e = on_two(&state, &bad, &three, false).unwrap_err().to_string();
+        assert!(
+            e.contains("rank 1 on mock1 failed 1 of its 2 unit(s): `tt2-S0-r2`")
+                && e.contains("sample_strain")
+                && e.contains("--resume"),
+            "{e}"
+        );
+        let kept = three.join("ucs2-S0-r5").join("summary.json");
+        assert!(kept.is_file() && three.join("tt2-S0-r5").join("summary.json").is_file());
+        assert!(!three.join("tt2-S0-r2").join("summary.json").exists());
+        let before = std::fs::metadata(&kept).unwrap().modified().unwrap();
+        let resumed = on_two(&state, &list, &three, true).unwrap();
+        assert_eq!(
+            std::fs::metadata(&kept).unwrap().modified().unwrap(),
+            before
+        );
+        for (a, b) in serial.iter().zip(&resumed) {
+            assert_eq!(a.rows, b.rows, "{}", a.summary.name);
+        }
+        let _ = std::fs::remove_dir_all(&base);
     }
 }
