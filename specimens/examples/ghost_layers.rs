@@ -4,8 +4,12 @@
 //! cross region boundaries, the bytes a rank sends per cycle, and the parallel efficiency
 //! expected on two networks from a measured single-thread cycle time.
 //!
-//! `cargo run --release -p specimens --example ghost_layers -- [--checkpoint FILE.ckpt]...
-//! [--brick RES]... [--tile NX,NY,NZ] [--cycles N]`
+//! `cargo run --release -p specimens --example ghost_layers -- [--cycles N] [--ball-step-ns NS]
+//! [--checkpoint FILE.ckpt]... [--brick RES]... [--tile NX,NY,NZ]`
+//!
+//! Options apply to the specimens after them. `--ball-step-ns NS` takes the single-thread
+//! cycle time as NS ns per ball (a figure measured on an idle machine, docs/performance.md)
+//! instead of the cycle time measured here, which a machine shared with other work inflates.
 //!
 //! * `--checkpoint`: a saved soft-bond state, e.g. `bonded-S0.ckpt` of
 //!   `bondlab run specimens/scenes/brick-A10.toml`;
@@ -37,11 +41,18 @@ struct Specimen {
     periodic: [bool; 3],
     w: f64,
     state_bytes: usize,
-    /// Measured wall time of one cycle on one thread (s).
+    /// Wall time of one cycle on one thread (s) the efficiencies use.
     cycle_s: f64,
+    /// Where it comes from.
+    cycle_from: String,
 }
 
-fn measure<M: contact_api::ContactModel>(name: String, mut s: Solver<M>, cycles: u64) -> Specimen {
+fn measure<M: contact_api::ContactModel>(
+    name: String,
+    mut s: Solver<M>,
+    cycles: u64,
+    ball_step_ns: Option<f64>,
+) -> Specimen {
     let b = s.balls();
     let pos: Vec<[f64; 3]> = b.pos().iter().map(|p| [p.x, p.y, p.z]).collect();
     let rmax = b.radius().iter().copied().fold(0.0, f64::max);
@@ -61,7 +72,17 @@ fn measure<M: contact_api::ContactModel>(name: String, mut s: Solver<M>, cycles:
         .expect("pool");
     let t = Instant::now();
     pool.install(|| s.cycle(cycles)).expect("cycles");
-    let cycle_s = t.elapsed().as_secs_f64() / cycles as f64;
+    let measured = t.elapsed().as_secs_f64() / cycles as f64;
+    let (cycle_s, cycle_from) = match ball_step_ns {
+        Some(ns) => (
+            ns * 1e-9 * pos.len() as f64,
+            format!(
+                "{ns} ns per ball-step (idle machine) x balls; measured here {:.3} ms",
+                1e3 * measured
+            ),
+        ),
+        None => (measured, format!("measured here over {cycles} cycles")),
+    };
     Specimen {
         name,
         pos,
@@ -72,6 +93,7 @@ fn measure<M: contact_api::ContactModel>(name: String, mut s: Solver<M>, cycles:
         w,
         state_bytes: std::mem::size_of::<M>() + std::mem::size_of::<M::State>(),
         cycle_s,
+        cycle_from,
     }
 }
 
@@ -261,14 +283,16 @@ fn report(sp: &Specimen) {
 fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut cycles = 20u64;
+    let mut ns: Option<f64> = None;
     let mut i = 0;
     while i < args.len() {
         let v = args.get(i + 1).ok_or("a value after each option")?;
         match args[i].as_str() {
             "--cycles" => cycles = v.parse()?,
+            "--ball-step-ns" => ns = Some(v.parse()?),
             "--checkpoint" => {
                 let s = Solver::<models::SoftBond>::load(std::path::Path::new(v))?;
-                report(&measure(format!("checkpoint {v}"), s, cycles));
+                report(&measure(format!("checkpoint {v}"), s, cycles, ns));
             }
             "--brick" => {
                 let res: f64 = v.parse()?;

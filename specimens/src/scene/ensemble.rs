@@ -495,7 +495,7 @@ fn lab_batch_quiet(
         list,
         dir,
         jobs,
-        Duration::from_secs(u64::MAX / 4),
+        Duration::from_secs(365 * 24 * 3600),
         resume,
         link,
     )
