@@ -158,11 +158,11 @@ fn slabs(sp: &Specimen, a: usize, parts: usize) -> Vec<(Region, Vec<usize>)> {
 /// Distance from point `p` to region `r`, periodic axes by the minimum image.
 fn dist(sp: &Specimen, p: &[f64; 3], r: &Region) -> f64 {
     let mut s = 0.0;
-    for a in 0..3 {
+    for (a, &x) in p.iter().enumerate() {
         let one = |x: f64| (r.0[a] - x).max(0.0).max(x - r.1[a]);
-        let mut d = one(p[a]);
+        let mut d = one(x);
         if sp.periodic[a] {
-            d = d.min(one(p[a] - sp.len[a])).min(one(p[a] + sp.len[a]));
+            d = d.min(one(x - sp.len[a])).min(one(x + sp.len[a]));
         }
         s += d * d;
     }
@@ -220,13 +220,14 @@ fn report(sp: &Specimen) {
     let n = sp.pos.len();
     let c = sp.pairs.len();
     println!(
-        "\n## {}: {n} balls, {c} contacts (neighbour-list pairs), cell {:.4} x {:.4} x {:.4} m, ghost layer w = {:.3e} m, one cycle on one thread {:.3} ms, contact model+state {} B",
+        "\n## {}: {n} balls, {c} contacts (neighbour-list pairs), cell {:.4} x {:.4} x {:.4} m, ghost layer w = {:.3e} m, one cycle on one thread T1 = {:.3} ms ({}), contact model+state {} B",
         sp.name,
         sp.len[0],
         sp.len[1],
         sp.len[2],
         sp.w,
         1e3 * sp.cycle_s,
+        sp.cycle_from,
         sp.state_bytes
     );
     println!(
@@ -301,6 +302,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
                     format!("bench brick resolution {res} (S0)"),
                     s,
                     cycles,
+                    ns,
                 ));
             }
             "--tile" => {
@@ -329,6 +331,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
                     format!("bench-20000 tiled {nx}x{ny}x{nz} (linear)"),
                     s,
                     cycles,
+                    ns,
                 ));
             }
             other => return Err(format!("unknown option {other}").into()),
