@@ -206,6 +206,14 @@ pub fn run(
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    #[cfg(not(feature = "mpi"))]
+    if let Some(n) = launched_ranks().filter(|&n| n > 1) {
+        // N copies would each run the whole scene into the same folder.
+        anyhow::bail!(
+            "started by an MPI launcher as one of {n} processes, but this bondlab is built \
+             without MPI: build it with `--features mpi` (docs/ensembles.md), or run it alone"
+        );
+    }
     #[cfg(feature = "mpi")]
     {
         let mut mpi = super::ensemble::Mpi::start()?;
@@ -214,6 +222,14 @@ pub fn run(
         }
     }
     run_here(path, out, threads, resume, models, heartbeat, None)
+}
+
+/// The process count an MPI launcher (MPICH's Hydra, Open MPI) says this process is one of.
+#[cfg(not(feature = "mpi"))]
+fn launched_ranks() -> Option<u32> {
+    ["PMI_SIZE", "OMPI_COMM_WORLD_SIZE"]
+        .iter()
+        .find_map(|k| std::env::var(k).ok()?.parse().ok())
 }
 
 /// One rank of an ensemble: rank 0 runs the scene and then stops the others (or, when they
