@@ -7,8 +7,10 @@
 //! `u32` index per contact; the kernel reads `palette[index[c]]`, and a palette of a few
 //! entries stays in L1.
 //!
-//! Values are interned by their exact bits (their postcard encoding), so two contacts share an
-//! entry only when their parameters are the same bits. Where each contact has its own values
+//! Values are interned by a hash of their exact bits (their postcard encoding) and compared
+//! equal, so two contacts share an entry only when their parameters are the same. Each
+//! distinct value is encoded once; a rebuild copies the hashes with the values, so the lookup
+//! is rebuilt without encoding anything. Where each contact has its own values
 //! (deformability from the radii, scattered strengths), the palette grows with the contacts;
 //! past [`SHARED_LIMIT`] entries it stops looking values up (the map would cost more than it
 //! saves) and a new contact simply appends its own entry. [`ModelStore::compact`], called when
@@ -31,22 +33,33 @@ pub(crate) const SHARED_LIMIT: usize = 4096;
 #[derive(Debug, Clone)]
 pub(crate) struct ModelStore<M: ContactModel> {
     palette: Vec<M>,
+    /// Hash of each palette entry's encoding (`None`: it cannot be encoded, never shared).
+    /// Computed once per distinct value and carried along by [`Self::push_from`], so a rebuild
+    /// of `lookup` hashes integers, not values.
+    hashes: Vec<Option<u64>>,
+    /// Whether `hashes` are out of date (the palette was changed in place).
+    stale: bool,
     index: Vec<u32>,
-    /// Encoded value → palette entry; `None` when stale (rebuilt by the next lookup) or when
-    /// the palette is past [`SHARED_LIMIT`].
-    lookup: Option<HashMap<Vec<u8>, u32>>,
+    /// Hash of an encoding → palette entry; `None` when it must be rebuilt (from `hashes`) by
+    /// the next lookup, or when the palette is past [`SHARED_LIMIT`].
+    lookup: Option<HashMap<u64, u32>>,
     /// The entry the last interned value matched: consecutive contacts from one template
     /// skip the encoding.
     last: u32,
+    /// Reused encoding buffer.
+    scratch: Vec<u8>,
 }
 
 impl<M: ContactModel> Default for ModelStore<M> {
     fn default() -> Self {
         ModelStore {
             palette: Vec::new(),
+            hashes: Vec::new(),
+            stale: false,
             index: Vec::new(),
             lookup: None,
             last: 0,
+            scratch: Vec::new(),
         }
     }
 }
@@ -91,6 +104,8 @@ impl<M: ContactModel> ModelStore<M> {
 
     pub(crate) fn clear(&mut self) {
         self.palette.clear();
+        self.hashes.clear();
+        self.stale = false;
         self.index.clear();
         self.lookup = None;
         self.last = 0;
@@ -104,15 +119,22 @@ impl<M: ContactModel> ModelStore<M> {
 
     /// Appends a contact with the parameters of contact `c` of `other`, sharing `other`'s
     /// entry through `remap` (one slot per entry of `other`'s palette, `u32::MAX` when not yet
-    /// copied): the merge of a rebuild copies each distinct value once, not once per contact.
+    /// copied): the merge of a rebuild copies each distinct value once, not once per contact,
+    /// and encodes none.
     pub(crate) fn push_from(&mut self, other: &ModelStore<M>, c: usize, remap: &mut [u32]) {
         let old = other.index[c] as usize;
         let k = match remap[old] {
             u32::MAX => {
                 // `other`'s entries are distinct already: appended without a lookup (the
-                // next new value rebuilds it).
+                // next new value rebuilds it from the hashes).
                 self.lookup = None;
-                let k = self.append(other.palette[old].clone());
+                let hash = if other.stale {
+                    self.stale = true;
+                    None
+                } else {
+                    other.hashes[old]
+                };
+                let k = self.append(other.palette[old].clone(), hash);
                 remap[old] = k;
                 k
             }
@@ -140,6 +162,7 @@ impl<M: ContactModel> ModelStore<M> {
     /// every contact.
     pub(crate) fn distinct_mut(&mut self) -> &mut [M] {
         self.lookup = None;
+        self.stale = true;
         &mut self.palette
     }
 
@@ -155,22 +178,26 @@ impl<M: ContactModel> ModelStore<M> {
     pub(crate) fn compact(&mut self) {
         let mut remap = vec![u32::MAX; self.palette.len()];
         let mut palette = Vec::new();
+        let mut hashes = Vec::new();
         for k in &mut self.index {
             let slot = &mut remap[*k as usize];
             if *slot == u32::MAX {
                 *slot = palette.len() as u32;
                 palette.push(self.palette[*k as usize].clone());
+                hashes.push(self.hashes[*k as usize]);
             }
             *k = *slot;
         }
         if palette.len() != self.palette.len() {
             self.palette = palette;
+            self.hashes = hashes;
             self.lookup = None;
             self.last = 0;
         }
     }
 
-    /// The palette entry holding `m`, added when new.
+    /// The palette entry holding `m`, added when new. Two values share an entry when their
+    /// encodings hash alike and they compare equal.
     fn intern(&mut self, m: M) -> u32 {
         if let Some(p) = self.palette.get(self.last as usize)
             && *p == m
@@ -179,43 +206,66 @@ impl<M: ContactModel> ModelStore<M> {
         }
         if self.palette.len() >= SHARED_LIMIT {
             self.lookup = None;
-            return self.append(m);
+            return self.append(m, None);
         }
-        let Some(key) = encode(&m) else {
-            return self.append(m);
+        if self.stale {
+            self.stale = false;
+            let mut scratch = std::mem::take(&mut self.scratch);
+            for (h, p) in self.hashes.iter_mut().zip(&self.palette) {
+                *h = hash_of(p, &mut scratch);
+            }
+            self.scratch = scratch;
+        }
+        let Some(key) = hash_of(&m, &mut self.scratch) else {
+            return self.append(m, None);
         };
         let map = self.lookup.get_or_insert_with(|| {
             let mut map = HashMap::with_capacity(self.palette.len());
-            for (k, p) in self.palette.iter().enumerate() {
-                if let Some(e) = encode(p) {
-                    map.entry(e).or_insert(k as u32);
+            for (k, h) in self.hashes.iter().enumerate() {
+                if let Some(h) = h {
+                    map.entry(*h).or_insert(k as u32);
                 }
             }
             map
         });
-        if let Some(&k) = map.get(&key) {
-            self.last = k;
-            return k;
+        match map.get(&key) {
+            Some(&k) if self.palette[k as usize] == m => {
+                self.last = k;
+                k
+            }
+            // A new value, or (once in 2⁶⁴) another value with the same hash: then this one
+            // is simply not shared.
+            found => {
+                let k = self.palette.len() as u32;
+                if found.is_none() {
+                    map.insert(key, k);
+                }
+                self.append(m, Some(key))
+            }
         }
-        let k = self.palette.len() as u32;
-        map.insert(key, k);
-        self.palette.push(m);
-        self.last = k;
-        k
     }
 
-    fn append(&mut self, m: M) -> u32 {
+    fn append(&mut self, m: M, hash: Option<u64>) -> u32 {
         let k = self.palette.len() as u32;
         self.palette.push(m);
+        self.hashes.push(hash);
         self.last = k;
         k
     }
 }
 
-/// The exact bits of a value (its postcard encoding), as a lookup key; `None` if it cannot be
-/// encoded (then it is never shared).
-fn encode<M: Serialize>(m: &M) -> Option<Vec<u8>> {
-    postcard::to_stdvec(m).ok()
+/// A hash of a value's exact bits (its postcard encoding, written into `scratch`); `None` if
+/// it cannot be encoded (then it is never shared). SipHash with fixed keys: the same in every
+/// run, though nothing depends on that.
+fn hash_of<M: Serialize>(m: &M, scratch: &mut Vec<u8>) -> Option<u64> {
+    use std::hash::{DefaultHasher, Hasher};
+    scratch.clear();
+    let buf = postcard::to_extend(m, std::mem::take(scratch)).ok()?;
+    let mut h = DefaultHasher::new();
+    h.write(&buf);
+    let hash = h.finish();
+    *scratch = buf;
+    Some(hash)
 }
 
 /// Contact parameters, read-only: `models[c]` is contact `c`'s value.
@@ -424,5 +474,21 @@ mod tests {
         assert_eq!((v.len(), v[0].kn, v[1].kn, v[2].kn), (3, 1.0, 1.0, 2.0));
         assert_eq!(v.range(1, 2).iter().map(|m| m.kn).sum::<f64>(), 3.0);
         assert!(v.get(3).is_none());
+        // The hashes came along: a value already copied is found, not duplicated.
+        b.push(lin(2.0));
+        b.push(lin(1.0));
+        assert_eq!(b.distinct(), 2);
+        // Also after the values were changed in place (the hashes are recomputed).
+        let mut c = ModelStore::<Linear>::default();
+        for m in b.distinct_mut() {
+            m.kn += 10.0;
+        }
+        let mut remap = vec![u32::MAX; b.distinct()];
+        for k in 0..b.len() {
+            c.push_from(&b, k, &mut remap);
+        }
+        c.push(lin(12.0));
+        assert_eq!(c.distinct(), 2);
+        assert_eq!(c.get(c.len() - 1).kn, 12.0);
     }
 }
