@@ -330,6 +330,17 @@ pub fn bench_solver<M: ContactModel>(
     threads: &[usize],
     timing: Timing,
 ) -> Result<Vec<BenchResult>> {
+    bench_solver_owned(s.clone(), threads, timing)
+}
+
+/// [`bench_solver`] on `s` itself: the last thread count times `s`, the others copies of it,
+/// so the process holds one copy fewer (the peak memory it reports is the solver's own at one
+/// thread count).
+pub fn bench_solver_owned<M: ContactModel>(
+    s: Solver<M>,
+    threads: &[usize],
+    timing: Timing,
+) -> Result<Vec<BenchResult>> {
     if threads.is_empty() || threads.contains(&0) {
         return Err(invalid(
             "bench thread counts",
@@ -338,9 +349,13 @@ pub fn bench_solver<M: ContactModel>(
         ));
     }
     let mut lanes = Vec::with_capacity(threads.len());
-    for &t in threads {
+    let mut copies: Vec<(usize, Solver<M>)> = Vec::with_capacity(threads.len());
+    if let Some((&last, rest)) = threads.split_last() {
+        copies.extend(rest.iter().map(|&t| (t, s.clone())));
+        copies.push((last, s));
+    }
+    for (t, mut solver) in copies {
         let pool = pool(t)?;
-        let mut solver = s.clone();
         pool.install(|| solver.cycle(WARMUP))?;
         let rebuilds_before = solver.rebuild_count();
         lanes.push(Lane {
@@ -390,7 +405,7 @@ pub fn bench_packing(
     let s = in_pool(threads.first().copied().unwrap_or(1).max(1), move || {
         Solver::new(balls, domain, ContactTemplate::new(benchmark_law()), params)
     })?;
-    bench_solver(&s, threads, timing)
+    bench_solver_owned(s, threads, timing)
 }
 
 /// Peak resident memory of this process (`VmHWM` in `/proc/self/status`), in bytes; `None`

@@ -163,8 +163,9 @@ pub struct ContactOutput {
     pub events: Events,
 }
 
-/// Scratch buffers for merging (kept to avoid allocating at each rebuild).
-#[derive(Debug, Clone)]
+/// Scratch buffers for merging (kept to avoid allocating at each rebuild). A clone of a
+/// contact set starts with empty ones: they hold no state, only capacity.
+#[derive(Debug)]
 struct MergeBuffers<M: ContactModel> {
     pairs: Vec<Pair>,
     frames: FrameStore,
@@ -173,6 +174,12 @@ struct MergeBuffers<M: ContactModel> {
     outputs: Vec<ContactOutput>,
     /// Old palette entry → new ([`ModelStore::push_from`]).
     remap: Vec<u32>,
+}
+
+impl<M: ContactModel> Clone for MergeBuffers<M> {
+    fn clone(&self) -> Self {
+        MergeBuffers::default()
+    }
 }
 
 impl<M: ContactModel> Default for MergeBuffers<M> {
