@@ -81,8 +81,8 @@ pub mod error;
 // always named them (`specimens::solver::Solver`).
 #[doc(no_inline)]
 pub use balls::{
-    body, broadphase, checkpoint, contact, cycle, domain, guard, history, measure, solver, vtk,
-    wall,
+    body, broadphase, checkpoint, contact, cycle, domain, energy, guard, history, measure, solver,
+    vtk, wall,
 };
 
 pub use body::{Balls, Fixity};

@@ -196,6 +196,7 @@ impl<M: ContactModel> Solver<M> {
             wall_contacts,
             dt_next: None,
             guard: Default::default(),
+            book: None,
         };
         Ok((solver, history))
     }

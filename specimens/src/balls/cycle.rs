@@ -90,14 +90,67 @@ pub(crate) fn integrate_wrap(
         .enumerate()
         .map(|(chunk, (x, v, w, dx))| {
             let base = chunk * MIN_BALLS_PER_TASK;
+            let mut e = [0.0; 2];
             if avx2 {
                 // SAFETY: the CPU has AVX2 (checked at run time just above).
                 #[cfg(target_arch = "x86_64")]
-                return unsafe { k.chunk_avx2(base, x, v, w, dx) };
+                return unsafe { k.chunk_avx2::<false>(base, x, v, w, dx, &mut e) };
             }
-            k.chunk(base, x, v, w, dx)
+            k.chunk::<false>(base, x, v, w, dx, &mut e)
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// [`integrate_wrap`] that also returns the energy the law of motion took out in this cycle
+/// (J, ≥ 0 but for round-off): `[local damping, stop faces]`. The damping term is the work of
+/// the damping force over the step, `−f_d·½(v_old + v_new)·Δt` per free component (the
+/// velocity average is what the leapfrog's kinetic energy change uses, so the balance closes
+/// term by term); the stop-face term is the kinetic energy of the components a stop face
+/// zeroes. Summed per chunk in a fixed order, so the totals do not depend on the threads.
+/// The motion is bit for bit that of [`integrate_wrap`] (only `energies = true` runs this).
+pub(crate) fn integrate_wrap_energy(
+    balls: &mut Balls,
+    field: AffineField,
+    after: &Domain,
+    dt: f64,
+    damping: f64,
+    disp: &mut [Vector3<f64>],
+) -> (f64, [f64; 2]) {
+    let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
+    let k = Integrator {
+        force,
+        moment,
+        mass,
+        inertia,
+        fixity,
+        field,
+        after,
+        dt,
+        damping,
+        any_stop: (0..3).any(|k| !after.is_periodic(k)),
+    };
+    let chunks: Vec<(f64, [f64; 2])> = (
+        pos.par_chunks_mut(MIN_BALLS_PER_TASK),
+        vel.par_chunks_mut(MIN_BALLS_PER_TASK),
+        spin.par_chunks_mut(MIN_BALLS_PER_TASK),
+        disp.par_chunks_mut(MIN_BALLS_PER_TASK),
+    )
+        .into_par_iter()
+        .enumerate()
+        .map(|(chunk, (x, v, w, dx))| {
+            let mut e = [0.0; 2];
+            let d = k.chunk::<true>(chunk * MIN_BALLS_PER_TASK, x, v, w, dx, &mut e);
+            (d, e)
+        })
+        .collect();
+    let mut max_d2 = 0.0f64;
+    let mut lost = [0.0; 2];
+    for (d, e) in chunks {
+        max_d2 = max_d2.max(d);
+        lost[0] += e[0];
+        lost[1] += e[1];
+    }
+    (max_d2, lost)
 }
 
 /// What the law of motion reads, shared by the parallel chunks.
@@ -121,31 +174,35 @@ impl Integrator<'_> {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn chunk_avx2(
+    unsafe fn chunk_avx2<const E: bool>(
         &self,
         base: usize,
         x: &mut [Vector3<f64>],
         v: &mut [Vector3<f64>],
         w: &mut [Vector3<f64>],
         dx: &mut [Vector3<f64>],
+        e: &mut [f64; 2],
     ) -> f64 {
-        self.chunk(base, x, v, w, dx)
+        self.chunk::<E>(base, x, v, w, dx, e)
     }
 
-    /// Balls `base..base + x.len()`; returns their largest squared displacement.
+    /// Balls `base..base + x.len()`; returns their largest squared displacement. With `E`,
+    /// adds the energy taken out to `e` ([`integrate_wrap_energy`]); without, `e` is untouched
+    /// and the code is that of the plain law of motion.
     #[inline(always)]
-    fn chunk(
+    fn chunk<const E: bool>(
         &self,
         base: usize,
         x: &mut [Vector3<f64>],
         v: &mut [Vector3<f64>],
         w: &mut [Vector3<f64>],
         dx: &mut [Vector3<f64>],
+        e: &mut [f64; 2],
     ) -> f64 {
         let mut max_d2 = 0.0f64;
         let items = x.iter_mut().zip(v).zip(w).zip(dx).enumerate();
         for (k, (((x, v), w), dx)) in items {
-            let s = self.ball(base + k, x, v, w, dx);
+            let s = self.ball::<E>(base + k, x, v, w, dx, e);
             max_d2 = max_d2.max(s);
         }
         max_d2
@@ -154,13 +211,14 @@ impl Integrator<'_> {
     /// One ball; returns its squared displacement since the last rebuild (`+inf` if not
     /// finite).
     #[inline(always)]
-    fn ball(
+    fn ball<const E: bool>(
         &self,
         b: usize,
         x: &mut Vector3<f64>,
         v: &mut Vector3<f64>,
         w: &mut Vector3<f64>,
         dx: &mut Vector3<f64>,
+        e: &mut [f64; 2],
     ) -> f64 {
         let AffineField {
             affine,
@@ -173,12 +231,23 @@ impl Integrator<'_> {
         let inv_i = 1.0 / self.inertia[b];
         let f = self.force[b];
         let t = self.moment[b];
+        // The damping force's work over the step (E only): f_d·½(v_old + v_new)·Δt.
+        let damp_work = |e: &mut [f64; 2], fd: f64, old: f64, new: f64| {
+            if E {
+                e[0] -= fd * 0.5 * (old + new) * dt;
+            }
+        };
         if fix == Fixity::FREE {
             for k in 0..3 {
-                let fk = f[k] - damping * f[k].abs() * sign(v[k]);
+                let (v0, w0) = (v[k], w[k]);
+                let fd = -damping * f[k].abs() * sign(v[k]);
+                let fk = f[k] + fd;
                 v[k] += fk * inv_m * dt;
-                let tk = t[k] - damping * t[k].abs() * sign(w[k]);
+                let td = -damping * t[k].abs() * sign(w[k]);
+                let tk = t[k] + td;
                 w[k] += tk * inv_i * dt;
+                damp_work(e, fd, v0, v[k]);
+                damp_work(e, td, w0, w[k]);
             }
         } else {
             for k in 0..3 {
@@ -187,12 +256,18 @@ impl Integrator<'_> {
                         v[k] = rate[k] * (x[k] - centre[k]);
                     }
                 } else {
-                    let fk = f[k] - damping * f[k].abs() * sign(v[k]);
+                    let v0 = v[k];
+                    let fd = -damping * f[k].abs() * sign(v[k]);
+                    let fk = f[k] + fd;
                     v[k] += fk * inv_m * dt;
+                    damp_work(e, fd, v0, v[k]);
                 }
                 if !fix.spin(k) {
-                    let tk = t[k] - damping * t[k].abs() * sign(w[k]);
+                    let w0 = w[k];
+                    let td = -damping * t[k].abs() * sign(w[k]);
+                    let tk = t[k] + td;
                     w[k] += tk * inv_i * dt;
+                    damp_work(e, td, w0, w[k]);
                 }
             }
         }
@@ -204,9 +279,15 @@ impl Integrator<'_> {
         if self.any_stop && self.after.outside_stop_faces(x) {
             for k in 0..3 {
                 if !fix.velocity(k) {
+                    if E {
+                        e[1] += 0.5 * self.mass[b] * v[k] * v[k];
+                    }
                     v[k] = 0.0;
                 }
                 if !fix.spin(k) {
+                    if E {
+                        e[1] += 0.5 * self.inertia[b] * w[k] * w[k];
+                    }
                     w[k] = 0.0;
                 }
             }

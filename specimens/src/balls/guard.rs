@@ -10,8 +10,8 @@
 //!    `K + U ≤ K₀ + U₀ + W` (K kinetic energy of the free degrees of freedom, U the strain
 //!    energy in the contacts, W the boundary work; friction, damping and breakage only take
 //!    energy out). W is integrated by the trapezoid rule from the boundary power `P` sampled at
-//!    each check: `P = V·Σ_k σ_kk·ε̇_k` (periodic cell under a strain rate, σ tension
-//!    positive) `− Σ F_c·v` over the fixed velocity components of balls (F_c their contact
+//!    each check: `P = Σ_c F_c·(ε̇ ∘ S_c)` over the contacts that cross a periodic cell
+//!    under a strain rate (S_c their image shift, [`Solver::cell_power`]) `− Σ F_c·v` over the fixed velocity components of balls (F_c their contact
 //!    load), `− F_w·v_w` over walls (F_w the balls' force on the wall) and `+ Σ (F_app + m·g)·v`
 //!    over the free components. The run stops when `K > FACTOR·(K₀ + U₀ + |W|)`.
 //!
@@ -103,13 +103,43 @@ impl<M: ContactModel> Solver<M> {
             }
         }
         if self.domain.has_strain_rate() {
-            let s = self.cell_stress();
-            let r = self.domain.strain_rate();
-            p += self.domain.volume() * (0..3).map(|k| s[(k, k)] * r[k]).sum::<f64>();
+            p += self.cell_power();
         }
         for (k, wall) in self.walls.iter().enumerate() {
             if let Ok(f) = self.wall_force(k) {
                 p -= f.dot(&wall.velocity());
+            }
+        }
+        p
+    }
+
+    /// Power of a periodic cell under a strain rate on the contacts that cross it (W): the
+    /// image of end 2 of such a contact moves with the cell, at `ε̇_k·S_k` on periodic axis k
+    /// (S the image shift, whole cell lengths, of the branch vector), so the cell feeds
+    /// `Σ_c F_c·(ε̇ ∘ S_c)` in (F_c the force on end 1). Not `V·σ:ε̇`, which also counts the
+    /// affine part of every ball's unbalanced force: the balls are not moved affinely. Stop
+    /// axes give nothing here (their boundary balls are loaded as fixed components). The
+    /// shift is rounded to whole lengths, so the sum is right between a ball's move and the
+    /// next force computation too.
+    pub(crate) fn cell_power(&self) -> f64 {
+        let rate = self.domain.strain_rate();
+        let l = self.domain.lengths();
+        let axes: Vec<usize> = (0..3)
+            .filter(|&k| self.domain.is_periodic(k) && rate[k] != 0.0)
+            .collect();
+        if axes.is_empty() {
+            return 0.0;
+        }
+        let pos = self.balls.pos();
+        let mut p = 0.0;
+        for (o, pair) in self.contacts.outputs().iter().zip(self.contacts.pairs()) {
+            if !o.active {
+                continue;
+            }
+            let d = pos[pair[1] as usize] - pos[pair[0] as usize];
+            for &k in &axes {
+                let shift = ((o.branch[k] - d[k]) / l[k]).round() * l[k];
+                p += o.force[k] * rate[k] * shift;
             }
         }
         p

@@ -111,7 +111,7 @@ impl<M: ContactModel> Solver<M> {
 
     /// Energies of every ball–ball and ball–facet contact summed (J): the strain energy stored
     /// now and what each mechanism dissipated so far. The dissipation totals grow only while
-    /// energy bookkeeping is on ([`Solver::set_energies`]); the strain energy is read from the
+    /// energy bookkeeping is on ([`Solver::set_energies`](crate::energy)); the strain energy is read from the
     /// forces and is right either way. Contacts that were removed took their totals with them.
     pub fn contact_energies(&self) -> Energies {
         let mut sum = Energies::default();
@@ -124,20 +124,6 @@ impl<M: ContactModel> Solver<M> {
             sum += m.energies(st);
         }
         sum
-    }
-
-    /// Turns the contact laws' energy bookkeeping on or off (PFC's `model energy`; off by
-    /// default). Only [`Solver::contact_energies`]' dissipation totals depend on it: forces,
-    /// motion and every other result are the same bits either way. A run setting: a state
-    /// restored from a checkpoint starts with it off.
-    pub fn set_energies(&mut self, on: bool) {
-        self.contacts.set_energies(on);
-        self.wall_contacts.set_energies(on);
-    }
-
-    /// Whether energy bookkeeping is on ([`Solver::set_energies`]).
-    pub fn energies(&self) -> bool {
-        self.contacts.energies()
     }
 
     /// Porosity of the domain `1 − Σ V_ball / V` (overlaps not subtracted, as the genesis

@@ -14,6 +14,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod cycle;
 pub mod domain;
+pub mod energy;
 pub mod guard;
 pub mod history;
 pub mod measure;

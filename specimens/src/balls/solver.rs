@@ -207,6 +207,9 @@ pub struct Solver<M: ContactModel> {
     pub(crate) dt_next: Option<(u64, f64)>,
     /// The energy budget of the current run ([`crate::guard`]); not saved.
     pub(crate) guard: crate::guard::Guard,
+    /// The energy balance's running totals while bookkeeping is on ([`crate::energy`]);
+    /// `None` (the default) costs one test per cycle. Not saved.
+    pub(crate) book: Option<crate::energy::EnergyBook>,
 }
 
 impl<M: ContactModel> Solver<M> {
@@ -250,6 +253,7 @@ impl<M: ContactModel> Solver<M> {
             wall_contacts: WallContactSet::default(),
             dt_next: None,
             guard: Default::default(),
+            book: None,
         };
         cycle::apply_boundaries(&mut s.balls, &s.domain);
         s.rebuild()?;
@@ -419,6 +423,7 @@ impl<M: ContactModel> Solver<M> {
     /// Rebuilds the contact list now (broad phase + merge, history kept), ball–ball and
     /// ball–facet.
     pub fn rebuild(&mut self) -> Result<()> {
+        let before = self.book_contacts();
         let extra = self.skin + self.params.proximity;
         self.broad.find_pairs(
             self.balls.pos(),
@@ -437,6 +442,7 @@ impl<M: ContactModel> Solver<M> {
         }
         self.lengths_at_build = self.domain.lengths();
         self.rebuilds += 1;
+        self.book_rebuilt(before);
         Ok(())
     }
 
@@ -552,14 +558,7 @@ impl<M: ContactModel> Solver<M> {
         // Law of motion, domain update, wrap/stop faces and the displacement check in one pass.
         let field = cycle::AffineField::of(&self.domain);
         self.domain.advance(dt);
-        let max_d2 = cycle::integrate_wrap(
-            &mut self.balls,
-            field,
-            &self.domain,
-            dt,
-            self.params.damping,
-            &mut self.disp,
-        );
+        let max_d2 = self.integrate(field, dt);
         lap(&mut times.integrate);
         if !max_d2.is_finite() {
             // The divergence guard's first test (crate::guard): no extra pass.
@@ -594,6 +593,9 @@ impl<M: ContactModel> Solver<M> {
         }
         lap(&mut times.forces);
         self.gather_loads_with(fused);
+        if self.book.is_some() {
+            self.book_step_end(dt);
+        }
         lap(&mut times.gather);
         self.time += dt;
         self.cycles += 1;
@@ -655,6 +657,7 @@ impl<M: ContactModel> Solver<M> {
             if let Some(m) = opts.calm_every
                 && done.is_multiple_of(m)
             {
+                self.book_calm();
                 self.balls.calm();
             }
             if let Some(l) = opts.ratio_limit
@@ -764,6 +767,7 @@ impl<M: ContactModel> Solver<M> {
             wall_contacts,
             dt_next: None,
             guard: Default::default(),
+            book: None,
         };
         s.reset_motion();
         Ok(s)

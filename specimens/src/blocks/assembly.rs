@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::body::RigidBlocks;
 use super::contacts::BlockContacts;
 use super::context::BlockModel;
-use super::error::{BlockError, BlockResult, invalid};
+use super::error::{BlockResult, invalid};
 use super::motion::integrate;
 use super::scaling::{BlockTimestep, automatic_timestep, density_scale};
 use crate::geometry::{BlockContact, BlockSet};
@@ -55,6 +55,9 @@ pub struct BlockAssembly<M: BlockModel> {
     pub dt: f64,
     /// Cycles run.
     pub cycles: u64,
+    /// The divergence guard's budget and the energy balance ([`super::energy`]); not saved.
+    #[serde(skip)]
+    pub(crate) watch: super::energy::BlockWatch,
 }
 
 impl<M: BlockModel> BlockAssembly<M> {
@@ -80,6 +83,7 @@ impl<M: BlockModel> BlockAssembly<M> {
             params,
             dt: 0.0,
             cycles: 0,
+            watch: Default::default(),
         };
         a.update_timestep()?;
         Ok(a)
@@ -100,17 +104,25 @@ impl<M: BlockModel> BlockAssembly<M> {
         Ok(())
     }
 
-    /// Runs `n` cycles.
+    /// Runs `n` cycles. Stops at once with [`BlockError::NonFinite`] or
+    /// [`BlockError::Diverged`] when the run diverges (the divergence guard,
+    /// [`super::energy`]).
     pub fn cycle(&mut self, n: u64) -> BlockResult<()> {
+        self.guard_start(n);
         for _ in 0..n {
-            integrate(&mut self.blocks, self.dt, self.params.damping);
+            let old = self.booking().then(|| self.book_before());
+            let motion = integrate(&mut self.blocks, self.dt, self.params.damping);
+            if let Some(old) = &old {
+                self.book_after_motion(old);
+            }
             self.contacts
                 .step(&self.blocks, self.dt, self.params.elastic_only);
             self.contacts.gather(&mut self.blocks);
             self.cycles += 1;
-            if self.cycles.is_multiple_of(64) {
-                self.check_finite()?;
+            if old.is_some() {
+                self.book_after_gather();
             }
+            self.guard_check(motion)?;
         }
         Ok(())
     }
@@ -147,23 +159,6 @@ impl<M: BlockModel> BlockAssembly<M> {
         let removed = self.contacts.retain_ends(&map);
         self.refresh_resultants();
         Ok(removed)
-    }
-
-    fn check_finite(&self) -> BlockResult<()> {
-        let b = &self.blocks;
-        for k in 0..b.len() {
-            let ok = b.pos[k]
-                .iter()
-                .chain(b.vel[k].iter())
-                .chain(b.omega[k].iter());
-            if !ok.into_iter().all(|x| x.is_finite()) {
-                return Err(BlockError::NonFinite {
-                    cycle: self.cycles,
-                    block: k,
-                });
-            }
-        }
-        Ok(())
     }
 
     /// Mechanical ratio (average): `Σ|F_unbalanced| / Σ|F_contact|` over free blocks, with the

@@ -38,6 +38,23 @@ pub enum BlockError {
         /// First offending block (index).
         block: usize,
     },
+    /// The kinetic energy grew past the energy budget (the divergence guard,
+    /// [`super::energy`]).
+    #[error(
+        "the block run diverged at cycle {cycle} (block {block}, timestep {timestep:e}): {why}; \
+         likely at fault: the timestep (a fixed one above the stable step, or the automatic or \
+         density-scaling safety above 1) or a loading velocity too fast for the contacts"
+    )]
+    Diverged {
+        /// Cycle count when detected.
+        cycle: u64,
+        /// The fastest block (index).
+        block: usize,
+        /// Timestep in use (s; 1 under density scaling).
+        timestep: f64,
+        /// What the guard saw.
+        why: String,
+    },
     /// No contact has stiffness: neither the automatic timestep nor density scaling can work.
     #[error("no contact stiffness: set a fixed timestep, or give the blocks contacts")]
     NoStiffness,

@@ -200,6 +200,9 @@ pub struct SqueezeResult {
     pub contact_steps_per_second: f64,
     /// History, every `history_every` steps.
     pub history: Vec<SqueezeSample>,
+    /// The energy balance of the loading ([`cylinder_squeeze_with`] with `energies`), J.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy: Option<super::energy::BlockEnergyBalance>,
 }
 
 impl SqueezeResult {
@@ -350,6 +353,19 @@ pub fn cylinder_squeeze<M: BlockModel>(
     method: &Method,
     opts: &SqueezeOptions,
 ) -> BlockResult<SqueezeResult> {
+    cylinder_squeeze_with(spec, template, method, opts, false)
+}
+
+/// [`cylinder_squeeze`], with the energy balance of the loading
+/// ([`SqueezeResult::energy`], [`super::energy`]) when `energies`; the results are the same
+/// bits either way.
+pub fn cylinder_squeeze_with<M: BlockModel>(
+    spec: &Specimen,
+    template: &M,
+    method: &Method,
+    opts: &SqueezeOptions,
+    energies: bool,
+) -> BlockResult<SqueezeResult> {
     if !(opts.platen_velocity.is_finite() && opts.platen_velocity > 0.0) {
         return Err(invalid(
             "platen velocity",
@@ -436,6 +452,7 @@ pub fn cylinder_squeeze<M: BlockModel>(
         |ids: &[usize]| ids.iter().map(|&k| a.blocks.pos0[k].z).sum::<f64>() / ids.len() as f64;
     let platen_span = mean_z0(&probe.top) - mean_z0(&probe.bottom);
     let setup_seconds = t_setup.elapsed().as_secs_f64();
+    a.set_energies(energies);
     let t0 = Instant::now();
     let mut history = Vec::new();
     let mut done = 0;
@@ -491,5 +508,6 @@ pub fn cylinder_squeeze<M: BlockModel>(
         contact_steps_per_second: (a.contacts.len() as f64 * opts.steps as f64)
             / wall_seconds.max(1e-12),
         history,
+        energy: a.energy_balance(),
     })
 }

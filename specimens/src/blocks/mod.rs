@@ -44,6 +44,7 @@ pub mod boundary;
 pub mod checkpoint;
 pub mod contacts;
 pub mod context;
+pub mod energy;
 pub mod error;
 pub mod hole;
 pub mod lab;

@@ -65,8 +65,11 @@ fn spin(
 }
 
 /// One leapfrog update of every block with timestep `dt` (s) and local damping `alpha`, from
-/// the forces and moments in `blocks.force` / `blocks.moment`.
-pub fn integrate(blocks: &mut RigidBlocks, dt: f64, alpha: f64) {
+/// the forces and moments in `blocks.force` / `blocks.moment`. Returns `Σ (|v|² + |ω|²)` of
+/// the updated blocks (m²/s² and 1/s² summed as numbers): finite exactly when every velocity
+/// and spin is (the divergence guard's every-cycle test, [`super::energy`]).
+pub fn integrate(blocks: &mut RigidBlocks, dt: f64, alpha: f64) -> f64 {
+    let mut motion = 0.0;
     for b in 0..blocks.len() {
         let fix = blocks.fixity[b];
         let m = blocks.inertial_mass[b];
@@ -89,6 +92,7 @@ pub fn integrate(blocks: &mut RigidBlocks, dt: f64, alpha: f64) {
             let w = w_old;
             blocks.orient[b] = renormalised(UnitQuaternion::from_scaled_axis(w * dt) * q);
             blocks.ang_mom[b] = blocks.world_inertia(b) * w;
+            motion += v.norm_squared() + w.norm_squared();
             continue;
         }
         let mut mo = blocks.moment[b];
@@ -107,5 +111,7 @@ pub fn integrate(blocks: &mut RigidBlocks, dt: f64, alpha: f64) {
         } else {
             l
         };
+        motion += v.norm_squared() + w.norm_squared();
     }
+    motion
 }

@@ -321,6 +321,10 @@ pub struct LabParams {
     /// Draw the run's figure compression positive (stress and strain negated, the
     /// geomechanics habit) instead of tension positive; the files' numbers are unchanged.
     pub compression_positive: bool,
+    /// Energy bookkeeping of the loading stage (scene key `energies`; default false): the run's
+    /// summary gets its energy balance ([`LabSummary::energy`], [`crate::energy`]). The
+    /// results are the same bits either way.
+    pub energies: bool,
 }
 
 impl Default for LabParams {
@@ -343,6 +347,7 @@ impl Default for LabParams {
             timestep_safety: None,
             timestep_interval: None,
             compression_positive: false,
+            energies: false,
         }
     }
 }

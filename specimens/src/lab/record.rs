@@ -196,6 +196,10 @@ pub struct LabSummary {
     pub stop_reason: String,
     /// True when it stopped on its §1.4 condition.
     pub reached: bool,
+    /// The energy balance of the loading stage (`triax`: both stages), J
+    /// ([`crate::energy::EnergyBalance`]); `None` unless the run had `energies = true`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy: Option<crate::energy::EnergyBalance>,
 }
 
 /// Facts of a run that are not in its rows.
@@ -231,6 +235,8 @@ pub struct RunFacts {
     /// Whether `timestep_interval` is an override of the state's own
     /// ([`LabSummary::timestep_interval_overridden`]).
     pub timestep_interval_overridden: bool,
+    /// The energy balance (`energies = true` only).
+    pub energy: Option<crate::energy::EnergyBalance>,
 }
 
 /// Linear interpolation of `f` between rows `a` and `b` at parameter `t` ∈ [0, 1].
@@ -372,6 +378,7 @@ pub fn summarise(spec: &LabSpec, rows: &[LabRow], facts: &RunFacts) -> LabSummar
         balls: facts.balls,
         stop_reason: facts.stop.text(),
         reached: facts.stop.reached(),
+        energy: facts.energy,
     }
 }
 

@@ -977,6 +977,7 @@ mod tests {
             balls: 10,
             stop_reason: "post-peak".into(),
             reached: true,
+            energy: None,
         }
     }
 

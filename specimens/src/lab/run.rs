@@ -71,6 +71,7 @@ fn run_test_live<M: ContactModel>(
     facts.wall_seconds = crate::wall_seconds(t0);
     facts.timestep_safety_overridden = params.timestep_safety.is_some();
     facts.timestep_interval_overridden = params.timestep_interval.is_some();
+    facts.energy = s.energy_balance();
     let summary = summarise(spec, &rows, &facts);
     if let Some(d) = &dir {
         let sign = output::FigureSign::of(params.compression_positive);
@@ -559,6 +560,9 @@ fn brick<M: ContactModel>(
     let mut breaks = BreakCount::zoned(centre.z, setup.cell_lengths.z);
     let mut stop: Option<StopReason> = None;
     let mut err: Option<SpecimenError> = None;
+    if params.energies {
+        s.set_energies(true);
+    }
     let start = s.cycle_count();
     let report = s.run(
         &RunOptions {
@@ -642,6 +646,7 @@ fn brick<M: ContactModel>(
         // Set by `run_test`, which knows the parameters.
         timestep_safety_overridden: false,
         timestep_interval_overridden: false,
+        energy: None,
     };
     Ok((rows, facts, snaps))
 }

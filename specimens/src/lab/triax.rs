@@ -57,6 +57,9 @@ pub(crate) fn run<M: ContactModel>(
     if dir.is_some() {
         snaps.push(Snapshot::of("start", s));
     }
+    if params.energies {
+        s.set_energies(true);
+    }
     // Stage 1: isotropic confinement.
     let iso = Servo::isotropic(
         p,
@@ -113,6 +116,7 @@ pub(crate) fn run<M: ContactModel>(
         // Set by `run_test`, which knows the parameters.
         timestep_safety_overridden: false,
         timestep_interval_overridden: false,
+        energy: None,
     };
     if r.reason != crate::solver::StopReason::Callback {
         s.domain_mut().set_strain_rate(Vector3::zeros())?;

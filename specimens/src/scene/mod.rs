@@ -3,6 +3,9 @@
 //! ```toml
 //! name = "brick-A10"            # optional, default the file stem
 //! jobs = 2                      # lab runs at a time (default: the thread count); [1, 1024]
+//! energies = false              # energy balance of every lab run (PFC's `model energy on`):
+//!                               #   boundary work, strain, kinetic, dissipation in each
+//!                               #   summary.json (crate::energy); true or false, default false
 //!
 //! [genesis]                     # every key optional; defaults docs/protocols.md §1.1
 //! resolution = 10.0             # balls across the lateral width
@@ -264,6 +267,9 @@ pub struct Scene {
     pub steps: Vec<Step>,
     /// Lab runs at a time (the `jobs` key); `None`: [`crate::lab::default_jobs`].
     pub jobs: Option<usize>,
+    /// Energy bookkeeping of the lab runs (the `energies` key, default false): each run's
+    /// `summary.json` gets its energy balance ([`crate::energy`]).
+    pub energies: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -271,6 +277,7 @@ pub struct Scene {
 struct RawScene {
     name: Option<String>,
     jobs: Option<Spanned<i64>>,
+    energies: Option<bool>,
     genesis: Option<Spanned<RawGenesis>>,
     output: Option<Spanned<OutputSettings>>,
     steps: Vec<Spanned<RawStep>>,
@@ -539,6 +546,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
         output,
         steps,
         jobs,
+        energies: raw.energies.unwrap_or(false),
     })
 }
 

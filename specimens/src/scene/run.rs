@@ -1113,6 +1113,7 @@ pub fn run_scene_spread(
                     spec: spec.clone(),
                     params: LabParams {
                         compression_positive: scene.output.compression_positive,
+                        energies: scene.energies || params.energies,
                         ..*params
                     },
                 });
