@@ -109,3 +109,21 @@ fn unconfined_compression_by_the_domain_balances() {
 fn confined_compression_balances() {
     check(LabTest::Triax, Some(-1e6), 3000, false);
 }
+
+#[test]
+fn the_energies_scene_key_is_parsed_and_checked() {
+    use specimens::scene;
+    use std::path::Path;
+    let text = |v: &str| {
+        format!(
+            "energies = {v}\n[[steps]]\nkind = \"genesis\"\n[[steps]]\nkind = \"lab\"\ntest = \"tt\"\n"
+        )
+    };
+    let on = scene::parse(Path::new("s.toml"), &text("true")).expect("energies = true");
+    assert!(on.energies);
+    let off = scene::parse(Path::new("s.toml"), "[[steps]]\nkind = \"genesis\"\n").unwrap();
+    assert!(!off.energies, "default off");
+    let e = scene::parse(Path::new("s.toml"), &text("3")).unwrap_err().to_string();
+    assert!(e.contains("s.toml") && e.contains("energies"), "{e}");
+    assert!(e.contains("line 1"), "{e}");
+}
