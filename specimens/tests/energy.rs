@@ -123,7 +123,9 @@ fn the_energies_scene_key_is_parsed_and_checked() {
     assert!(on.energies);
     let off = scene::parse(Path::new("s.toml"), "[[steps]]\nkind = \"genesis\"\n").unwrap();
     assert!(!off.energies, "default off");
-    let e = scene::parse(Path::new("s.toml"), &text("3")).unwrap_err().to_string();
+    let e = scene::parse(Path::new("s.toml"), &text("3"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("s.toml") && e.contains("energies"), "{e}");
     assert!(e.contains("line 1"), "{e}");
 }
