@@ -211,8 +211,6 @@ struct Live<M: ContactModel> {
     state: M::State,
     geometry: ContactGeometry,
     motion: Vec<Segment>,
-    context: ContextSource<M::Context>,
-    context_value: M::Context,
     segment: usize,
     segment_step: u64,
     done: bool,
@@ -227,7 +225,19 @@ struct Live<M: ContactModel> {
     history: ContactHistory,
 }
 
-fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessError> {
+/// A contact's context: where it comes from, and the value a closure updates.
+struct Context<C> {
+    source: ContextSource<C>,
+    value: C,
+}
+
+/// `by_hand`: a [`Stepper`]'s contact, which needs no motion (its steps are given one by one).
+/// The context is returned beside the contact, so that the contact is `Send` whatever the
+/// model's context is.
+fn prepare<M: ContactModel>(
+    setup: ContactSetup<M>,
+    by_hand: bool,
+) -> Result<(Live<M>, Context<M::Context>), HarnessError> {
     let ContactSetup {
         label,
         mut model,
@@ -245,7 +255,7 @@ fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessEr
             "a finite gap and finite positive radii / area / length",
         ));
     }
-    if motion.is_empty() {
+    if motion.is_empty() && !by_hand {
         return Err(HarnessError::invalid(
             format!("motion of contact `{label}`"),
             "no segment",
@@ -281,7 +291,6 @@ fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessEr
     model.validate().map_err(err)?;
     let last = model.current_response(&state);
     let initial_status = model.bond_status(&state);
-    let context_value = M::Context::default();
     let history = ContactHistory {
         label: label.clone(),
         model: M::NAME,
@@ -296,8 +305,6 @@ fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessEr
         state,
         geometry,
         motion,
-        context,
-        context_value,
         segment: 0,
         segment_step: 0,
         done: false,
@@ -311,12 +318,24 @@ fn prepare<M: ContactModel>(setup: ContactSetup<M>) -> Result<Live<M>, HarnessEr
         was_active: last.active,
         history,
     };
-    live.record(0.0);
-    Ok(live)
+    if !by_hand {
+        live.record(0.0);
+    }
+    let context = Context {
+        source: context,
+        value: M::Context::default(),
+    };
+    Ok((live, context))
 }
 
 impl<M: ContactModel> Live<M> {
     fn record(&mut self, dt: f64) {
+        let r = self.take_record(dt);
+        self.history.records.push(r);
+    }
+
+    /// The record now; clears the events gathered since the previous one.
+    fn take_record(&mut self, dt: f64) -> Record {
         let f = self.last.force;
         let m = self.last.moment;
         let r = Record {
@@ -339,7 +358,7 @@ impl<M: ContactModel> Live<M> {
             events: self.pending,
         };
         self.pending = Events::NONE;
-        self.history.records.push(r);
+        r
     }
 
     fn recorded_last_step(&self) -> bool {
@@ -347,7 +366,11 @@ impl<M: ContactModel> Live<M> {
     }
 
     /// One step of this contact; sets `done` when its motion is exhausted.
-    fn advance(&mut self, cfg: &DriverConfig) -> Result<(), HarnessError> {
+    fn advance(
+        &mut self,
+        cfg: &DriverConfig,
+        context: &mut Context<M::Context>,
+    ) -> Result<(), HarnessError> {
         let seg = self.motion[self.segment];
         let step = self.steps + 1;
         let mut du = seg.velocity * cfg.dt;
@@ -374,21 +397,45 @@ impl<M: ContactModel> Live<M> {
             }
             du.x = cfg.stress_relaxation * (sigma * area - self.last.force.x) / k;
         }
-        self.geometry.gap += du.x;
-        let time = step as f64 * cfg.dt;
-        let ctx = match &mut self.context {
+        let ctx = match &mut context.source {
             ContextSource::Fixed(c) => &*c,
             ContextSource::Update(f) => {
                 let input = ContextInput {
                     step,
-                    time,
-                    geometry: self.geometry,
+                    time: step as f64 * cfg.dt,
+                    geometry: ContactGeometry {
+                        gap: self.geometry.gap + du.x,
+                        ..self.geometry
+                    },
                     last_response: self.last,
                 };
-                f(&input, &mut self.context_value);
-                &self.context_value
+                f(&input, &mut context.value);
+                &context.value
             }
         };
+        self.apply(du, dtheta, cfg, ctx);
+        self.segment_step += 1;
+        if self.segment_step >= seg.steps {
+            self.segment += 1;
+            self.segment_step = 0;
+            if self.segment >= self.motion.len() {
+                self.done = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// One step with the increments `du` (m) and `dtheta` (rad): the gap first, then the law,
+    /// work, displacements, events and peaks.
+    fn apply(
+        &mut self,
+        du: Vector3<f64>,
+        dtheta: Vector3<f64>,
+        cfg: &DriverConfig,
+        ctx: &M::Context,
+    ) {
+        let step = self.steps + 1;
+        self.geometry.gap += du.x;
         let input = StepInput {
             geometry: self.geometry,
             du,
@@ -409,15 +456,6 @@ impl<M: ContactModel> Live<M> {
         self.was_active |= resp.active;
         self.steps = step;
         self.update_peaks(was_bonded);
-        self.segment_step += 1;
-        if self.segment_step >= seg.steps {
-            self.segment += 1;
-            self.segment_step = 0;
-            if self.segment >= self.motion.len() {
-                self.done = true;
-            }
-        }
-        Ok(())
     }
 
     fn update_peaks(&mut self, was_bonded: bool) {
@@ -525,10 +563,12 @@ pub fn run<M: ContactModel>(
 ) -> Result<Run<M>, HarnessError> {
     config.validate()?;
     check_labels(&setups)?;
-    let mut live = setups
+    let (mut live, mut contexts): (Vec<_>, Vec<_>) = setups
         .into_iter()
-        .map(prepare)
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|s| prepare(s, false))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let cap = config.max_steps.unwrap_or(u64::MAX);
     let mut step = 0u64;
     let mut stop_at: Option<u64> = None;
@@ -537,8 +577,8 @@ pub fn run<M: ContactModel>(
             break;
         }
         step += 1;
-        for c in live.iter_mut().filter(|c| !c.done) {
-            c.advance(config)?;
+        for (c, ctx) in live.iter_mut().zip(&mut contexts).filter(|(c, _)| !c.done) {
+            c.advance(config, ctx)?;
             if c.done || step.is_multiple_of(config.record_every) {
                 c.record(config.dt);
             }
@@ -567,4 +607,55 @@ pub fn run<M: ContactModel>(
         dt: config.dt,
         steps: step,
     })
+}
+
+/// One contact stepped by hand (e.g. from a script): each [`Stepper::step`] is one step of
+/// [`run`] with the given increments, so the same increments give [`run`]'s records, bit for
+/// bit; records are taken only when asked for ([`Stepper::take_record`]). The contact's
+/// motion and context in its [`ContactSetup`] are not used (the motion may be empty; the
+/// context is the model's default).
+pub struct Stepper<M: ContactModel> {
+    live: Live<M>,
+    config: DriverConfig,
+}
+
+impl<M: ContactModel> Stepper<M> {
+    /// Validates `config` and the contact (as [`run`] does) and applies its start-up methods.
+    pub fn new(config: DriverConfig, setup: ContactSetup<M>) -> Result<Self, HarnessError> {
+        config.validate()?;
+        check_labels(std::slice::from_ref(&setup))?;
+        Ok(Stepper {
+            live: prepare(setup, true)?.0,
+            config,
+        })
+    }
+
+    /// One step with the increments `du` (m) and `dtheta` (rad), contact frame, end 2
+    /// relative to end 1 (`du.x > 0` opens), with the model's default context.
+    pub fn step(&mut self, du: Vector3<f64>, dtheta: Vector3<f64>) {
+        // Made per step, so the stepper is `Send` whatever the context type is (for the
+        // built-in models it is `()`).
+        let ctx = M::Context::default();
+        self.live.apply(du, dtheta, &self.config, &ctx);
+    }
+
+    /// The record now (time `steps·dt`); clears the events gathered since the previous one.
+    pub fn take_record(&mut self) -> Record {
+        self.live.take_record(self.config.dt)
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.live.steps
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &DriverConfig {
+        &self.config
+    }
+
+    /// The peaks and breakage so far (checked every step).
+    pub fn peaks(&self) -> &Peaks {
+        &self.live.history.peaks
+    }
 }

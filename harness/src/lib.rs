@@ -40,7 +40,7 @@ pub mod record;
 pub mod report;
 pub mod verify;
 
-pub use driver::{ContactSetup, ContextSource, DriverConfig, Run, StopRule, run};
+pub use driver::{ContactSetup, ContextSource, DriverConfig, Run, Stepper, StopRule, run};
 pub use error::HarnessError;
 pub use motion::Segment;
 pub use protocol::{ProtocolReport, VERIFY_PLAN, parse_overrides, protocol_names, run_protocol};

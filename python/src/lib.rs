@@ -6,12 +6,9 @@
 //! as JSON text (`serde_json` with round-trip floats, read with `json.loads`), so every value
 //! reaches Python bit for bit as the Rust code computed it. Long runs release the GIL.
 
-use contact_api::{
-    Access, ContactEnds, ContactGeometry, ContactModel, ContactResponse, Events, Method,
-    PropertyValue, StepInput,
-};
+use contact_api::{Access, ContactEnds, ContactGeometry, ContactModel, Method, PropertyValue};
 use harness::HarnessError;
-use harness::driver::ContactHistory;
+use harness::driver::{ContactHistory, Stepper};
 use harness::protocol::file::{MethodEntry, ProtocolFile};
 use harness::record::{COLUMNS, Record, event_text};
 use harness::report::summary::ContactSummary;
@@ -333,131 +330,48 @@ fn run_protocol_file<'py>(
     report_dict(py, &report)
 }
 
-/// One contact of a model stepped under imposed motion (the same update as the harness
-/// driver: the gap first, then the law; trapezoidal work).
-trait Stepper: Send + Sync {
+/// The harness driver's [`Stepper`] of any model, behind one virtual call per step.
+trait AnyStepper: Send + Sync {
     fn step(&mut self, du: Vector3<f64>, dtheta: Vector3<f64>);
-    /// The record now; clears the events gathered since the previous one.
     fn take_record(&mut self) -> Record;
     fn model(&self) -> &'static str;
     fn dt(&self) -> f64;
     fn steps(&self) -> u64;
 }
 
-struct Live<M: ContactModel> {
-    model: M,
-    state: M::State,
-    geometry: ContactGeometry,
-    dt: f64,
-    inertial_mass: f64,
-    elastic_only: bool,
-    steps: u64,
-    u: Vector3<f64>,
-    theta: Vector3<f64>,
-    last: ContactResponse,
-    work: f64,
-    pending: Events,
-}
-
-impl<M: ContactModel> Stepper for Live<M> {
+impl<M: ContactModel> AnyStepper for Stepper<M> {
     fn step(&mut self, du: Vector3<f64>, dtheta: Vector3<f64>) {
-        self.geometry.gap += du.x;
-        let input = StepInput {
-            geometry: self.geometry,
-            du,
-            dtheta,
-            inertial_mass: self.inertial_mass,
-            dt: self.dt,
-            elastic_only: self.elastic_only,
-            energies: true,
-        };
-        // A fixed default context, as the harness driver gives by default (built per step:
-        // it need not be Send; for the built-in models it is empty or a few numbers).
-        let context = M::Context::default();
-        let resp = self.model.step(&mut self.state, &input, &context);
-        self.work += 0.5 * (self.last.force + resp.force).dot(&du)
-            + 0.5 * (self.last.moment + resp.moment).dot(&dtheta);
-        self.u += du;
-        self.theta += dtheta;
-        self.last = resp;
-        self.pending.insert(resp.events);
-        self.steps += 1;
+        Stepper::step(self, du, dtheta);
     }
-
     fn take_record(&mut self) -> Record {
-        let f = self.last.force;
-        let m = self.last.moment;
-        Record {
-            step: self.steps,
-            time: self.steps as f64 * self.dt,
-            gap: self.geometry.gap,
-            normal_displacement: self.u.x,
-            shear_displacement: [self.u.y, self.u.z],
-            twist_rotation: self.theta.x,
-            bending_rotation: [self.theta.y, self.theta.z],
-            normal_force: f.x,
-            shear_force: [f.y, f.z],
-            twist_moment: m.x,
-            bending_moment: [m.y, m.z],
-            area: self.model.area(&self.geometry),
-            active: self.last.active,
-            bond_status: self.model.bond_status(&self.state),
-            energies: self.model.energies(&self.state),
-            work: self.work,
-            events: std::mem::replace(&mut self.pending, Events::NONE),
-        }
+        Stepper::take_record(self)
     }
-
     fn model(&self) -> &'static str {
         M::NAME
     }
-
     fn dt(&self) -> f64 {
-        self.dt
+        self.config().dt
     }
-
     fn steps(&self) -> u64 {
-        self.steps
+        Stepper::steps(self)
     }
 }
 
 struct Setup {
     sets: Vec<(String, PropertyValue)>,
+    label: String,
     geometry: ContactGeometry,
     methods: Vec<Method>,
-    dt: f64,
-    inertial_mass: f64,
-    elastic_only: bool,
+    config: harness::DriverConfig,
 }
 
 impl ModelVisitor for Setup {
-    type Output = Result<Box<dyn Stepper>, HarnessError>;
+    type Output = Result<Box<dyn AnyStepper>, HarnessError>;
     fn visit<M: ContactModel>(self) -> Self::Output {
-        let mut model: M = build_model(&self.sets)?;
-        let mut state = M::State::default();
-        for m in &self.methods {
-            model
-                .apply_method(&mut state, &self.geometry, m)
-                .map_err(|e| HarnessError::model("contact", e))?;
-        }
-        model
-            .validate()
-            .map_err(|e| HarnessError::model("contact", e))?;
-        let last = model.current_response(&state);
-        Ok(Box::new(Live {
-            model,
-            state,
-            geometry: self.geometry,
-            dt: self.dt,
-            inertial_mass: self.inertial_mass,
-            elastic_only: self.elastic_only,
-            steps: 0,
-            u: Vector3::zeros(),
-            theta: Vector3::zeros(),
-            last,
-            work: 0.0,
-            pending: Events::NONE,
-        }))
+        let model: M = build_model(&self.sets)?;
+        let setup =
+            harness::ContactSetup::new(self.label, model, self.geometry).with_methods(self.methods);
+        Ok(Box::new(Stepper::new(self.config, setup)?))
     }
 }
 
@@ -465,7 +379,7 @@ impl ModelVisitor for Setup {
 /// class `bondlab.Contact`).
 #[pyclass(module = "bondlab._native")]
 struct NativeContact {
-    live: Box<dyn Stepper>,
+    live: Box<dyn AnyStepper>,
     label: String,
 }
 
@@ -519,18 +433,17 @@ impl NativeContact {
         let config = harness::DriverConfig {
             dt,
             inertial_mass,
+            elastic_only,
             ..Default::default()
         };
-        config.validate().map_err(value_error)?;
         let entries: Vec<MethodEntry> =
             serde_json::from_str(methods_json).map_err(|e| value_error(format!("methods: {e}")))?;
         let setup = Setup {
             sets: overrides(&sets)?,
+            label: label.clone(),
             geometry: ContactGeometry { gap, ends },
             methods: entries.iter().map(MethodEntry::method).collect(),
-            dt,
-            inertial_mass,
-            elastic_only,
+            config,
         };
         let live = builtins()
             .visit(model, setup)
@@ -719,19 +632,16 @@ fn run_scene<'py>(
         None => std::fs::read_to_string(&path)
             .map_err(|e| value_error(format!("{}: {e}", path.display())))?,
     };
-    if specimens::blocks::scene::is_block_scene(&source) {
-        return Err(value_error(format!(
-            "{}: a block scene (kind = \"blocks\"): run it with `bondlab run`; the Python package runs ball scenes",
-            path.display()
-        )));
-    }
-    let scene = scene::parse(&path, &source).map_err(value_error)?;
-    let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
     let threads = match threads {
         Some(0) => return Err(value_error("threads: 0 (allowed: >= 1)")),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    if specimens::blocks::scene::is_block_scene(&source) {
+        return run_block_scene(py, &path, &source, out, threads, progress);
+    }
+    let scene = scene::parse(&path, &source).map_err(value_error)?;
+    let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
     let mut opts = scene::RunOptions::new(&out);
     opts.resume = resume;
     opts.progress_every = progress_every.max(1);
@@ -804,6 +714,7 @@ fn run_scene<'py>(
         .map(|(s, rows)| json!({"name": s.name, "rows": rows}))
         .collect();
     let body = json!({
+        "kind": "balls",
         "name": scene.name,
         "out": out.display().to_string(),
         "states": states.iter().map(|s| serde_json::from_str::<Value>(s).unwrap_or(Value::Null)).collect::<Vec<_>>(),
@@ -818,6 +729,73 @@ fn run_scene<'py>(
         "threads": threads,
         "stopped": run.stopped,
     });
+    d.set_item("result", body.to_string())?;
+    d.set_item("error", pending_err.map(|e| e.into_value(py)))?;
+    Ok(d)
+}
+
+/// A block scene (`kind = "blocks"`), as `bondlab run` runs one: its rows (one per copy and
+/// model) and wall time as JSON in `result`. The block runner has no stop hook, so Ctrl-C
+/// (or an exception from `progress`) is kept and returned as `error` when it ends.
+fn run_block_scene<'py>(
+    py: Python<'py>,
+    path: &Path,
+    source: &str,
+    out: Option<PathBuf>,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use specimens::blocks::{scene as bscene, scene_run};
+    let scene = bscene::parse(path, source).map_err(value_error)?;
+    let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
+    let mut pending_err: Option<PyErr> = None;
+    if let Some(cb) = &progress {
+        let label = format!(
+            "block scene {}: {} model(s)",
+            scene.name,
+            scene.models.len()
+        );
+        cb.call1(("phase", (label, None::<u64>)))?;
+    }
+    let t0 = std::time::Instant::now();
+    let result = std::thread::scope(|sc| {
+        let worker = sc.spawn(|| {
+            // The pool's own error wraps the runner's (another error type).
+            specimens::bench::in_pool(threads, || Ok(scene_run::run_block_scene(&scene, &out)))
+        });
+        while !worker.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+            if let Err(err) = py.check_signals() {
+                pending_err.get_or_insert(err);
+            }
+        }
+        worker.join()
+    });
+    let rows = match result {
+        Ok(r) => r.map_err(value_error)?.map_err(value_error)?,
+        Err(_) => {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "the block scene runner panicked",
+            ));
+        }
+    };
+    if let Some(cb) = &progress
+        && pending_err.is_none()
+        && let Err(e) = cb.call1(("phase_done", py.None()))
+    {
+        pending_err = Some(e);
+    }
+    let body = json!({
+        "kind": "blocks",
+        "name": scene.name,
+        "out": out.display().to_string(),
+        "rows": rows,
+        "table": scene_run::rows_table(&rows),
+        "wall": t0.elapsed().as_secs_f64(),
+        "threads": threads,
+        "stopped": false,
+    });
+    let d = PyDict::new(py);
     d.set_item("result", body.to_string())?;
     d.set_item("error", pending_err.map(|e| e.into_value(py)))?;
     Ok(d)

@@ -83,6 +83,10 @@ pub enum SpecimenError {
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),
+    /// The caller asked the work to stop ([`crate::scene::Observer::stop_requested`]) before
+    /// it finished: nothing of it was saved.
+    #[error("stopped on request before the end; nothing of this step was saved")]
+    Stopped,
 }
 
 /// Result alias for the crate.

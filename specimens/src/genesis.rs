@@ -226,6 +226,26 @@ where
     M: contact_api::ContactModel,
     F: FnMut(GenesisPhase, &Solver<M>) + Send,
 {
+    brick_genesis_until(p, template, |phase, s| {
+        observe(phase, s);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`brick_genesis_with`] whose observer may end it early: `ControlFlow::Break` after any
+/// cycle stops the genesis there and returns [`SpecimenError::Stopped`] (a genesis cut short
+/// is no specimen; running it again from the start gives the uninterrupted result, bit for
+/// bit). While it returns `Continue` the result is [`brick_genesis_with`]'s.
+pub fn brick_genesis_until<M, F>(
+    p: &BrickParams,
+    template: ContactTemplate<M>,
+    mut observe: F,
+) -> Result<(Solver<M>, GenesisReport)>
+where
+    M: contact_api::ContactModel,
+    F: FnMut(GenesisPhase, &Solver<M>) -> ControlFlow<()> + Send,
+{
+    let mut stopped = false;
     let domain = p.domain()?;
     let (rmin, rmax) = p.radii();
     let mut rng = Pcg64::seed_from_u64(p.seed);
@@ -252,10 +272,14 @@ where
             ratio_limit: None,
         },
         |s| {
-            observe(GenesisPhase::Relax, s);
-            ControlFlow::Continue(())
+            let f = observe(GenesisPhase::Relax, s);
+            stopped = f.is_break();
+            f
         },
     )?;
+    if stopped {
+        return Err(SpecimenError::Stopped);
+    }
     let r = s.run(
         &RunOptions {
             max_cycles: p.max_cycles,
@@ -263,10 +287,14 @@ where
             ratio_limit: Some(p.relax_ratio),
         },
         |s| {
-            observe(GenesisPhase::RelaxSolve, s);
-            ControlFlow::Continue(())
+            let f = observe(GenesisPhase::RelaxSolve, s);
+            stopped = f.is_break();
+            f
         },
     )?;
+    if stopped {
+        return Err(SpecimenError::Stopped);
+    }
     if r.reason != StopReason::Ratio {
         return Err(not_converged("relaxation", r.cycles, r.ratio));
     }
@@ -281,8 +309,9 @@ where
         |s| match servo.update(s) {
             Ok(st) if st.reached => ControlFlow::Break(()),
             Ok(_) => {
-                observe(GenesisPhase::Servo, s);
-                ControlFlow::Continue(())
+                let f = observe(GenesisPhase::Servo, s);
+                stopped = f.is_break();
+                f
             }
             Err(e) => {
                 err = Some(e);
@@ -292,6 +321,9 @@ where
     )?;
     if let Some(e) = err {
         return Err(e);
+    }
+    if stopped {
+        return Err(SpecimenError::Stopped);
     }
     s.domain_mut().set_strain_rate(Vector3::zeros())?;
     if r.reason != StopReason::Callback {

@@ -102,7 +102,7 @@ pub mod packing;
 
 pub use genesis::{
     BrickParams, GenesisPhase, GenesisReport, bond_all, brick_genesis, brick_genesis_observed,
-    brick_genesis_with, distribute,
+    brick_genesis_until, brick_genesis_with, distribute,
 };
 pub mod bench;
 pub mod bonding;

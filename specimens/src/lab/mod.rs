@@ -101,8 +101,8 @@ pub mod triax;
 pub use platens::Seating;
 pub use record::{LabRow, LabSummary};
 pub use run::{
-    LabJob, LabOutcome, LiveStage, LiveStatus, Running, default_jobs, heartbeat_line, run_list,
-    run_list_watched, run_test,
+    LabJob, LabOutcome, LiveStage, LiveStatus, Running, STOP_POLL, default_jobs, heartbeat_line,
+    run_list, run_list_stoppable, run_list_watched, run_test,
 };
 pub use setup::{BrickSetup, prepare};
 

@@ -13,7 +13,7 @@ use contact_api::{ContactModel, Events};
 use nalgebra::Vector3;
 use std::ops::ControlFlow;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, mpsc};
 use std::time::{Duration, Instant};
 
@@ -122,7 +122,7 @@ pub struct LiveStatus {
 /// A run's [`LiveStatus`], written by the run and read by the heartbeat; empty while the run
 /// has not started or has ended.
 #[derive(Debug, Default)]
-pub(crate) struct Live(Mutex<Option<(Instant, LiveStatus)>>);
+pub(crate) struct Live(Mutex<Option<(Instant, LiveStatus)>>, AtomicBool);
 
 impl Live {
     fn lock(&self) -> std::sync::MutexGuard<'_, Option<(Instant, LiveStatus)>> {
@@ -155,6 +155,16 @@ impl Live {
 
     fn finish(&self) {
         *self.lock() = None;
+    }
+
+    /// Whether the list was asked to stop ([`run_list_stoppable`]): the run ends at its next
+    /// check with [`SpecimenError::Stopped`].
+    pub(crate) fn stop_requested(&self) -> bool {
+        self.1.load(Ordering::Relaxed)
+    }
+
+    fn request_stop(&self) {
+        self.1.store(true, Ordering::Relaxed);
     }
 
     fn status(&self) -> Option<LiveStatus> {
@@ -263,13 +273,49 @@ pub fn run_list_watched<M, F, H>(
     list: &[LabJob],
     out: Option<&Path>,
     jobs: usize,
-    mut done: F,
+    done: F,
     heartbeat: Option<(Duration, H)>,
 ) -> Result<Vec<Result<LabOutcome>>>
 where
     M: ContactModel,
     F: FnMut(usize, &Result<LabOutcome>),
     H: FnMut(&[Running]),
+{
+    run_list_stoppable(
+        states,
+        list,
+        out,
+        jobs,
+        done,
+        heartbeat,
+        None::<fn() -> bool>,
+    )
+}
+
+/// How often [`run_list_stoppable`] asks whether to stop.
+pub const STOP_POLL: Duration = Duration::from_millis(100);
+
+/// [`run_list_watched`] that can be stopped: `stop()` is called on the calling thread every
+/// [`STOP_POLL`]; once it returns true, every run still going ends at its next history
+/// sample (or confinement-servo status update), and runs not yet started do not start. Their
+/// results are [`SpecimenError::Stopped`] and they write no `summary.json` (so a `resume`
+/// runs them again from the start, with the same bits as an uninterrupted run); runs already
+/// finished keep their results and files. A run that is never stopped is the same as with
+/// [`run_list_watched`], bit for bit (the check only reads a flag).
+pub fn run_list_stoppable<M, F, H, S>(
+    states: &[Solver<M>],
+    list: &[LabJob],
+    out: Option<&Path>,
+    jobs: usize,
+    mut done: F,
+    heartbeat: Option<(Duration, H)>,
+    mut stop: Option<S>,
+) -> Result<Vec<Result<LabOutcome>>>
+where
+    M: ContactModel,
+    F: FnMut(usize, &Result<LabOutcome>),
+    H: FnMut(&[Running]),
+    S: FnMut() -> bool,
 {
     if !(1..=MAX_JOBS).contains(&jobs) {
         return Err(crate::error::invalid(
@@ -295,6 +341,12 @@ where
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = list.get(k) else { break };
+                    if live[k].stop_requested() {
+                        if tx.send((k, Err(SpecimenError::Stopped))).is_err() {
+                            break;
+                        }
+                        continue;
+                    }
                     live[k].start();
                     let r = match &pool {
                         Ok(p) => p.install(|| run_job(states, job, out, &live[k])),
@@ -310,17 +362,38 @@ where
         drop(tx);
         let mut heartbeat = heartbeat;
         let mut next_beat = heartbeat.as_ref().map(|(every, _)| Instant::now() + *every);
+        let mut next_poll = stop.as_ref().map(|_| Instant::now() + STOP_POLL);
         loop {
-            let got = match next_beat {
+            let wake = match (next_beat, next_poll) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+            let got = match wake {
                 None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
                 Some(t) => rx.recv_timeout(t.saturating_duration_since(Instant::now())),
             };
+            if let (Some(t), Some(ask)) = (next_poll, stop.as_mut())
+                && Instant::now() >= t
+            {
+                if ask() {
+                    for l in &live {
+                        l.request_stop();
+                    }
+                    // Asked once: the runs now end by themselves.
+                    next_poll = None;
+                } else {
+                    next_poll = Some(Instant::now() + STOP_POLL);
+                }
+            }
             match got {
                 Ok((k, r)) => {
                     done(k, &r);
                     slots[k] = Some(r);
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if next_beat.is_none_or(|t| Instant::now() < t) {
+                        continue;
+                    }
                     if let Some((every, beat)) = heartbeat.as_mut() {
                         let running: Vec<Running> = live
                             .iter()
@@ -595,6 +668,11 @@ fn brick<M: ContactModel>(
                         ..*st
                     }
                 });
+                // One atomic load per history sample: the stop request of the list.
+                if l.stop_requested() {
+                    err = Some(SpecimenError::Stopped);
+                    return ControlFlow::Break(());
+                }
             }
             if ez.abs() >= params.arm_strain && watch.past_peak(v) {
                 stop = Some(StopReason::PostPeak);

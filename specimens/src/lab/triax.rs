@@ -82,6 +82,10 @@ pub(crate) fn run<M: ContactModel>(
                     st.stage = LiveStage::Confining;
                     st.cycles = c;
                 });
+                if l.stop_requested() {
+                    err = Some(SpecimenError::Stopped);
+                    return ControlFlow::Break(());
+                }
             }
             match iso.update(s) {
                 Ok(st) if st.reached => ControlFlow::Break(()),
@@ -194,6 +198,10 @@ pub(crate) fn run<M: ContactModel>(
                         ..*st
                     }
                 });
+                if l.stop_requested() {
+                    err = Some(SpecimenError::Stopped);
+                    return ControlFlow::Break(());
+                }
             }
             if ez.abs() >= params.arm_strain && watch.past_peak(v) {
                 stop = Some(StopReason::PostPeak);

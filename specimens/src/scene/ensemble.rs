@@ -31,7 +31,7 @@ use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::BrickParams;
 use crate::lab::output::read_run;
 use crate::lab::{
-    LabJob, LabOutcome, LabSummary, LabTest, LiveStatus, Running, run_list, run_list_watched,
+    LabJob, LabOutcome, LabSummary, LabTest, LiveStatus, Running, run_list, run_list_stoppable,
 };
 use crate::solver::Solver;
 use models::SoftBond;
@@ -217,6 +217,26 @@ pub(crate) fn lab_batch(
     resume: bool,
     link: Option<&mut (dyn Link + '_)>,
 ) -> Result<Vec<LabOutcome>> {
+    lab_batch_stoppable(obs, states, list, dir, jobs, heartbeat, resume, link)?
+        .into_iter()
+        .map(|o| o.ok_or(SpecimenError::Stopped))
+        .collect()
+}
+
+/// [`lab_batch`] that [`Observer::stop_requested`] can cut short on one process (asked every
+/// [`crate::lab::STOP_POLL`]): the runs it stopped are `None` (they wrote no `summary.json`),
+/// the finished ones are kept.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn lab_batch_stoppable(
+    obs: &mut dyn Observer,
+    states: &[Solver<SoftBond>],
+    list: &[LabJob],
+    dir: &Path,
+    jobs: usize,
+    heartbeat: Duration,
+    resume: bool,
+    link: Option<&mut (dyn Link + '_)>,
+) -> Result<Vec<Option<LabOutcome>>> {
     let mut got: Vec<Option<LabOutcome>> = list
         .iter()
         .map(|j| {
@@ -231,6 +251,7 @@ pub(crate) fn lab_batch(
         obs.lab(&o.summary);
     }
     let pending: Vec<usize> = (0..list.len()).filter(|&k| got[k].is_none()).collect();
+    let mut stopped = false;
     match link.filter(|l| l.size() > 1) {
         None => {
             let sub: Vec<LabJob> = pending.iter().map(|&k| list[k].clone()).collect();
@@ -244,7 +265,7 @@ pub(crate) fn lab_batch(
             );
             // Both closures tell the observer; they run one at a time on this thread.
             let obs = std::cell::RefCell::new(obs);
-            let results = run_list_watched(
+            let results = run_list_stoppable(
                 states,
                 &sub,
                 Some(dir),
@@ -259,10 +280,14 @@ pub(crate) fn lab_batch(
                         running.iter().map(|r| (&sub[r.index], r.status)).collect();
                     obs.borrow_mut().lab_running(&going);
                 })),
+                Some(|| obs.borrow_mut().stop_requested()),
             );
             obs.into_inner().phase_done();
             for (&k, r) in pending.iter().zip(results?) {
-                got[k] = Some(r?);
+                match r {
+                    Err(SpecimenError::Stopped) => stopped = true,
+                    r => got[k] = Some(r?),
+                }
             }
         }
         Some(link) => {
@@ -324,10 +349,13 @@ pub(crate) fn lab_batch(
             }
         }
     }
-    Ok(got
-        .into_iter()
-        .map(|o| o.expect("every run ran or was stored"))
-        .collect())
+    if !stopped {
+        assert!(
+            got.iter().all(Option::is_some),
+            "every run ran or was stored"
+        );
+    }
+    Ok(got)
 }
 
 /// Starts an observer phase (no cycle count: a batch of runs).

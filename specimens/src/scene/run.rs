@@ -29,7 +29,7 @@ use crate::checkpoint::read_header;
 use crate::contact::ContactTemplate;
 use crate::error::{Result, SpecimenError, invalid};
 use crate::genesis::{
-    BrickParams, GenesisPhase, GenesisReport, brick_genesis_with, genesis_template,
+    BrickParams, GenesisPhase, GenesisReport, brick_genesis_until, genesis_template,
 };
 use crate::history::{History, HistoryRow, Sample};
 use crate::lab::report::{Consistency, write_combined_report};
@@ -68,9 +68,12 @@ pub trait Observer: Send {
     /// A sample of a sweep step finished (in completion order).
     fn sweep_sample(&mut self, _sample: &super::sweep::SweepSample) {}
     /// Whether the caller wants the run to stop (e.g. on Ctrl-C from the Python package).
-    /// Asked before every step and bond variant and at every progress interval of a `cycle`
-    /// or `solve` step; a genesis or a lab batch already going finishes first, so the run
-    /// stops after the last checkpoint it wrote ([`SceneRun::stopped`]).
+    /// Asked before every step and bond variant, at every progress interval
+    /// ([`RunOptions::progress_every`] cycles) of a genesis, `cycle` or `solve` step, and
+    /// every [`crate::lab::STOP_POLL`] while a batch of lab runs goes (each run then stops
+    /// at its next history sample and writes nothing; finished runs stay). The run ends
+    /// after the last checkpoint it wrote ([`SceneRun::stopped`]); the step cut short saved
+    /// nothing, and a rerun with `resume` runs it again from its start.
     fn stop_requested(&mut self) -> bool {
         false
     }
@@ -850,7 +853,7 @@ fn observed_genesis<M: ContactModel>(
 ) -> Result<(Solver<M>, GenesisReport)> {
     let mut last: Option<GenesisPhase> = None;
     let mut started = false;
-    let res = brick_genesis_with(p, template, |phase, s| {
+    let res = brick_genesis_until(p, template, |phase, s| {
         if !started {
             started = true;
             if let Err(e) = io.snapshot(s, &format!("{state}-start")) {
@@ -881,6 +884,12 @@ fn observed_genesis<M: ContactModel>(
             }
         }
         io.tick(s);
+        // `tick` asks the observer every `progress_every` cycles.
+        if io.stop {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     });
     if last.is_some() {
         io.end();
@@ -980,9 +989,9 @@ pub fn run_scene_spread(
                 }
                 let p = scene.genesis;
                 let gm = &scene.genesis_model;
-                let (s, g) = if gm.is_default_linear() {
-                    let (s, g) = observed_genesis(&mut io, state, &p, genesis_template(&p))?;
-                    (AnyState::Linear(Box::new(s)), g)
+                let made = if gm.is_default_linear() {
+                    observed_genesis(&mut io, state, &p, genesis_template(&p))
+                        .map(|(s, g)| (AnyState::Linear(Box::new(s)), g))
                 } else {
                     struct Genesis<'a, 'b, 'c>(
                         &'a mut Io<'b>,
@@ -1000,7 +1009,13 @@ pub fn run_scene_spread(
                     }
                     models
                         .visit(&gm.name, Genesis(&mut io, state, &p, gm))
-                        .map_err(|e| invalid(&gm.name_at, &e.name, &e.known))??
+                        .map_err(|e| invalid(&gm.name_at, &e.name, &e.known))?
+                };
+                // A stop request inside the genesis: nothing saved for this state (a rerun
+                // or `resume` makes it again from the start, the same bits).
+                let (s, g) = match made {
+                    Err(SpecimenError::Stopped) if io.stop => break,
+                    r => r?,
                 };
                 s.ops().snapshot(&mut io, state)?;
                 s.ops().save(&path, io.history.rows())?;
@@ -1121,7 +1136,7 @@ pub fn run_scene_spread(
                         batch_states.drain(..).map(|(_, s)| s).collect();
                     let list = std::mem::take(&mut batch);
                     let jobs = scene.jobs.unwrap_or_else(default_jobs);
-                    let results = super::ensemble::lab_batch(
+                    let results = super::ensemble::lab_batch_stoppable(
                         &mut *io.obs,
                         &states,
                         &list,
@@ -1131,8 +1146,16 @@ pub fn run_scene_spread(
                         opts.resume,
                         link.as_deref_mut(),
                     )?;
+                    let mut cut = false;
                     for (job, r) in list.into_iter().zip(results) {
-                        lab.push((job.spec, r));
+                        match r {
+                            Some(r) => lab.push((job.spec, r)),
+                            None => cut = true,
+                        }
+                    }
+                    if cut {
+                        io.stop = true;
+                        break;
                     }
                 }
             }
