@@ -36,6 +36,15 @@ import numpy as _np
 
 from . import _native
 
+History = Any
+"""A history table: a pandas DataFrame when pandas is installed (its ``attrs["units"]`` is
+:func:`columns`), else ``Dict[str, numpy.ndarray]`` (float64 for numbers, NaN for empty CSV
+cells; object arrays of str for ``contact``, ``bond_status``, ``events``; int64 for ``step``)."""
+
+PropertyValue = Union[float, int, bool, Sequence[float], Sequence[Sequence[float]]]
+"""A property value: a number (or bool), ``[x, y, z]`` (contact-frame components) or
+``[[m, d], ...]``."""
+
 __all__ = [
     "Model",
     "models",
@@ -46,6 +55,7 @@ __all__ = [
     "Contact",
     "run",
     "SceneResult",
+    "BlockSceneResult",
     "Interrupted",
     "read_csv",
 ]
@@ -60,14 +70,14 @@ except ImportError:  # pragma: no cover - exercised only without pandas
 _TEXT_COLUMNS = ("contact", "bond_status", "events")
 
 
-def _frame(columns: Dict[str, Any], as_dict: bool = False):
+def _frame(columns: Dict[str, Any], as_dict: bool = False) -> History:
     """A dict of arrays, or a DataFrame of it when pandas is installed (and not ``as_dict``)."""
     if _pd is None or as_dict:
         return columns
     return _pd.DataFrame(columns)
 
 
-def _table(native: Dict[str, Any], as_dict: bool = False):
+def _table(native: Dict[str, Any], as_dict: bool = False) -> History:
     cols: Dict[str, Any] = {}
     for name, unit in _native.column_units():
         v = native[name]
@@ -117,17 +127,18 @@ class Model:
     to the model's defaults.
     """
 
-    def __init__(self, name: str, **properties: Any) -> None:
+    def __init__(self, name: str, **properties: PropertyValue) -> None:
         self.name = name
-        self.overrides: List[Tuple[str, Any]] = list(properties.items())
+        self.overrides: List[Tuple[str, PropertyValue]] = list(properties.items())
         self._values = _json.loads(_native.check_model(name, self.overrides))
 
     @property
-    def values(self) -> Dict[str, Any]:
-        """The read-write property values of the checked model (defaults and overrides)."""
+    def values(self) -> Dict[str, PropertyValue]:
+        """The read-write property values of the checked model (defaults and overrides), in
+        the units of :func:`models`."""
         return dict(self._values)
 
-    def with_(self, **properties: Any) -> "Model":
+    def with_(self, **properties: PropertyValue) -> "Model":
         """The same model with more overrides (checked again)."""
         return Model(self.name, **dict(self.overrides), **properties)
 
@@ -174,7 +185,7 @@ class ProtocolResult:
 
     name: str
     model: str
-    history: Any
+    history: History
     summary: List[Dict[str, Any]]
     checks: List[Dict[str, Any]]
     files: List[str]
@@ -182,9 +193,10 @@ class ProtocolResult:
 
     @property
     def passed(self) -> bool:
+        """All closed-form checks passed (True when there are none)."""
         return all(c["passed"] for c in self.checks)
 
-    def contact(self, label: str):
+    def contact(self, label: str) -> History:
         """The rows of one contact (all contacts of a single-contact protocol)."""
         h = self.history
         if _pd is not None and isinstance(h, _pd.DataFrame):
@@ -269,11 +281,12 @@ class Contact:
     timestep, ``inertial_mass`` (kg) is used by dashpots only; ``elastic_only`` suspends
     every non-linear limit.
 
-    Each step is the harness driver's: ``du = velocity·dt``, ``dθ = spin·dt`` (contact frame,
-    end 2 relative to end 1: ``velocity[0] > 0`` opens, ``[1]``, ``[2]`` shear along t1, t2;
-    ``spin[0]`` twists, ``[1]``, ``[2]`` bend), the gap is updated first, then the law is
-    stepped; work is accumulated by the trapezoidal rule. The same motion as a TOML protocol
-    gives the same numbers, bit for bit.
+    Each step is one of the harness driver (its ``Stepper``, the step that protocols run):
+    ``du = velocity·dt``, ``dθ = spin·dt`` (contact frame, end 2 relative to end 1:
+    ``velocity[0] > 0`` opens, ``[1]``, ``[2]`` shear along t1, t2; ``spin[0]`` twists,
+    ``[1]``, ``[2]`` bend), the gap is updated first, then the law is stepped; work is
+    accumulated by the trapezoidal rule. The same motion as a TOML protocol gives the same
+    numbers, bit for bit.
     """
 
     def __init__(
@@ -311,6 +324,7 @@ class Contact:
 
     @property
     def model(self) -> str:
+        """The model name."""
         return self._c.model
 
     @property
@@ -324,7 +338,7 @@ class Contact:
         velocity: Sequence[float] = (0.0, 0.0, 0.0),
         spin: Sequence[float] = (0.0, 0.0, 0.0),
         record_every: int = 1,
-    ):
+    ) -> History:
         """Steps ``steps`` times at constant ``velocity`` (m/s) and ``spin`` (rad/s), in one
         call into Rust (the GIL released); returns the records taken every ``record_every``
         steps and at the last step, as a history table (CSV columns)."""
@@ -348,7 +362,7 @@ class Contact:
 # Scenes
 
 
-def read_csv(path: Union[str, _os.PathLike], as_dict: bool = False):
+def read_csv(path: Union[str, _os.PathLike], as_dict: bool = False) -> History:
     """Reads a bondlab CSV (a scene's or lab run's ``history.csv``, a protocol CSV) exactly:
     numbers with Python's correctly rounded ``float`` (bondlab writes shortest round-trip
     text), empty cells as NaN, text columns as strings."""
@@ -369,9 +383,10 @@ def read_csv(path: Union[str, _os.PathLike], as_dict: bool = False):
 
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped :func:`run`: ``result`` is the :class:`SceneResult` of the steps done
-    (its checkpoints are on disk, ``stopped`` is True)."""
+    (its checkpoints are on disk, ``stopped`` is True; for a block scene, which cannot be cut
+    short, the whole :class:`BlockSceneResult`)."""
 
-    def __init__(self, result: "SceneResult") -> None:
+    def __init__(self, result: Union["SceneResult", "BlockSceneResult"]) -> None:
         super().__init__(f"scene {result.name} stopped; last checkpoint: {result.last_checkpoint}")
         self.result = result
 
@@ -408,16 +423,85 @@ class SceneResult:
 
     @property
     def checkpoints(self) -> Dict[str, str]:
+        """``{state name: checkpoint path}``, in the order saved."""
         return {s["name"]: s["path"] for s in self.states}
 
     @property
     def last_checkpoint(self) -> Optional[str]:
+        """The checkpoint saved last (None before the first)."""
         return self.states[-1]["path"] if self.states else None
 
 
+@dataclass
+class BlockSceneResult:
+    """What :func:`run` returns for a block scene (``kind = "blocks"``: rigid-block cylinder
+    squeeze or plate with a hole), the files being those of ``bondlab run``.
+
+    * ``rows``: one dict per copy and model, as the command line's table: ``geometry``,
+      ``model``, ``group``, ``blocks``, ``contacts``, ``e`` and ``nu`` (squeeze rows:
+      ``{input, bulk, protocol}``, Young's modulus in Pa), ``hole`` (hole rows: ``u_top``,
+      ``u_top_kirsch``, ``u_side``, ``u_side_kirsch``, m, opening positive), ``tolerance``,
+      ``pass`` (None when only reported), ``wall_seconds``, ``contact_steps_per_second``.
+    * ``histories``: ``{file stem: table}`` of the CSV files written (a squeeze's
+      ``squeeze-g<group>-<model>``: platen force N, strains, per step; a hole's
+      ``hole_profile``: displacements m along the two lines).
+    * ``table``: the rows as the Markdown table ``bondlab run`` prints (also ``summary.md``).
+    * ``checkpoints``: always empty (the block runner writes none); ``stopped``: always False.
+    """
+
+    name: str
+    out: str
+    rows: List[Dict[str, Any]]
+    histories: Dict[str, Any]
+    table: str
+    wall: float
+    threads: int
+    stopped: bool
+    raw: Dict[str, Any] = field(repr=False, default_factory=dict)
+
+    @property
+    def checkpoints(self) -> Dict[str, str]:
+        """Empty: a block scene saves no state."""
+        return {}
+
+    @property
+    def last_checkpoint(self) -> Optional[str]:
+        """None: a block scene saves no state."""
+        return None
+
+    @property
+    def passed(self) -> bool:
+        """Every judged row passed."""
+        return all(r["pass"] is not False for r in self.rows)
+
+
+def _event_line(kind: str, data: Any) -> Optional[str]:
+    """The line of a saved state, a finished lab run or a sweep sample (None otherwise)."""
+    if kind == "state":
+        st = _json.loads(data)
+        return (
+            f"{st['name']}: {st['balls']} balls, porosity {st['porosity']:.4f}, "
+            f"cycles {st['cycles']}, wall {st['wall']:.2f} s -> {st['path']}"
+        )
+    if kind == "lab":
+        s = _json.loads(data)
+        return (
+            f"{s['name']}: peak szz {s['peak_stress_pa']:.4e} Pa, E {s['youngs_modulus_pa']:.4e} Pa, "
+            f"cycles {s['cycles']}, wall {s['wall_seconds']:.2f} s"
+        )
+    if kind == "sweep":
+        return str(data)
+    return None
+
+
+def _status(cycles: int, ratio: float, s: Sequence[float]) -> str:
+    return f"ratio {ratio:.2e}, stress [{s[0]:.3e} {s[1]:.3e} {s[2]:.3e}] Pa"
+
+
 class _Progress:
-    """Shows a scene's progress: one updating line in a notebook (an IPython display that is
-    replaced in place) or a terminal (carriage return on stderr), plain lines otherwise."""
+    """Shows a scene's progress without tqdm: one line replaced in place in a notebook (an
+    IPython display with a display id) or a terminal (carriage return on stderr), plain
+    lines in a log (a line per phase and per saved state)."""
 
     def __init__(self, mode: str) -> None:
         self.mode = mode
@@ -446,6 +530,7 @@ class _Progress:
         if kind == "phase":
             self.label, self.total = data
             self.t0 = _time.monotonic()
+            self.handle = None  # a line of its own per phase
             if self.mode == "lines":
                 print(f"{self.label} ...", flush=True)
             else:
@@ -458,32 +543,54 @@ class _Progress:
             cycles, ratio, s = data
             rate = cycles / max(now - self.t0, 1e-9)
             of = f"/{self.total}" if self.total else ""
-            self._show(
-                f"{self.label}: {cycles}{of} cycles, {rate:.0f} cycles/s, ratio {ratio:.2e}, "
-                f"stress [{s[0]:.3e} {s[1]:.3e} {s[2]:.3e}] Pa"
-            )
-        elif kind == "state":
-            st = _json.loads(data)
-            self._show(
-                f"{st['name']}: {st['balls']} balls, porosity {st['porosity']:.4f}, "
-                f"cycles {st['cycles']}, wall {st['wall']:.2f} s -> {st['path']}",
-                final=True,
-            )
-            self.handle = None
-        elif kind == "lab":
-            s = _json.loads(data)
-            self._show(
-                f"{s['name']}: peak szz {s['peak_stress_pa']:.4e} Pa, E {s['youngs_modulus_pa']:.4e} Pa, "
-                f"cycles {s['cycles']}, wall {s['wall_seconds']:.2f} s",
-                final=True,
-            )
-            self.handle = None
+            self._show(f"{self.label}: {cycles}{of} cycles, {rate:.0f} cycles/s, {_status(cycles, ratio, s)}")
         elif kind == "running":
             for line in data:
                 self._show(line, final=self.mode != "notebook")
-        elif kind == "sweep":
-            self._show(data, final=True)
-            self.handle = None
+        else:
+            line = _event_line(kind, data)
+            if line is not None:
+                self._show(line, final=True)
+                self.handle = None
+
+
+class _TqdmProgress:
+    """Shows a scene's progress with ``tqdm.auto``: a bar per phase (a widget in a notebook
+    with ipywidgets, a text bar elsewhere), cycles against the phase's cycle count when it has
+    one (else a counter with its rate), the ratio and stress as the bar's postfix; the lines
+    of saved states and lab runs through ``tqdm.write``."""
+
+    def __init__(self, tqdm: Any) -> None:
+        self.tqdm = tqdm
+        self.bar = None
+        self.done = 0
+
+    def _close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def __call__(self, kind: str, data: Any) -> None:
+        if kind == "phase":
+            self._close()
+            label, total = data
+            self.bar = self.tqdm(total=total, desc=label, unit="cycle", leave=True)
+            self.done = 0
+        elif kind == "progress":
+            cycles, ratio, s = data
+            if self.bar is not None:
+                self.bar.update(cycles - self.done)
+                self.done = cycles
+                self.bar.set_postfix_str(_status(cycles, ratio, s), refresh=False)
+        elif kind == "phase_done":
+            self._close()
+        elif kind == "running":
+            for line in data:
+                self.tqdm.write(line)
+        else:
+            line = _event_line(kind, data)
+            if line is not None:
+                self.tqdm.write(line)
 
 
 def _progress_mode() -> str:
@@ -502,6 +609,20 @@ def _progress_mode() -> str:
     return "lines"
 
 
+def _default_progress() -> Callable[[str, Any], None]:
+    """``tqdm.auto`` when tqdm is installed, except in a log (no terminal, no notebook),
+    where bars would print a line per update; else the plain display of :class:`_Progress`."""
+    mode = _progress_mode()
+    if mode != "lines":
+        try:
+            from tqdm.auto import tqdm  # type: ignore
+        except ImportError:
+            pass
+        else:
+            return _TqdmProgress(tqdm)
+    return _Progress(mode)
+
+
 def run(
     scene: Union[str, _os.PathLike],
     out: Union[None, str, _os.PathLike] = None,
@@ -511,24 +632,29 @@ def run(
     progress: Union[bool, Callable[[str, Any], None]] = True,
     progress_every: int = 50,
     as_dict: bool = False,
-) -> SceneResult:
+) -> Union[SceneResult, BlockSceneResult]:
     """Runs a scene, as ``bondlab run SCENE --out OUT --threads N [--resume]`` does, and
-    returns its results (:class:`SceneResult`).
+    returns its results (:class:`SceneResult`; :class:`BlockSceneResult` for a block scene,
+    ``kind = "blocks"``).
 
     ``scene`` is a path to a scene TOML file or the TOML text itself (a string with a
     newline; relative ``restore`` files are then relative to the working directory). ``out``
     defaults to ``out/<scene name>``; ``threads`` to every core (results do not depend on it).
 
-    The scene runs on worker threads with the GIL released. ``progress=True`` shows it (an
-    updating line in a notebook or terminal, plain lines in a log); ``False`` is silent; a
+    The scene runs on worker threads with the GIL released. ``progress=True`` shows it:
+    with tqdm installed, a ``tqdm.auto`` bar per phase (in a notebook or terminal); without,
+    an updating line in a notebook or terminal; plain lines in a log. ``False`` is silent; a
     callable gets ``(kind, data)`` for every event (``phase``, ``goal``, ``progress``,
     ``phase_done``, ``state``, ``lab``, ``running``, ``sweep``) on the calling thread.
 
-    Ctrl-C (KeyboardInterrupt) asks the runner to stop at its next step boundary: a
-    ``cycle`` or ``solve`` step stops within ``progress_every`` cycles, a genesis or lab batch
-    already going finishes first. The checkpoints written stay, ``history.csv`` is flushed,
-    and :class:`Interrupted` (a KeyboardInterrupt) is raised with the partial result.
-    Bad input raises :class:`ValueError` with the command line's message.
+    Ctrl-C (KeyboardInterrupt) asks the runner to stop: a genesis, ``cycle`` or ``solve``
+    step stops within ``progress_every`` cycles, the lab runs of a batch at their next
+    history sample (runs already finished stay). The checkpoints written stay (the step cut
+    short saves nothing), ``history.csv`` is flushed, and :class:`Interrupted` (a
+    KeyboardInterrupt) is raised with the partial result; ``resume=True`` then continues,
+    rerunning the step that was cut short from its start. A block scene cannot be cut
+    short: Ctrl-C is raised when it ends. Bad input raises :class:`ValueError` with the
+    command line's message.
     """
     text = None
     if isinstance(scene, str) and "\n" in scene:
@@ -536,7 +662,7 @@ def run(
     else:
         path = _os.fspath(scene)
     if progress is True:
-        cb: Optional[Callable[[str, Any], None]] = _Progress(_progress_mode())
+        cb: Optional[Callable[[str, Any], None]] = _default_progress()
     elif progress is False or progress is None:
         cb = None
     else:
@@ -545,6 +671,8 @@ def run(
     d = _native.run_scene(path, text, out_s, threads, bool(resume), cb, int(progress_every))
     raw = _json.loads(d["result"])
     out_dir = _Path(raw["out"])
+    if raw["kind"] == "blocks":
+        return _finish(_block_result(raw, out_dir, as_dict), d["error"])
     hist = out_dir / "history.csv"
     lab_hist = {}
     for s in raw["lab"]:
@@ -566,7 +694,25 @@ def run(
         stopped=raw["stopped"],
         raw=raw,
     )
-    err = d["error"]
+    return _finish(result, d["error"])
+
+
+def _block_result(raw: Dict[str, Any], out_dir: _Path, as_dict: bool) -> BlockSceneResult:
+    hist = {p.stem: read_csv(p, as_dict) for p in sorted(out_dir.glob("*.csv"))}
+    return BlockSceneResult(
+        name=raw["name"],
+        out=raw["out"],
+        rows=raw["rows"],
+        histories=hist,
+        table=raw["table"],
+        wall=raw["wall"],
+        threads=raw["threads"],
+        stopped=raw["stopped"],
+        raw=raw,
+    )
+
+
+def _finish(result: Any, err: Optional[BaseException]) -> Any:
     if err is not None:
         if isinstance(err, KeyboardInterrupt):
             raise Interrupted(result) from err

@@ -126,3 +126,93 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     assert p.returncode == 3, (out, err)
     assert "STOPPED True iso,bonded-S0" in out
     assert (tmp_path / "history.csv").read_text().count("\n") > 1
+
+
+# Two lab runs after the bonding, one at a time (jobs = 1): a stop can land inside the second.
+TWO_LAB = SCENE.replace('name = "py-small"\n', 'name = "py-two-lab"\njobs = 1\n') + textwrap.dedent(
+    """
+    [[steps]]
+    kind = "lab"
+    test = "ucs2"
+    from = "bonded-S0"
+    """
+)
+TWO_LAB_FILES = ["history.csv", "tt2-S0/history.csv", "tt2-S0/summary.json", "ucs2-S0/history.csv"]
+
+
+@pytest.fixture(scope="module")
+def two_lab_cli(cli, tmp_path_factory):
+    """The uninterrupted run of TWO_LAB by the command line."""
+    d = tmp_path_factory.mktemp("two-lab")
+    (d / "scene.toml").write_text(TWO_LAB)
+    cli("run", d / "scene.toml", "--out", d / "cli", "--threads", "1")
+    return d / "cli"
+
+
+def stripped_summary(path):
+    s = json.loads(path.read_text())
+    s.pop("wall_seconds")
+    return s
+
+
+def assert_same_as_uninterrupted(out, ref):
+    for f in TWO_LAB_FILES:
+        if f.endswith(".json"):
+            assert stripped_summary(out / f) == stripped_summary(ref / f), f
+        else:
+            assert (out / f).read_bytes() == (ref / f).read_bytes(), f
+    assert stripped_summary(out / "ucs2-S0/summary.json") == stripped_summary(ref / "ucs2-S0/summary.json")
+
+
+def test_a_stop_inside_the_genesis_ends_it_there_and_resume_gives_the_uninterrupted_run(tmp_path, two_lab_cli):
+    """Stop after the third progress report of the genesis (progress every 10 cycles): the
+    genesis ends there, before its end (no `iso.ckpt`: before the stop reached inside it, a
+    genesis always ran to its end and saved), and a resumed run makes it again."""
+    seen = []
+
+    def cb(kind, data):
+        if kind == "progress":
+            seen.append(data[0])
+            if len(seen) == 3:
+                raise KeyboardInterrupt  # what Ctrl-C raises in the calling thread
+
+    path = tmp_path / "scene.toml"
+    path.write_text(TWO_LAB)
+    with pytest.raises(bondlab.Interrupted) as e:
+        bondlab.run(path, out=tmp_path / "out", threads=1, progress=cb, progress_every=10)
+    r = e.value.result
+    assert r.stopped and r.states == [] and r.lab == []
+    assert seen == [10, 20, 30]  # no callback after the one that raised
+    assert not (tmp_path / "out" / "iso.ckpt").exists()
+    done = bondlab.run(path, out=tmp_path / "out", threads=1, resume=True, progress=False)
+    assert not done.stopped and [s["name"] for s in done.states] == ["iso", "bonded-S0"]
+    assert_same_as_uninterrupted(tmp_path / "out", two_lab_cli)
+
+
+def test_a_stop_inside_a_lab_batch_keeps_the_finished_runs_and_resume_completes_it(tmp_path, two_lab_cli):
+    """Ctrl-C as the first lab run finishes: the second, just started, stops at its next
+    history sample and writes no summary; the checkpoints stay; resume runs only the second."""
+    t_stop = []
+
+    def cb(kind, data):
+        if kind == "lab":
+            t_stop.append(time.monotonic())
+            raise KeyboardInterrupt
+
+    path = tmp_path / "scene.toml"
+    path.write_text(TWO_LAB)
+    out = tmp_path / "out"
+    with pytest.raises(bondlab.Interrupted) as e:
+        bondlab.run(path, out=out, threads=1, progress=cb)
+    waited = time.monotonic() - t_stop[0]
+    r = e.value.result
+    assert r.stopped and [s["name"] for s in r.lab] == ["tt2-S0"]
+    assert set(r.checkpoints) == {"iso", "bonded-S0"} and all(os.path.exists(p) for p in r.checkpoints.values())
+    # The second run had started (its folder exists) and was cut short (no summary), well
+    # before it would have ended (the whole run takes seconds; the stop lands in 0.1 s polls).
+    assert (out / "ucs2-S0").is_dir() and not (out / "ucs2-S0" / "summary.json").exists()
+    ucs2_wall = json.loads((two_lab_cli / "ucs2-S0" / "summary.json").read_text())["wall_seconds"]
+    assert waited < max(1.0, 0.5 * ucs2_wall), (waited, ucs2_wall)
+    done = bondlab.run(path, out=out, threads=1, resume=True, progress=False)
+    assert [s["name"] for s in done.lab] == ["tt2-S0", "ucs2-S0"] and not done.stopped
+    assert_same_as_uninterrupted(out, two_lab_cli)
