@@ -300,3 +300,52 @@ fn bad_settings_are_errors_naming_the_value() {
     .with_motion([Segment::hold(1)]);
     assert!(run(&DriverConfig::default(), vec![bad_geom]).is_err());
 }
+
+#[test]
+fn a_stepper_given_the_increments_of_a_run_records_the_same_bits() {
+    use harness::driver::Stepper;
+    let dt = 1e-6;
+    let segments = [
+        Segment::close(40, 1e-2),
+        Segment::slide(30, 1e-2, [0.6, 0.8]),
+        Segment::open(50, 1e-2),
+    ];
+    let setup = || {
+        ContactSetup::new(
+            "s",
+            models::Linear {
+                fric: 0.5,
+                ..Default::default()
+            },
+            geom(),
+        )
+        .with_methods([Method::Deformability {
+            emod: 1e8,
+            kratio: 2.5,
+        }])
+    };
+    let config = DriverConfig {
+        dt,
+        record_every: 1,
+        ..Default::default()
+    };
+    let r = run(&config, vec![setup().with_motion(segments)]).unwrap();
+    let want = &r.contacts[0].history.records;
+    let mut s = Stepper::new(config, setup()).unwrap();
+    let mut got = vec![s.take_record()];
+    for seg in segments {
+        for _ in 0..seg.steps {
+            s.step(seg.velocity * dt, seg.spin * dt);
+            got.push(s.take_record());
+        }
+    }
+    assert_eq!(s.steps(), 120);
+    assert_eq!(&got, want);
+    assert_eq!(s.peaks(), &r.contacts[0].history.peaks);
+    // Bad settings are refused as `run` refuses them.
+    let bad = DriverConfig { dt: 0.0, ..config };
+    assert!(matches!(
+        Stepper::new(bad, setup()),
+        Err(HarnessError::InvalidSetting { .. })
+    ));
+}

@@ -550,6 +550,7 @@ class _Progress:
         else:
             line = _event_line(kind, data)
             if line is not None:
+                self.handle = None  # a line of its own, below the phase's
                 self._show(line, final=True)
                 self.handle = None
 
