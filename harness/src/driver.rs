@@ -223,6 +223,8 @@ struct Live<M: ContactModel> {
     started_bonded: bool,
     was_active: bool,
     history: ContactHistory,
+    /// Update `history.peaks` every step (always in [`run`]; a [`Stepper`] may go without).
+    peaks: bool,
 }
 
 /// A contact's context: where it comes from, and the value a closure updates.
@@ -317,6 +319,7 @@ fn prepare<M: ContactModel>(
         started_bonded: initial_status.is_bonded(),
         was_active: last.active,
         history,
+        peaks: true,
     };
     if !by_hand {
         live.record(0.0);
@@ -445,7 +448,7 @@ impl<M: ContactModel> Live<M> {
             elastic_only: cfg.elastic_only,
             energies: true,
         };
-        let was_bonded = self.model.bond_status(&self.state).is_bonded();
+        let was_bonded = self.peaks && self.model.bond_status(&self.state).is_bonded();
         let resp = self.model.step(&mut self.state, &input, ctx);
         self.work += 0.5 * (self.last.force + resp.force).dot(&du)
             + 0.5 * (self.last.moment + resp.moment).dot(&dtheta);
@@ -455,7 +458,9 @@ impl<M: ContactModel> Live<M> {
         self.pending.insert(resp.events);
         self.was_active |= resp.active;
         self.steps = step;
-        self.update_peaks(was_bonded);
+        if self.peaks {
+            self.update_peaks(was_bonded);
+        }
     }
 
     fn update_peaks(&mut self, was_bonded: bool) {
@@ -654,7 +659,15 @@ impl<M: ContactModel> Stepper<M> {
         &self.config
     }
 
-    /// The peaks and breakage so far (checked every step).
+    /// Stops tracking the peaks and breakage ([`Stepper::peaks`] then stays as it is): a
+    /// few bond-status reads and comparisons less per step, for a caller that records what it
+    /// needs (about a quarter of a bonded soft-bond step's cost).
+    pub fn without_peaks(mut self) -> Self {
+        self.live.peaks = false;
+        self
+    }
+
+    /// The peaks and breakage so far (checked every step unless [`Stepper::without_peaks`]).
     pub fn peaks(&self) -> &Peaks {
         &self.live.history.peaks
     }

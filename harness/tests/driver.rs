@@ -342,6 +342,18 @@ fn a_stepper_given_the_increments_of_a_run_records_the_same_bits() {
     assert_eq!(s.steps(), 120);
     assert_eq!(&got, want);
     assert_eq!(s.peaks(), &r.contacts[0].history.peaks);
+    assert!(s.peaks().compression.is_some());
+    // Without the peaks: the same records, the peaks left empty.
+    let mut s = Stepper::new(config, setup()).unwrap().without_peaks();
+    let mut bare = vec![s.take_record()];
+    for seg in segments {
+        for _ in 0..seg.steps {
+            s.step(seg.velocity * dt, seg.spin * dt);
+            bare.push(s.take_record());
+        }
+    }
+    assert_eq!(&bare, want);
+    assert!(s.peaks().compression.is_none());
     // Bad settings are refused as `run` refuses them.
     let bad = DriverConfig { dt: 0.0, ..config };
     assert!(matches!(

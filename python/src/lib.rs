@@ -371,7 +371,8 @@ impl ModelVisitor for Setup {
         let model: M = build_model(&self.sets)?;
         let setup =
             harness::ContactSetup::new(self.label, model, self.geometry).with_methods(self.methods);
-        Ok(Box::new(Stepper::new(self.config, setup)?))
+        // The table of records is all Python gets: no peaks to track.
+        Ok(Box::new(Stepper::new(self.config, setup)?.without_peaks()))
     }
 }
 

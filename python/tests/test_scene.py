@@ -128,13 +128,15 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     assert (tmp_path / "history.csv").read_text().count("\n") > 1
 
 
-# Two lab runs after the bonding, one at a time (jobs = 1): a stop can land inside the second.
+# Two lab runs after the bonding, one at a time (jobs = 1): a stop can land inside the second
+# (at half the strain rate, it takes about a second, 30,000 cycles).
 TWO_LAB = SCENE.replace('name = "py-small"\n', 'name = "py-two-lab"\njobs = 1\n') + textwrap.dedent(
     """
     [[steps]]
     kind = "lab"
     test = "ucs2"
     from = "bonded-S0"
+    rate = 0.5
     """
 )
 TWO_LAB_FILES = ["history.csv", "tt2-S0/history.csv", "tt2-S0/summary.json", "ucs2-S0/history.csv"]
