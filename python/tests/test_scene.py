@@ -104,7 +104,10 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     bondlab.Interrupted with the partial result, and the checkpoints stay."""
     script = textwrap.dedent(
         f"""
-        import bondlab, sys
+        import bondlab, signal, sys
+        # Python's own Ctrl-C handler, even where the launcher left SIGINT ignored (as a
+        # shell does for a command it puts in the background).
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             bondlab.run({LONG!r}, out={str(tmp_path)!r}, threads=1, progress=False)
         except bondlab.Interrupted as e:
@@ -139,7 +142,7 @@ TWO_LAB = SCENE.replace('name = "py-small"\n', 'name = "py-two-lab"\njobs = 1\n'
     rate = 0.5
     """
 )
-TWO_LAB_FILES = ["history.csv", "tt2-S0/history.csv", "tt2-S0/summary.json", "ucs2-S0/history.csv"]
+TWO_LAB_FILES = ["history.csv", "tt2-S0/history.csv", "tt2-S0/summary.json", "ucs2-S0-r0.5/history.csv"]
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +166,7 @@ def assert_same_as_uninterrupted(out, ref):
             assert stripped_summary(out / f) == stripped_summary(ref / f), f
         else:
             assert (out / f).read_bytes() == (ref / f).read_bytes(), f
-    assert stripped_summary(out / "ucs2-S0/summary.json") == stripped_summary(ref / "ucs2-S0/summary.json")
+    assert stripped_summary(out / "ucs2-S0-r0.5/summary.json") == stripped_summary(ref / "ucs2-S0-r0.5/summary.json")
 
 
 def test_a_stop_inside_the_genesis_ends_it_there_and_resume_gives_the_uninterrupted_run(tmp_path, two_lab_cli):
@@ -212,9 +215,9 @@ def test_a_stop_inside_a_lab_batch_keeps_the_finished_runs_and_resume_completes_
     assert set(r.checkpoints) == {"iso", "bonded-S0"} and all(os.path.exists(p) for p in r.checkpoints.values())
     # The second run had started (its folder exists) and was cut short (no summary), well
     # before it would have ended (the whole run takes seconds; the stop lands in 0.1 s polls).
-    assert (out / "ucs2-S0").is_dir() and not (out / "ucs2-S0" / "summary.json").exists()
-    ucs2_wall = json.loads((two_lab_cli / "ucs2-S0" / "summary.json").read_text())["wall_seconds"]
+    assert (out / "ucs2-S0-r0.5").is_dir() and not (out / "ucs2-S0-r0.5" / "summary.json").exists()
+    ucs2_wall = json.loads((two_lab_cli / "ucs2-S0-r0.5" / "summary.json").read_text())["wall_seconds"]
     assert waited < max(1.0, 0.5 * ucs2_wall), (waited, ucs2_wall)
     done = bondlab.run(path, out=out, threads=1, resume=True, progress=False)
-    assert [s["name"] for s in done.lab] == ["tt2-S0", "ucs2-S0"] and not done.stopped
+    assert [s["name"] for s in done.lab] == ["tt2-S0", "ucs2-S0-r0.5"] and not done.stopped
     assert_same_as_uninterrupted(out, two_lab_cli)
