@@ -269,7 +269,8 @@ fn ucs_platens_sit_at_the_former_faces_start_stress_free_and_carry_the_sphere_st
     let st = prepare(&mut s, 0.0).expect("set-up");
     let (c, l) = (st.sphere_centre, st.cell_lengths);
     let rate = 1.0;
-    let p = platens::install(&mut s, &st, rate, Seating::GroundFlat, None).expect("platens");
+    let p =
+        platens::install(&mut s, &st, rate, Seating::GroundFlat, None, [None; 2]).expect("platens");
     // Ends ground flat: the planes are the former periodic z faces, Lz0 the cell height.
     let w = s.walls();
     assert_eq!(w[p.top].facet_vertices(0)[0].z, c.z + 0.5 * l.z);
@@ -327,7 +328,8 @@ fn ucs_platens_sit_at_the_former_faces_start_stress_free_and_carry_the_sphere_st
 fn touching_platens_sit_on_the_outermost_balls_and_non_softbond_is_refused() {
     let mut s = bonded().clone();
     let st = prepare(&mut s, 0.0).expect("set-up");
-    let p = platens::install(&mut s, &st, 1.0, Seating::Touching, None).expect("platens");
+    let p =
+        platens::install(&mut s, &st, 1.0, Seating::Touching, None, [None; 2]).expect("platens");
     // Touching: no ball overlaps a platen, the outermost one touches it (to round-off), and
     // Lz0 is longer than the cell (the cut ends stick out).
     let gaps: Vec<f64> = s.wall_contacts().outputs().iter().map(|o| o.gap).collect();
@@ -345,16 +347,28 @@ fn touching_platens_sit_on_the_outermost_balls_and_non_softbond_is_refused() {
         .clone()
         .replace_model(specimens::ContactTemplate::new(models::Linear::default()))
         .expect("linear copy");
-    let e = platens::install(&mut lin, &st, 1.0, Seating::GroundFlat, None)
+    let e = platens::install(&mut lin, &st, 1.0, Seating::GroundFlat, None, [None; 2])
         .unwrap_err()
         .to_string();
     assert!(e.contains("sb_mode") && e.contains("linear"), "{e}");
     let mut s = bonded().clone();
     let st = prepare(&mut s, 0.0).expect("set-up");
-    let e = platens::install(&mut s, &st, 0.0, Seating::GroundFlat, None)
+    let e = platens::install(&mut s, &st, 0.0, Seating::GroundFlat, None, [None; 2])
         .unwrap_err()
         .to_string();
     assert!(e.contains("ucs strain rate") && e.contains('0'), "{e}");
+    // A negative moment-limit multiplier is an error naming its key.
+    for (mul, key) in [
+        ([Some(-1.0), None], "platen_bmul"),
+        ([None, Some(f64::NAN)], "platen_tmul"),
+    ] {
+        let mut s = bonded().clone();
+        let st = prepare(&mut s, 0.0).expect("set-up");
+        let e = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, None, mul)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key), "{e}");
+    }
 }
 
 #[test]
@@ -380,7 +394,8 @@ fn platen_friction_zero_gives_no_platen_shear_and_bad_values_name_the_key() {
     let mut out = Vec::new();
     for mu in [Some(0.0), None] {
         let (mut s, st) = st0.clone();
-        let p = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, mu).expect("platens");
+        let p = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, mu, [None; 2])
+            .expect("platens");
         // None: the "same fric" of docs/protocols.md §1.4, the bonded template's 0.5.
         assert_eq!(p.friction, mu.unwrap_or(0.5));
         // Elastic loading to |e_zz| ~ 1.7e-4: the specimen widens under the platens.
@@ -409,7 +424,7 @@ fn platen_friction_zero_gives_no_platen_shear_and_bad_values_name_the_key() {
     // the lab parameters.
     for bad in [-0.1, f64::NAN, f64::INFINITY] {
         let (mut s, st) = st0.clone();
-        let e = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, Some(bad))
+        let e = platens::install(&mut s, &st, 1.0, Seating::GroundFlat, Some(bad), [None; 2])
             .unwrap_err()
             .to_string();
         assert!(

@@ -10,7 +10,9 @@
 //! size = "protocol"             # "protocol" (docs/protocols.md §3, §4) or "quick" (small, for tests)
 //! edge = 3.0                    # optional: tetrahedral edge (m), cylinder-tet and plate-hole
 //! jitter = 0.2                  # optional: tet node jitter, [0, 0.25)
-//! lattice = "bcc"               # optional: tet lattice, "kuhn" (default) or "bcc"
+//! lattice = "bcc"               # optional: tet lattice, "kuhn" (default), "bcc" or, for
+//!                               #   cylinder-tet only, "delaunay" (unstructured, mean edge about
+//!                               #   `edge`, jitter unused: crate::geometry::delaunay)
 //! seed = 1                      # optional: RNG seed of the mesh or the ball packing
 //!
 //! [[models]]                    # one per copy: group 0 the original, group 1 the replica
@@ -358,6 +360,13 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
             Some(span),
             "lattice",
             "only tetrahedral geometries have a lattice",
+        ));
+    }
+    if s.lattice == Some(TetLattice::Delaunay) && s.geometry != GeometryKind::CylinderTet {
+        return Err(cx.at(
+            Some(span),
+            "lattice",
+            "\"delaunay\" is a cylinder-tet lattice only (plate-hole: \"kuhn\" or \"bcc\")",
         ));
     }
     let specimen = SpecimenSpec {

@@ -249,6 +249,7 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
             let edge = sp.edge.unwrap_or(match (quick, sp.lattice) {
                 (true, TetLattice::Bcc) => 1.2,
                 (true, TetLattice::Kuhn) => 1.5,
+                (true, TetLattice::Delaunay) => 1.2,
                 (false, _) => 3.0,
             });
             cylinder_tet(&opts, edge, sp.jitter, sp.lattice, sp.seed)?

@@ -23,6 +23,8 @@
 //!   queries);
 //! * [`tetmesh`], [`bcc`]: [`tetmesh::TetMesh`], the jittered Kuhn or BCC mesh with guaranteed
 //!   quality;
+//! * [`delaunay`]: [`delaunay::UnstructuredMesh`], a Delaunay mesh of a well-spaced random
+//!   point set with sliver perturbation (the unstructured tetrahedral variant);
 //! * [`packing`], [`laguerre`]: random ball packing ([`packing::random_packing`]) and power
 //!   cells ([`laguerre::Tessellator`], [`laguerre::GridPowerCells`], with
 //!   [`laguerre::BruteForcePowerCells`] as a reference);
@@ -42,6 +44,7 @@
 pub mod bcc;
 pub mod block;
 pub mod contacts;
+pub mod delaunay;
 pub mod error;
 pub mod laguerre;
 pub mod mass;

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::block::BlockSet;
 use super::contacts::{BlockContact, ContactOptions, ContactStats, contact_counts, face_contacts};
+use super::delaunay::{BlockSeeds, DelaunayOptions, UnstructuredMesh};
 use super::error::GeoResult;
 use super::laguerre::{GridPowerCells, laguerre_blocks};
 use super::packing::{PackingOptions, random_packing};
@@ -79,6 +80,15 @@ pub struct Specimen {
     pub report: SpecimenReport,
 }
 
+/// Trims `blocks` (generated in `opts`' box) to the cylinder, deletes slivers and isolated
+/// blocks, adds the replica and the face contacts: the last stage of every cylinder builder.
+pub fn cylinder_from_blocks(
+    blocks: BlockSet,
+    opts: &CylinderSpecimenOptions,
+) -> GeoResult<Specimen> {
+    finish(blocks, opts, SpecimenReport::default())
+}
+
 fn finish(
     mut blocks: BlockSet,
     opts: &CylinderSpecimenOptions,
@@ -113,7 +123,8 @@ fn finish(
     })
 }
 
-/// The tetrahedral cylinder: a jittered mesh of the box on `lattice` with target edge `edge` (m)
+/// The tetrahedral cylinder: on [`TetLattice::Delaunay`] the unstructured mesh of
+/// [`super::delaunay`] with mean edge about `edge` (m) (`jitter` unused), else a jittered mesh of the box on `lattice` with target edge `edge` (m)
 /// and jitter `jitter` (fraction of the spacing, see [`TetMesh`]; minimum volume ratio 0.1),
 /// trimmed, with contacts (`h` from projected centroids on a Kuhn mesh, from the lattice
 /// nodes on a BCC mesh).
@@ -124,6 +135,17 @@ pub fn cylinder_tet(
     lattice: TetLattice,
     seed: u64,
 ) -> GeoResult<Specimen> {
+    if lattice == TetLattice::Delaunay {
+        // Unstructured: edge about `edge`; jitter does not apply.
+        let mesh = UnstructuredMesh::generate(&DelaunayOptions::with_edge(
+            opts.min, opts.max, edge, seed,
+        ))?;
+        return finish(
+            mesh.blocks(BlockSeeds::default())?,
+            opts,
+            SpecimenReport::default(),
+        );
+    }
     let mesh = TetMesh::generate(&TetMeshOptions {
         jitter,
         lattice,

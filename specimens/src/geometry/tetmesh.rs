@@ -68,6 +68,10 @@ pub enum TetLattice {
     /// `(√3/2)·h`, halves on the box surface; each block's seed is its lattice node, and on the
     /// unjittered lattice every node line is perpendicular to its face.
     Bcc,
+    /// No lattice: the unstructured Delaunay mesh of [`super::delaunay`] (a well-spaced random
+    /// point set, mean edge about `h`); blocks without a seed. Jitter does not apply, and
+    /// [`TetMesh::generate`] refuses it (use [`super::delaunay::UnstructuredMesh`]).
+    Delaunay,
 }
 
 impl TetMeshOptions {
@@ -238,6 +242,11 @@ impl TetMesh {
         let per_cell = match opts.lattice {
             TetLattice::Kuhn => 6,
             TetLattice::Bcc => 12,
+            TetLattice::Delaunay => {
+                return Err(GeometryError::InvalidInput(
+                    "the delaunay lattice is built by geometry::delaunay, not TetMesh".into(),
+                ));
+            }
         };
         if cells.saturating_mul(per_cell) > MAX_TETS {
             return Err(GeometryError::InvalidInput(format!(
@@ -258,6 +267,7 @@ impl TetMesh {
                 let n = tets.len();
                 (index, tets, vec![6.0; n], None)
             }
+            TetLattice::Delaunay => unreachable!("refused above"),
             TetLattice::Bcc => {
                 let lat = BccLattice::new(div);
                 let rules = lat

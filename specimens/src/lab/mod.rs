@@ -303,6 +303,12 @@ pub struct LabParams {
     /// lubricated platen, the bonded model's 0.5 a rough one. `None` (the default) is
     /// the "same fric" of docs/protocols.md §1.4: the `fric` of the bonded state's contact template.
     pub platen_friction: Option<f64>,
+    /// `ucs`: multiplier λb (-, finite, ≥ 0) of the ball–platen contacts' unbonded bending
+    /// limit `λb·|Fn|·R̄/4` (their `sb_bmul`); `None` (the default): the template's (1).
+    pub platen_bmul: Option<f64>,
+    /// `ucs`: multiplier λt (-, finite, ≥ 0) of the ball–platen contacts' unbonded twisting
+    /// limit `λt·(2/3)·μ·|Fn|·R̄` (their `sb_tmul`); `None` (the default): the template's (1).
+    pub platen_tmul: Option<f64>,
     /// Safety factor (-, in (0, 1]) of the run's automatic timestep, Δt = safety × the stable
     /// estimate (s), in place of the bonded state's own (the genesis `safety`, 0.8 by
     /// default). `None` (the default): the state's own. On a state with a fixed timestep any
@@ -340,6 +346,8 @@ impl Default for LabParams {
             vtk: true,
             seating: Seating::GroundFlat,
             platen_friction: None,
+            platen_bmul: None,
+            platen_tmul: None,
             timestep_safety: None,
             timestep_interval: None,
             compression_positive: false,
@@ -380,6 +388,14 @@ impl LabParams {
         check_range("triax_strain", self.triax_strain, 1e-9, 1.0, "(0, 1]")?;
         if let Some(mu) = self.platen_friction {
             check_range("platen_friction", mu, 0.0, big, "finite, >= 0")?;
+        }
+        for (key, m) in [
+            ("platen_bmul", self.platen_bmul),
+            ("platen_tmul", self.platen_tmul),
+        ] {
+            if let Some(m) = m {
+                check_range(key, m, 0.0, big, "finite, >= 0")?;
+            }
         }
         if let Some(f) = self.timestep_safety {
             check_range("timestep_safety", f, 1e-6, 1.0, "(0, 1]")?;

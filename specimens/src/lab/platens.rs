@@ -26,7 +26,10 @@
 //! [`install`] takes another coefficient μ ≥ 0 on request (`LabParams::platen_friction`, scene
 //! key `platen_friction`): 0 is a lubricated platen (no shear force, the twisting limit
 //! `λt·(2/3)·μ·|Fn|·R̄` vanishes with it; the bending limit `λb·|Fn|·R̄/4` does not depend on
-//! μ and stays).
+//! μ and stays). `LabParams::platen_bmul` and `platen_tmul` (scene keys of the same names)
+//! scale the two limits through the platen contacts' `sb_bmul` and `sb_tmul`: 0 and 0 leave
+//! the platens no moment on a ball at all, which measures what the moment limits do at the
+//! ends (docs/ucs-platens.md).
 //!
 //! ## Measures
 //! Axial strain from the platens, `e_zz = (s − Lz0)/Lz0` with `s` the current platen
@@ -98,16 +101,25 @@ impl Platens {
 /// solver's ball–ball template with `sb_mode` set by `seating` (an error naming the model when
 /// it has no `sb_mode`, i.e. is not soft-bond) and, with `friction = Some(μ)` (finite, ≥ 0, an
 /// error naming `platen_friction` otherwise), `fric = μ`; `None` keeps the template's `fric`.
+/// `moment_mul = [λb, λt]` (each finite, ≥ 0, -) sets the platen contacts' `sb_bmul` and
+/// `sb_tmul`, the multipliers of the unbonded bending limit `λb·|Fn|·R̄/4` and twisting limit
+/// `λt·(2/3)·μ·|Fn|·R̄`; `None` keeps the template's (1).
 pub fn install<M: ContactModel>(
     s: &mut Solver<M>,
     setup: &BrickSetup,
     rate: f64,
     seating: Seating,
     friction: Option<f64>,
+    moment_mul: [Option<f64>; 2],
 ) -> Result<Platens> {
     crate::error::check_range("ucs strain rate (1/s)", rate, 1e-12, 1e6, "(0, 1e6]")?;
     if let Some(mu) = friction {
         crate::error::check_range("platen_friction", mu, 0.0, f64::MAX, "finite, >= 0")?;
+    }
+    for (key, m) in ["platen_bmul", "platen_tmul"].iter().zip(moment_mul) {
+        if let Some(m) = m {
+            crate::error::check_range(key, m, 0.0, f64::MAX, "finite, >= 0")?;
+        }
     }
     let c = setup.sphere_centre;
     let l = setup.cell_lengths;
@@ -140,6 +152,13 @@ pub fn install<M: ContactModel>(
         })?;
     if let Some(mu) = friction {
         t.model.set_property("fric", &PropertyValue::Scalar(mu))?;
+    }
+    // The unbonded bending and twisting limits scale with sb_bmul and sb_tmul; 0 turns the
+    // platen's moment on a ball off (a study knob, lab keys platen_bmul, platen_tmul).
+    for (key, m) in ["sb_bmul", "sb_tmul"].iter().zip(moment_mul) {
+        if let Some(m) = m {
+            t.model.set_property(key, &PropertyValue::Scalar(m))?;
+        }
     }
     let probe = ContactGeometry::ball_facet(1.0);
     let friction = t

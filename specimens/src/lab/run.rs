@@ -524,6 +524,7 @@ fn brick<M: ContactModel>(
                 rate,
                 params.seating,
                 params.platen_friction,
+                [params.platen_bmul, params.platen_tmul],
             )?);
         }
         LabTest::Triax => unreachable!("triax has its own stage"),

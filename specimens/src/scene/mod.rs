@@ -72,6 +72,10 @@
 //! platen_friction = 0.0         # ucs only: ball–platen friction μ, finite and >= 0 (default:
 //!                               #   the bonded model's fric, docs/protocols.md §1.4); default name
 //!                               #   gets `-mu<μ>` (e.g. ucs-S0-mu0)
+//! platen_bmul = 0.0             # ucs only: the platen contacts' sb_bmul λb (bending limit
+//! platen_tmul = 0.0             #   λb·|Fn|·R̄/4) and sb_tmul λt (twisting limit
+//!                               #   λt·(2/3)·μ·|Fn|·R̄), finite and >= 0 (default 1); default
+//!                               #   name gets `-bmul<λb>`, `-tmul<λt>`
 //! timestep_safety = 0.5         # safety factor of the automatic timestep, (0, 1] (default:
 //!                               #   the state's own, the genesis `safety`); an error on a
 //!                               #   state with a fixed timestep; default name gets
@@ -410,6 +414,8 @@ struct RawStep {
     tests: Option<Vec<String>>,
     seating: Option<String>,
     platen_friction: Option<f64>,
+    platen_bmul: Option<f64>,
+    platen_tmul: Option<f64>,
     timestep_safety: Option<f64>,
     safeties: Option<Vec<f64>>,
     // Any TOML value, checked by `interval_value` (so a negative or fractional interval gets
@@ -745,6 +751,8 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
         ("tests", s.tests.is_some()),
         ("seating", s.seating.is_some()),
         ("platen_friction", s.platen_friction.is_some()),
+        ("platen_bmul", s.platen_bmul.is_some()),
+        ("platen_tmul", s.platen_tmul.is_some()),
         ("timestep_safety", s.timestep_safety.is_some()),
         ("safeties", s.safeties.is_some()),
         ("timestep_interval", s.timestep_interval.is_some()),
@@ -769,6 +777,8 @@ fn check_step(cx: &Ctx, s: RawStep, span: Range<usize>) -> Result<Step, SceneErr
             "servo_ratio",
             "seating",
             "platen_friction",
+            "platen_bmul",
+            "platen_tmul",
             "timestep_safety",
             "timestep_interval",
         ],
@@ -1145,6 +1155,24 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
         }
         params.platen_friction = Some(mu);
     }
+    for (key, v, slot) in [
+        ("platen_bmul", s.platen_bmul, &mut params.platen_bmul),
+        ("platen_tmul", s.platen_tmul, &mut params.platen_tmul),
+    ] {
+        if let Some(m) = v {
+            if test != LabTest::Ucs {
+                return Err(cx.at(
+                    sp,
+                    key,
+                    format!("only `ucs` has platens, not `{}`", test.name()),
+                ));
+            }
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(cx.at(sp, key, range_msg(m, "finite, >= 0")));
+            }
+            *slot = Some(m);
+        }
+    }
     if let Some(f) = s.timestep_safety {
         // The solver's own range for an automatic timestep's safety factor.
         if !(f.is_finite() && (1e-6..=1.0).contains(&f)) {
@@ -1190,6 +1218,12 @@ fn check_lab(cx: &Ctx, s: &RawStep, sp: Option<Range<usize>>) -> Result<Step, Sc
             let mut n = LabSpec::default_name(test, rate, s.confinement, &variant);
             if let Some(mu) = s.platen_friction {
                 n.push_str(&format!("-mu{mu}"));
+            }
+            if let Some(m) = s.platen_bmul {
+                n.push_str(&format!("-bmul{m}"));
+            }
+            if let Some(m) = s.platen_tmul {
+                n.push_str(&format!("-tmul{m}"));
             }
             if let Some(f) = s.timestep_safety {
                 n.push_str(&format!("-safety{f}"));
