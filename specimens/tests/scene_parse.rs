@@ -347,3 +347,56 @@ fn an_unregistered_genesis_model_fails_before_any_step() {
     );
     assert!(!out.join("iso.ckpt").exists());
 }
+
+#[test]
+fn ucs_platens_scenes_and_moment_limit_keys() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for r in [6, 10, 14] {
+        for seed in [10001u64, 10002, 10003] {
+            let file = format!("ucs-platens-r{r}-s{seed}.toml");
+            let sc = scene::load(&dir.join(&file)).expect("ucs-platens scene");
+            assert_eq!(
+                (sc.genesis.resolution, sc.genesis.seed),
+                (r as f64, seed),
+                "{file}"
+            );
+            let labs: Vec<_> = sc
+                .steps
+                .iter()
+                .filter_map(|s| match s {
+                    Step::Lab { spec, params, .. } => Some((
+                        spec.name.clone(),
+                        params.platen_friction,
+                        params.platen_bmul,
+                        params.platen_tmul,
+                    )),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(
+                labs,
+                [
+                    ("ucs-S0".to_string(), None, None, None),
+                    ("ucs-S0-mu0".to_string(), Some(0.0), None, None),
+                    ("ucs-S0-bmul0-tmul0".to_string(), None, Some(0.0), Some(0.0)),
+                    (
+                        "ucs-S0-mu0-bmul0-tmul0".to_string(),
+                        Some(0.0),
+                        Some(0.0),
+                        Some(0.0)
+                    ),
+                    ("ucs2-S0".to_string(), None, None, None),
+                ],
+                "{file}"
+            );
+        }
+    }
+    let lab = |extra: &str| err(&format!("{BONDED}\n[[steps]]\nkind = \"lab\"\n{extra}"));
+    let e = lab("test = \"ucs2\"\nplaten_bmul = 0.0\n");
+    assert!(
+        e.contains("`platen_bmul`") && e.contains("only `ucs`"),
+        "{e}"
+    );
+    let e = lab("test = \"ucs\"\nplaten_tmul = -1.0\n");
+    assert!(e.contains("`platen_tmul`") && e.contains(">= 0"), "{e}");
+}
