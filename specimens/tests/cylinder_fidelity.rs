@@ -1,4 +1,4 @@
-//! The cylinder study of docs/cylinder-fidelity.md: where the deck's platen measure of E departs
+//! The cylinder study of docs/fidelity.md §2: where the deck's platen measure of E departs
 //! from the bulk one. Run (minutes per case on the protocol specimen):
 //!   cargo test --release -p specimens --test cylinder_fidelity -- --ignored --nocapture
 //! `FIDELITY_CASES` picks cases by name (comma-separated; default all); `FIDELITY_SEEDS` the
@@ -90,7 +90,7 @@ const CASES: &[Case] = &[
 ];
 
 #[test]
-#[ignore = "a study: minutes per case (docs/cylinder-fidelity.md)"]
+#[ignore = "a study: minutes per case (docs/fidelity.md §2)"]
 fn cylinder_fidelity_study() {
     let pick: Option<Vec<String>> = std::env::var("FIDELITY_CASES")
         .ok()

@@ -29,7 +29,7 @@
 //! μ and stays). `LabParams::platen_bmul` and `platen_tmul` (scene keys of the same names)
 //! scale the two limits through the platen contacts' `sb_bmul` and `sb_tmul`: 0 and 0 leave
 //! the platens no moment on a ball at all, which measures what the moment limits do at the
-//! ends (docs/ucs-platens.md).
+//! ends (docs/fidelity.md §1).
 //!
 //! ## Measures
 //! Axial strain from the platens, `e_zz = (s − Lz0)/Lz0` with `s` the current platen
