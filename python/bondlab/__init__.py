@@ -383,8 +383,8 @@ def read_csv(path: Union[str, _os.PathLike], as_dict: bool = False) -> History:
 
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped :func:`run`: ``result`` is the :class:`SceneResult` of the steps done
-    (its checkpoints are on disk, ``stopped`` is True; for a block scene, which cannot be cut
-    short, the whole :class:`BlockSceneResult`)."""
+    (its checkpoints are on disk, ``stopped`` is True; for a block scene, the
+    :class:`BlockSceneResult` of the copies that finished)."""
 
     def __init__(self, result: Union["SceneResult", "BlockSceneResult"]) -> None:
         super().__init__(f"scene {result.name} stopped; last checkpoint: {result.last_checkpoint}")
@@ -446,7 +446,9 @@ class BlockSceneResult:
       ``squeeze-g<group>-<model>``: platen force N, strains, per step; a hole's
       ``hole_profile``: displacements m along the two lines).
     * ``table``: the rows as the Markdown table ``bondlab run`` prints (also ``summary.md``).
-    * ``checkpoints``: always empty (the block runner writes none); ``stopped``: always False.
+    * ``checkpoints``: always empty (the block runner writes none); ``stopped``: Ctrl-C ended
+      it early (then ``rows`` and ``histories`` are those of the copies that finished, and
+      no ``summary.md`` is written).
     """
 
     name: str

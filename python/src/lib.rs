@@ -736,8 +736,9 @@ fn run_scene<'py>(
 }
 
 /// A block scene (`kind = "blocks"`), as `bondlab run` runs one: its rows (one per copy and
-/// model) and wall time as JSON in `result`. The block runner has no stop hook, so Ctrl-C
-/// (or an exception from `progress`) is kept and returned as `error` when it ends.
+/// model) and wall time as JSON in `result`. Ctrl-C (or an exception from `progress`) asks
+/// the runner to stop at its next history interval or equilibrium check; the copies finished
+/// are returned with `stopped = True` and the exception as `error`.
 fn run_block_scene<'py>(
     py: Python<'py>,
     path: &Path,
@@ -759,20 +760,24 @@ fn run_block_scene<'py>(
         cb.call1(("phase", (label, None::<u64>)))?;
     }
     let t0 = std::time::Instant::now();
+    let stop = AtomicBool::new(false);
     let result = std::thread::scope(|sc| {
         let worker = sc.spawn(|| {
             // The pool's own error wraps the runner's (another error type).
-            specimens::bench::in_pool(threads, || Ok(scene_run::run_block_scene(&scene, &out)))
+            specimens::bench::in_pool(threads, || {
+                Ok(scene_run::run_block_scene_until(&scene, &out, &stop))
+            })
         });
         while !worker.is_finished() {
             py.detach(|| std::thread::sleep(Duration::from_millis(50)));
             if let Err(err) = py.check_signals() {
+                stop.store(true, Ordering::Relaxed);
                 pending_err.get_or_insert(err);
             }
         }
         worker.join()
     });
-    let rows = match result {
+    let run = match result {
         Ok(r) => r.map_err(value_error)?.map_err(value_error)?,
         Err(_) => {
             return Err(pyo3::exceptions::PyRuntimeError::new_err(
@@ -790,11 +795,11 @@ fn run_block_scene<'py>(
         "kind": "blocks",
         "name": scene.name,
         "out": out.display().to_string(),
-        "rows": rows,
-        "table": scene_run::rows_table(&rows),
+        "rows": run.rows,
+        "table": scene_run::rows_table(&run.rows),
         "wall": t0.elapsed().as_secs_f64(),
         "threads": threads,
-        "stopped": false,
+        "stopped": run.stopped,
     });
     let d = PyDict::new(py);
     d.set_item("result", body.to_string())?;

@@ -92,3 +92,44 @@ def test_block_scene_matches_cli_bit_for_bit(cli, tmp_path, text, csvs):
 def test_block_scene_errors_name_file_line_and_key(tmp_path):
     with pytest.raises(ValueError, match=r"line 2.*bogus|bogus.*line 2"):
         bondlab.run('kind = "blocks"\nbogus = 1\n', out=tmp_path)
+
+
+def test_ctrl_c_stops_a_block_scene_inside_a_copy(tmp_path):
+    """A real SIGINT while a long squeeze loads: the run stops within seconds (the flag is
+    read every history interval), raises bondlab.Interrupted with the copies finished (none
+    here: the only copy was cut short), and writes no summary or history for it."""
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+    import time
+
+    long = CYLINDER.replace("steps = 200", "steps = 2000000").replace(
+        "[[models]]\ngroup = 1\nkind = \"softbond\"\n", ""
+    )
+    script = textwrap.dedent(
+        f"""
+        import bondlab, signal, sys
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        try:
+            bondlab.run({long!r}, out={str(tmp_path)!r}, threads=1, progress=False)
+        except bondlab.Interrupted as e:
+            r = e.result
+            print("STOPPED", r.stopped, len(r.rows), flush=True)
+            sys.exit(3)
+        """
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "specimen.vtu").exists():
+        assert time.monotonic() < deadline and p.poll() is None, p.communicate()
+        time.sleep(0.1)
+    time.sleep(1.0)  # into the loading (2,000,000 steps would take hours)
+    t = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert time.monotonic() - t < 10
+    assert p.returncode == 3, (out, err)
+    assert "STOPPED True 0" in out
+    assert not (tmp_path / "summary.md").exists()
+    assert not list(tmp_path.glob("squeeze-*.csv"))

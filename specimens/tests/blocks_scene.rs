@@ -145,3 +145,39 @@ fn a_quick_cylinder_scene_runs_and_reports_both_copies() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A stop request: set before the run, nothing runs and no summary is written; set once the
+/// first copy's history is on disk, the run ends with that copy's row alone, inside the
+/// second copy's loading (400 steps, read every 10), and again without a summary.
+#[test]
+fn a_stop_request_ends_a_block_scene_between_and_inside_copies() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let text = GOOD.replace("steps = 100", "steps = 400").replace(
+        "kind = \"springnetwork\"\n",
+        "kind = \"springnetwork\"\n\n[[models]]\ngroup = 1\nkind = \"softbond\"\n",
+    );
+    let s = parse(Path::new("quick.toml"), &text).unwrap();
+    let dir = std::env::temp_dir().join(format!("bondlab-bstop-{}", std::process::id()));
+    let stop = AtomicBool::new(true);
+    let run = scene::run_block_scene_until(&s, &dir, &stop).unwrap();
+    assert!(run.stopped && run.rows.is_empty());
+    assert!(!dir.join("summary.md").exists());
+    assert!(!dir.join("squeeze-g0-springnetwork.csv").exists());
+
+    let stop = AtomicBool::new(false);
+    let first = dir.join("squeeze-g0-springnetwork.csv");
+    let run = std::thread::scope(|sc| {
+        sc.spawn(|| {
+            while !first.exists() {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            stop.store(true, Ordering::Relaxed);
+        });
+        scene::run_block_scene_until(&s, &dir, &stop).unwrap()
+    });
+    assert!(run.stopped);
+    assert_eq!(run.rows.len(), 1, "the second copy was cut short");
+    assert!(first.is_file() && !dir.join("squeeze-g1-softbond.csv").exists());
+    assert!(!dir.join("summary.md").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

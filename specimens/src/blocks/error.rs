@@ -28,6 +28,10 @@ pub enum BlockError {
     /// An error of the shared assembly machinery (e.g. a file write).
     #[error("{0}")]
     Specimen(#[from] SpecimenError),
+    /// A stop was requested (Ctrl-C from Python) before the run finished; what it had not
+    /// finished is not written.
+    #[error("stopped on request before the run finished")]
+    Stopped,
     /// The state became non-finite (NaN or infinite velocity or position).
     #[error(
         "the block state became non-finite at cycle {cycle} (block {block}); the timestep is probably too large"

@@ -47,6 +47,7 @@
 //! the expectation of docs/protocols.md §4.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use contact_api::Method;
@@ -275,6 +276,7 @@ fn solve(
     a: &mut BlockAssembly<models::SpringNetwork>,
     reference: &[Vector3<f64>],
     opts: &HoleOptions,
+    stop: &AtomicBool,
 ) -> BlockResult<(u64, bool)> {
     // Displacements below 1e-9 of the elastic scale |σ|/E·L are round-off (a preloaded
     // specimen at rest moves by ~1e-17 m).
@@ -283,6 +285,9 @@ fn solve(
     let mut steps = 0;
     let mut last = max_displacement(a, reference);
     while steps < opts.max_steps {
+        if stop.load(Ordering::Relaxed) {
+            return Err(super::error::BlockError::Stopped);
+        }
         a.cycle(opts.check_every)?;
         steps += opts.check_every;
         let now = max_displacement(a, reference);
@@ -299,6 +304,18 @@ fn solve(
 /// `hole_uz_vertical.svg`, `hole_ux_horizontal.svg`, `hole.vtu` (blocks after excavation, with
 /// the displacement since the reset as cell data) and `hole_summary.md`.
 pub fn hole_test(opts: &HoleOptions, out: Option<&Path>) -> BlockResult<HoleResult> {
+    hole_test_until(opts, out, &AtomicBool::new(false))
+}
+
+/// [`hole_test`] that returns [`BlockError::Stopped`] once `stop` is set (read every
+/// `check_every` steps of either solve); nothing is written then.
+///
+/// [`BlockError::Stopped`]: super::error::BlockError::Stopped
+pub fn hole_test_until(
+    opts: &HoleOptions,
+    out: Option<&Path>,
+    stop: &AtomicBool,
+) -> BlockResult<HoleResult> {
     for (g, &nu) in opts.poisson.iter().enumerate() {
         if !(nu.is_finite() && (0.0..0.5).contains(&nu)) {
             return Err(invalid(&format!("hole poisson[{g}]"), nu, "[0, 0.5)"));
@@ -360,7 +377,7 @@ pub fn hole_test(opts: &HoleOptions, out: Option<&Path>) -> BlockResult<HoleResu
 
     let t0 = Instant::now();
     let start = a.blocks.pos0.clone();
-    let (steps_initial, ok1) = solve(&mut a, &start, opts)?;
+    let (steps_initial, ok1) = solve(&mut a, &start, opts, stop)?;
     let initial_max_displacement = max_displacement(&a, &start);
     let hole: std::collections::HashSet<usize> = plate.hole_ids.iter().copied().collect();
     let remove: Vec<bool> = a.blocks.id.iter().map(|id| hole.contains(id)).collect();
@@ -372,7 +389,7 @@ pub fn hole_test(opts: &HoleOptions, out: Option<&Path>) -> BlockResult<HoleResu
     }
     a.remove_blocks(&remove)?;
     let reference = a.blocks.pos.clone();
-    let (steps_excavated, ok2) = solve(&mut a, &reference, opts)?;
+    let (steps_excavated, ok2) = solve(&mut a, &reference, opts, stop)?;
     let wall_seconds = t0.elapsed().as_secs_f64();
 
     let disp: Vec<Vector3<f64>> = (0..a.blocks.len())

@@ -64,6 +64,7 @@
 //! blocks, so a replica (shifted copy) needs no separate cylinder.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use contact_api::Method;
@@ -366,6 +367,28 @@ pub fn cylinder_squeeze_with<M: BlockModel>(
     opts: &SqueezeOptions,
     energies: bool,
 ) -> BlockResult<SqueezeResult> {
+    cylinder_squeeze_until(
+        spec,
+        template,
+        method,
+        opts,
+        energies,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`cylinder_squeeze_with`] that returns [`BlockError::Stopped`] once `stop` is set: it is
+/// read before each history interval of the loading (every `history_every` steps).
+///
+/// [`BlockError::Stopped`]: super::error::BlockError::Stopped
+pub fn cylinder_squeeze_until<M: BlockModel>(
+    spec: &Specimen,
+    template: &M,
+    method: &Method,
+    opts: &SqueezeOptions,
+    energies: bool,
+    stop: &AtomicBool,
+) -> BlockResult<SqueezeResult> {
     if !(opts.platen_velocity.is_finite() && opts.platen_velocity > 0.0) {
         return Err(invalid(
             "platen velocity",
@@ -457,6 +480,9 @@ pub fn cylinder_squeeze_with<M: BlockModel>(
     let mut history = Vec::new();
     let mut done = 0;
     while done < opts.steps {
+        if stop.load(Ordering::Relaxed) {
+            return Err(super::error::BlockError::Stopped);
+        }
         let n = opts.history_every.min(opts.steps - done);
         a.cycle(n)?;
         done += n;

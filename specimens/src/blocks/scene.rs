@@ -580,4 +580,4 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
     })
 }
 
-pub use super::scene_run::{BlockRow, run_block_scene};
+pub use super::scene_run::{BlockRow, BlockSceneRun, run_block_scene, run_block_scene_until};

@@ -44,9 +44,9 @@ use contact_api::Method;
 use nalgebra::{Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::error::BlockResult;
-use super::hole::{HoleOptions, hole_test};
-use super::lab::{SqueezeOptions, SqueezeResult, cylinder_squeeze};
+use super::error::{BlockError, BlockResult};
+use super::hole::{HoleOptions, hole_test_until};
+use super::lab::{SqueezeOptions, SqueezeResult, cylinder_squeeze_until};
 use super::scene::{BlockScene, GeometryKind, ModelSpec, SpecimenSize, TestSpec};
 use crate::geometry::packing::PackingOptions;
 use crate::geometry::specimen::{
@@ -54,6 +54,7 @@ use crate::geometry::specimen::{
 };
 use crate::geometry::trim::Cylinder;
 use crate::geometry::vtu::PolyhedraVtu;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// An input, the measured bulk value (the judged one) and the literal value of docs/protocols.md §3.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -220,7 +221,13 @@ fn squeeze_row(
     }
 }
 
-fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
+/// The copies' rows, and whether a stop cut the run short (then the rows are those of the
+/// copies that finished, each with its history CSV written).
+fn run_squeeze(
+    scene: &BlockScene,
+    out: &Path,
+    stop: &AtomicBool,
+) -> BlockResult<(Vec<BlockRow>, bool)> {
     let TestSpec::Squeeze {
         steps,
         platen_velocity,
@@ -263,6 +270,9 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
     PolyhedraVtu::from_blocks(&spec.blocks)?.write(&out.join("specimen.vtu"))?;
     let mut rows = Vec::new();
     for (group, model) in &scene.models {
+        if stop.load(Ordering::Relaxed) {
+            return Ok((rows, true));
+        }
         let so = SqueezeOptions {
             cylinder: opts.cylinder,
             group: Some(*group),
@@ -274,7 +284,7 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
             ..SqueezeOptions::protocol()
         };
         let r = match *model {
-            ModelSpec::SpringNetwork { emod, poisson } => cylinder_squeeze(
+            ModelSpec::SpringNetwork { emod, poisson } => cylinder_squeeze_until(
                 &spec,
                 &models::SpringNetwork {
                     ten: 1e100,
@@ -283,8 +293,10 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
                 },
                 &Method::ComputeStiffness { emod, poisson },
                 &so,
-            )?,
-            ModelSpec::SoftBond { emod, kratio } => cylinder_squeeze(
+                false,
+                stop,
+            ),
+            ModelSpec::SoftBond { emod, kratio } => cylinder_squeeze_until(
                 &spec,
                 &models::SoftBond {
                     ten: 1e100,
@@ -293,15 +305,26 @@ fn run_squeeze(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
                 },
                 &Method::Deformability { emod, kratio },
                 &so,
-            )?,
+                false,
+                stop,
+            ),
+        };
+        let r = match r {
+            Err(BlockError::Stopped) => return Ok((rows, true)),
+            r => r?,
         };
         r.write_history_csv(&out.join(format!("squeeze-g{group}-{}.csv", model.name())))?;
         rows.push(squeeze_row(scene, *group, model, &r, quick));
     }
-    Ok(rows)
+    Ok((rows, false))
 }
 
-fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
+/// The copies' rows, or none and `true` when a stop cut the run short (nothing written).
+fn run_hole(
+    scene: &BlockScene,
+    out: &Path,
+    stop: &AtomicBool,
+) -> BlockResult<(Vec<BlockRow>, bool)> {
     let TestSpec::Hole {
         stress,
         ratio_limit,
@@ -338,7 +361,10 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
     if !scene.models.iter().any(|(g, _)| *g == 1) {
         opts.plate.replica = None;
     }
-    let r = hole_test(&opts, Some(out))?;
+    let r = match hole_test_until(&opts, Some(out), stop) {
+        Err(BlockError::Stopped) => return Ok((Vec::new(), true)),
+        r => r?,
+    };
     let max_nu_top = r
         .copies
         .iter()
@@ -351,7 +377,8 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
     } else {
         0.0
     };
-    Ok(r.copies
+    let rows = r
+        .copies
         .iter()
         .map(|c| {
             let kirsch_ok = (c.u_top / c.u_top_kirsch - 1.0).abs() <= 0.15;
@@ -376,29 +403,53 @@ fn run_hole(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
                 contact_steps_per_second: rate,
             }
         })
-        .collect())
+        .collect();
+    Ok((rows, false))
+}
+
+/// What a block scene run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockSceneRun {
+    /// One row per copy that finished.
+    pub rows: Vec<BlockRow>,
+    /// Whether a stop cut the run short: then the copy running at the stop wrote nothing and
+    /// `summary.md` is not written (a rerun runs the whole scene again).
+    pub stopped: bool,
 }
 
 /// Runs `scene`, writing its files under `out` (created): `specimen.vtu` and one history CSV
 /// per copy for a squeeze; the hole's profile CSV, plots, VTU and summary for a hole; and
 /// `summary.md` (the rows table) for both. Returns one row per copy.
 pub fn run_block_scene(scene: &BlockScene, out: &Path) -> BlockResult<Vec<BlockRow>> {
-    std::fs::create_dir_all(out).map_err(|e| super::error::BlockError::InvalidInput {
+    Ok(run_block_scene_until(scene, out, &AtomicBool::new(false))?.rows)
+}
+
+/// [`run_block_scene`] that stops once `stop` is set: between copies, and inside a copy's
+/// loading or solve at its next history interval or equilibrium check (every 10 steps in the
+/// decks). Python's Ctrl-C sets it.
+pub fn run_block_scene_until(
+    scene: &BlockScene,
+    out: &Path,
+    stop: &AtomicBool,
+) -> BlockResult<BlockSceneRun> {
+    std::fs::create_dir_all(out).map_err(|e| BlockError::InvalidInput {
         what: "output directory".into(),
         value: out.display().to_string(),
         allowed: format!("a creatable directory ({e})"),
     })?;
     let t = Instant::now();
-    let rows = match scene.test {
-        TestSpec::Squeeze { .. } => run_squeeze(scene, out)?,
-        TestSpec::Hole { .. } => run_hole(scene, out)?,
+    let (rows, stopped) = match scene.test {
+        TestSpec::Squeeze { .. } => run_squeeze(scene, out, stop)?,
+        TestSpec::Hole { .. } => run_hole(scene, out, stop)?,
     };
-    let text = format!(
-        "# {} ({:.1} s)\n\n{}",
-        scene.name,
-        t.elapsed().as_secs_f64(),
-        rows_table(&rows)
-    );
-    crate::checkpoint::atomic_write(&out.join("summary.md"), text.as_bytes())?;
-    Ok(rows)
+    if !stopped {
+        let text = format!(
+            "# {} ({:.1} s)\n\n{}",
+            scene.name,
+            t.elapsed().as_secs_f64(),
+            rows_table(&rows)
+        );
+        crate::checkpoint::atomic_write(&out.join("summary.md"), text.as_bytes())?;
+    }
+    Ok(BlockSceneRun { rows, stopped })
 }
