@@ -67,18 +67,15 @@ pub(crate) fn integrate_wrap(
     disp: &mut [Vector3<f64>],
 ) -> f64 {
     let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
-    let k = Integrator {
-        force,
-        moment,
-        mass,
-        inertia,
+    let k = Integrator::new(
+        [force, moment],
+        [mass, inertia],
         fixity,
         field,
         after,
         dt,
         damping,
-        any_stop: (0..3).any(|k| !after.is_periodic(k)),
-    };
+    );
     let avx2 = isa::has_avx2();
     (
         pos.par_chunks_mut(MIN_BALLS_PER_TASK),
@@ -117,18 +114,15 @@ pub(crate) fn integrate_wrap_energy(
     disp: &mut [Vector3<f64>],
 ) -> (f64, [f64; 2]) {
     let (pos, vel, spin, force, moment, mass, inertia, fixity) = balls.integration_view();
-    let k = Integrator {
-        force,
-        moment,
-        mass,
-        inertia,
+    let k = Integrator::new(
+        [force, moment],
+        [mass, inertia],
         fixity,
         field,
         after,
         dt,
         damping,
-        any_stop: (0..3).any(|k| !after.is_periodic(k)),
-    };
+    );
     let chunks: Vec<(f64, [f64; 2])> = (
         pos.par_chunks_mut(MIN_BALLS_PER_TASK),
         vel.par_chunks_mut(MIN_BALLS_PER_TASK),
@@ -167,7 +161,32 @@ struct Integrator<'a> {
     any_stop: bool,
 }
 
-impl Integrator<'_> {
+impl<'a> Integrator<'a> {
+    /// The law of motion over these per-ball loads `[force, moment]`, `[mass, inertia]` and
+    /// fixities, with the domain `after` its update (for the wrap and stop faces).
+    fn new(
+        [force, moment]: [&'a [Vector3<f64>]; 2],
+        [mass, inertia]: [&'a [f64]; 2],
+        fixity: &'a [Fixity],
+        field: AffineField,
+        after: &'a Domain,
+        dt: f64,
+        damping: f64,
+    ) -> Self {
+        Integrator {
+            force,
+            moment,
+            mass,
+            inertia,
+            fixity,
+            field,
+            after,
+            dt,
+            damping,
+            any_stop: (0..3).any(|k| !after.is_periodic(k)),
+        }
+    }
+
     /// [`Integrator::chunk`] compiled for AVX2 (same operations, so the same bits).
     ///
     /// # Safety

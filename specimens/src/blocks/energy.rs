@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use super::assembly::BlockAssembly;
 use super::context::BlockModel;
 use super::error::{BlockError, BlockResult};
+use super::motion::sign;
 use crate::guard::{CHECK_EVERY, FACTOR};
 
 /// The running state of the guard and (when on) the energy balance; not saved, and not part
@@ -306,16 +307,5 @@ impl<M: BlockModel> BlockAssembly<M> {
             cycle: self.cycles,
             block,
         }
-    }
-}
-
-#[inline]
-fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }

@@ -22,8 +22,9 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::body::RigidBlocks;
 
+/// The sign of `v` as −1, 0 or 1 (0 for ±0; the local damping's direction).
 #[inline]
-fn sign(v: f64) -> f64 {
+pub(super) fn sign(v: f64) -> f64 {
     if v > 0.0 {
         1.0
     } else if v < 0.0 {
