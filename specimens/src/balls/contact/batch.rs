@@ -23,7 +23,7 @@
 //! `len` (the others hold values of an earlier block, or zeros: their results are unused).
 
 use super::frame_store::{FrameBlock, LANES, Lanes, V3};
-use super::{ContactOutput, ForceKernel, caps};
+use super::{ContactOutput, ForceKernel, caps, prefetch};
 use crate::cycle::StiffnessTerms;
 use crate::domain::image_axis;
 use contact_api::{ContactEnds, ContactGeometry, ContactModel, Events, StepInput};
@@ -414,6 +414,19 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         let pairs = &self.pairs[c0..c0 + len];
         let models = self.models.range(c0, len);
         let dt = self.dt;
+        // The next block's second balls, at indices no hardware prefetcher predicts: their
+        // loads are in flight while this block runs ([`prefetch`]).
+        let next = (c0 + len).min(self.pairs.len())..(c0 + len + LANES).min(self.pairs.len());
+        for p in &self.pairs[next] {
+            let j = p[1] as usize;
+            prefetch(&self.pos[j]);
+            prefetch(&self.vel[j]);
+            prefetch(&self.spin[j]);
+            prefetch(&self.radius[j]);
+            if caps::mass(K) {
+                prefetch(&self.mass[j]);
+            }
+        }
         // Stage 1: gather.
         for (l, p) in pairs.iter().enumerate() {
             let (i, j) = (p[0] as usize, p[1] as usize);

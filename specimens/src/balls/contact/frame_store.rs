@@ -116,6 +116,13 @@ impl FrameStore {
         self.set(self.len - 1, f);
     }
 
+    /// Makes room for `n` frames in all.
+    pub(crate) fn reserve_frames(&mut self, n: usize) {
+        let blocks = n.div_ceil(LANES);
+        self.blocks
+            .reserve_exact(blocks.saturating_sub(self.blocks.len()));
+    }
+
     /// Removes every frame (keeps the allocation).
     pub(crate) fn clear(&mut self) {
         self.blocks.clear();

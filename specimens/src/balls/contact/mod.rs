@@ -67,6 +67,8 @@ const MIN_CONTACTS_PER_TASK: usize = 512;
 /// Frame blocks per rayon task of the contact loop: tasks start on a block boundary.
 const BLOCKS_PER_TASK: usize = MIN_CONTACTS_PER_TASK / LANES;
 const _: () = assert!(MIN_CONTACTS_PER_TASK.is_multiple_of(LANES));
+/// How many balls ahead the gather prefetches a ball's contacts ([`prefetch`]).
+const GATHER_PREFETCH_BALLS: usize = 4;
 /// Smallest parallel work unit of the per-ball loops.
 pub(crate) const MIN_BALLS_PER_TASK: usize = 256;
 
@@ -498,8 +500,18 @@ impl<M: ContactModel> ContactSet<M> {
         sp.remap.resize(self.models.distinct(), u32::MAX);
         sp.states.clear();
         sp.outputs.clear();
-        let (mut a, mut b) = (0usize, 0usize);
         let n_old = self.pairs.len();
+        // Room for exactly the merged list (plus a little for the next rebuilds): pushing
+        // into empty vectors would double their capacity, and the list and its spare would
+        // then hold up to four times the contacts' bytes at the peak.
+        let n_new = self.merged_len(candidates);
+        let room = n_new + n_new / 32;
+        sp.pairs.reserve_exact(room);
+        sp.frames.reserve_frames(room);
+        sp.models.reserve_contacts(room);
+        sp.states.reserve_exact(room);
+        sp.outputs.reserve_exact(room);
+        let (mut a, mut b) = (0usize, 0usize);
         self.requirements = None;
         let result = (|| -> Result<()> {
             while a < n_old || b < candidates.len() {
@@ -510,9 +522,7 @@ impl<M: ContactModel> ContactSet<M> {
                     if in_new {
                         b += 1;
                     }
-                    let keep = in_new
-                        || self.outputs[a].active
-                        || self.models.get(a).bond_status(&self.states[a]).is_bonded();
+                    let keep = in_new || self.kept_outside(a);
                     if keep {
                         sp.pairs.push(self.pairs[a]);
                         sp.frames.push(&self.frames.get(a));
@@ -549,6 +559,7 @@ impl<M: ContactModel> ContactSet<M> {
             Ok(())
         })();
         if result.is_ok() {
+            debug_assert_eq!(sp.pairs.len(), n_new);
             std::mem::swap(&mut self.pairs, &mut sp.pairs);
             std::mem::swap(&mut self.frames, &mut sp.frames);
             std::mem::swap(&mut self.models, &mut sp.models);
@@ -559,6 +570,32 @@ impl<M: ContactModel> ContactSet<M> {
         result?;
         self.rebuild_adjacency(balls.len());
         Ok(())
+    }
+
+    /// Whether the merge keeps old contact `a` that is not among the candidates: it carries
+    /// load or a bond.
+    #[inline]
+    fn kept_outside(&self, a: usize) -> bool {
+        self.outputs[a].active || self.models.get(a).bond_status(&self.states[a]).is_bonded()
+    }
+
+    /// The length of the list [`ContactSet::merge`] makes from `candidates` (the same walk,
+    /// counting only).
+    fn merged_len(&self, candidates: &[Pair]) -> usize {
+        let (mut a, mut b, mut n) = (0usize, 0usize, 0usize);
+        let n_old = self.pairs.len();
+        while a < n_old || b < candidates.len() {
+            if b >= candidates.len() || (a < n_old && self.pairs[a] <= candidates[b]) {
+                let in_new = b < candidates.len() && self.pairs[a] == candidates[b];
+                b += usize::from(in_new);
+                n += usize::from(in_new || self.kept_outside(a));
+                a += 1;
+            } else {
+                n += 1;
+                b += 1;
+            }
+        }
+        n
     }
 
     /// Rebuilds the per-ball adjacency from `pairs` (counting sort): each ball lists its
@@ -1084,6 +1121,15 @@ impl Gather<'_> {
             let mut fs = self.applied_f[b] + self.gravity * self.mass[b];
             let mut ts = self.applied_m[b];
             let (lo, hi) = (self.adj_start[b] as usize, self.adj_start[b + 1] as usize);
+            // The contacts of a ball a few places ahead (see [`prefetch`]).
+            if let Some(&ahead) = self.adj_start.get(b + 1 + GATHER_PREFETCH_BALLS) {
+                let from = self.adj_start[b + GATHER_PREFETCH_BALLS] as usize;
+                for &e in &self.adj[from..ahead as usize] {
+                    let o = &outputs[(e >> 1) as usize];
+                    prefetch(&o.force);
+                    prefetch(&o.torque2);
+                }
+            }
             let (mut kt, mut kr) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
             let r = if TS { self.radius[b] } else { 0.0 };
             // One loop over both ends, with the end picked by arithmetic and a reference
@@ -1106,6 +1152,24 @@ impl Gather<'_> {
         }
         dt_min
     }
+}
+
+/// Asks the CPU to start loading the cache line holding `r` (a hint: no effect on results).
+///
+/// Why: the contact loop reads ball `j` of every pair and the gather reads the contacts where
+/// a ball is end 2, both at indices the hardware prefetcher cannot predict; at 20k balls these
+/// misses, not arithmetic, set the cost per contact. Issuing the loads a block ahead hides
+/// their latency.
+#[inline(always)]
+pub(crate) fn prefetch<T>(r: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint; it never faults, and `r` is a valid reference anyway.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>((r as *const T).cast::<i8>());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
 }
 
 /// Run-time selection of the instruction set for the hot loops.

@@ -111,6 +111,11 @@ impl<M: ContactModel> ModelStore<M> {
         self.last = 0;
     }
 
+    /// Makes room for `n` contacts in all (the palette grows as values arrive).
+    pub(crate) fn reserve_contacts(&mut self, n: usize) {
+        self.index.reserve_exact(n.saturating_sub(self.index.len()));
+    }
+
     /// Appends a contact with parameters `m`.
     pub(crate) fn push(&mut self, m: M) {
         let k = self.intern(m);
