@@ -116,14 +116,22 @@ impl FrameStore {
         self.set(self.len - 1, f);
     }
 
-    /// Makes room for `n` frames in all.
+    /// Makes room for `n` frames in all (exactly, when short of it).
     pub(crate) fn reserve_frames(&mut self, n: usize) {
         let blocks = n.div_ceil(LANES);
-        self.blocks
-            .reserve_exact(blocks.saturating_sub(self.blocks.len()));
+        if self.blocks.capacity() < blocks {
+            self.blocks.reserve_exact(blocks - self.blocks.len());
+        }
+    }
+
+    /// Grows or shrinks to `n` frames; new ones are zero until set.
+    pub(crate) fn resize_frames(&mut self, n: usize) {
+        self.blocks.resize(n.div_ceil(LANES), FrameBlock::ZERO);
+        self.len = n;
     }
 
     /// Removes every frame (keeps the allocation).
+    #[cfg(test)]
     pub(crate) fn clear(&mut self) {
         self.blocks.clear();
         self.len = 0;

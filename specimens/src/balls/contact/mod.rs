@@ -165,17 +165,15 @@ pub struct ContactOutput {
     pub events: Events,
 }
 
-/// Scratch buffers for merging (kept to avoid allocating at each rebuild). A clone of a
-/// contact set starts with empty ones: they hold no state, only capacity.
+/// Scratch of the merge (kept to avoid allocating at each rebuild): which old contacts stay,
+/// and the new ones. A clone of a contact set starts with empty ones: they hold no state, only
+/// capacity.
 #[derive(Debug)]
 struct MergeBuffers<M: ContactModel> {
-    pairs: Vec<Pair>,
-    frames: FrameStore,
-    models: ModelStore<M>,
-    states: Vec<M::State>,
-    outputs: Vec<ContactOutput>,
-    /// Old palette entry → new ([`ModelStore::push_from`]).
-    remap: Vec<u32>,
+    keep: Vec<bool>,
+    /// The candidates not in the list, each with how many kept old contacts precede it.
+    new: Vec<(usize, Pair)>,
+    _model: std::marker::PhantomData<M>,
 }
 
 impl<M: ContactModel> Clone for MergeBuffers<M> {
@@ -187,12 +185,9 @@ impl<M: ContactModel> Clone for MergeBuffers<M> {
 impl<M: ContactModel> Default for MergeBuffers<M> {
     fn default() -> Self {
         MergeBuffers {
-            pairs: Vec::new(),
-            frames: FrameStore::default(),
-            models: ModelStore::default(),
-            remap: Vec::new(),
-            states: Vec::new(),
-            outputs: Vec::new(),
+            keep: Vec::new(),
+            new: Vec::new(),
+            _model: std::marker::PhantomData,
         }
     }
 }
@@ -274,6 +269,32 @@ fn pair_geometry(
         *fallback_normal
     };
     (d, n, dist - radius[i] - radius[j], shift)
+}
+
+/// A contact for pair `p` made from `template` at the current positions: its frame (from the
+/// normal), parameters, fresh state and an output holding only the geometry.
+fn new_contact<M: ContactModel>(
+    pos: &[Vector3<f64>],
+    radius: &[f64],
+    kernel: &ImageKernel,
+    template: &ContactTemplate<M>,
+    p: Pair,
+) -> Result<(ContactFrame, M, M::State, ContactOutput)> {
+    let (d, n, gap, _) = pair_geometry(pos, radius, kernel, p, &Vector3::x());
+    let geom = ContactGeometry {
+        gap,
+        ends: ContactEnds::BallBall {
+            r1: radius[p[0] as usize],
+            r2: radius[p[1] as usize],
+        },
+    };
+    let (model, state) = template.instantiate(&geom)?;
+    let output = ContactOutput {
+        branch: d,
+        gap,
+        ..Default::default()
+    };
+    Ok((ContactFrame::from_normal(n), model, state, output))
 }
 
 impl<M: ContactModel> ContactSet<M> {
@@ -424,20 +445,12 @@ impl<M: ContactModel> ContactSet<M> {
         let mut w = 0;
         for r in 0..n {
             if keep(r) {
-                self.pairs.swap(w, r);
-                self.frames.swap(w, r);
-                self.models.swap(w, r);
-                self.states.swap(w, r);
-                self.outputs.swap(w, r);
+                self.swap_contacts(w, r);
                 w += 1;
             }
         }
-        self.pairs.truncate(w);
-        self.frames.truncate(w);
-        self.models.truncate(w);
+        self.truncate_contacts(w);
         self.models.compact();
-        self.states.truncate(w);
-        self.outputs.truncate(w);
         self.rebuild_adjacency(n_balls);
         n - w
     }
@@ -481,7 +494,8 @@ impl<M: ContactModel> ContactSet<M> {
     }
 
     /// Merges the sorted candidate list into the contact list (see the module docs), then
-    /// rebuilds the per-ball adjacency.
+    /// rebuilds the per-ball adjacency. In place: the list is never held twice. A template
+    /// that refuses a new contact's geometry leaves the list unchanged.
     pub(crate) fn merge(
         &mut self,
         candidates: &[Pair],
@@ -493,83 +507,118 @@ impl<M: ContactModel> ContactSet<M> {
         let radius = balls.radius();
         let kernel = domain.image_kernel();
         let mut sp = std::mem::take(&mut self.spare);
-        sp.pairs.clear();
-        sp.frames.clear();
-        sp.models.clear();
-        sp.remap.clear();
-        sp.remap.resize(self.models.distinct(), u32::MAX);
-        sp.states.clear();
-        sp.outputs.clear();
+        sp.keep.clear();
+        sp.new.clear();
         let n_old = self.pairs.len();
-        // Room for exactly the merged list (plus a little for the next rebuilds): pushing
-        // into empty vectors would double their capacity, and the list and its spare would
-        // then hold up to four times the contacts' bytes at the peak.
-        let n_new = self.merged_len(candidates);
-        let room = n_new + n_new / 32;
-        sp.pairs.reserve_exact(room);
-        sp.frames.reserve_frames(room);
-        sp.models.reserve_contacts(room);
-        sp.states.reserve_exact(room);
-        sp.outputs.reserve_exact(room);
-        let (mut a, mut b) = (0usize, 0usize);
         self.requirements = None;
+        // Pass 1: which old contacts stay, and which candidates are new; each new contact is
+        // made once here only to see that its template accepts it, so an error leaves the
+        // list as it was (made again in pass 3: cheaper than holding every new contact, which
+        // on a first build is the whole list).
+        let (mut a, mut b, mut kept) = (0usize, 0usize, 0usize);
         let result = (|| -> Result<()> {
             while a < n_old || b < candidates.len() {
                 let take_old =
                     b >= candidates.len() || (a < n_old && self.pairs[a] <= candidates[b]);
                 if take_old {
                     let in_new = b < candidates.len() && self.pairs[a] == candidates[b];
-                    if in_new {
-                        b += 1;
-                    }
+                    b += usize::from(in_new);
                     let keep = in_new || self.kept_outside(a);
-                    if keep {
-                        sp.pairs.push(self.pairs[a]);
-                        sp.frames.push(&self.frames.get(a));
-                        sp.models.push_from(&self.models, a, &mut sp.remap);
-                        // Moving out of the old vector would need Option; clone is cheap for
-                        // plain-data states and happens only at rebuilds.
-                        sp.states.push(self.states[a].clone());
-                        sp.outputs.push(self.outputs[a]);
-                    }
+                    sp.keep.push(keep);
+                    kept += usize::from(keep);
                     a += 1;
                 } else {
                     let p = candidates[b];
-                    let (d, n, gap, _) = pair_geometry(pos, radius, &kernel, p, &Vector3::x());
-                    let geom = ContactGeometry {
-                        gap,
-                        ends: ContactEnds::BallBall {
-                            r1: radius[p[0] as usize],
-                            r2: radius[p[1] as usize],
-                        },
-                    };
-                    let (m, s) = template.instantiate(&geom)?;
-                    sp.pairs.push(p);
-                    sp.frames.push(&ContactFrame::from_normal(n));
-                    sp.models.push(m);
-                    sp.states.push(s);
-                    sp.outputs.push(ContactOutput {
-                        branch: d,
-                        gap,
-                        ..Default::default()
-                    });
+                    new_contact(pos, radius, &kernel, template, p)?;
+                    sp.new.push((kept, p));
                     b += 1;
                 }
             }
             Ok(())
         })();
-        if result.is_ok() {
-            debug_assert_eq!(sp.pairs.len(), n_new);
-            std::mem::swap(&mut self.pairs, &mut sp.pairs);
-            std::mem::swap(&mut self.frames, &mut sp.frames);
-            std::mem::swap(&mut self.models, &mut sp.models);
-            std::mem::swap(&mut self.states, &mut sp.states);
-            std::mem::swap(&mut self.outputs, &mut sp.outputs);
+        if let Err(e) = result {
+            self.spare = sp;
+            return Err(e);
         }
+        // Pass 2, in place: the kept contacts moved down, order kept. One list at a time:
+        // building the merged list beside the old one held every contact array twice at the
+        // peak.
+        let mut w = 0;
+        for (r, &keep) in sp.keep.iter().enumerate() {
+            if keep {
+                if w != r {
+                    self.swap_contacts(w, r);
+                }
+                w += 1;
+            }
+        }
+        self.truncate_contacts(w);
+        // Pass 3: the list grown to its new length, then filled from the back, each kept
+        // contact moved up past the new ones that go before it, so nothing unread is
+        // overwritten.
+        let n = w + sp.new.len();
+        self.reserve_contacts(n);
+        self.pairs.resize(n, [0, 0]);
+        self.frames.resize_frames(n);
+        self.models.resize_index(n);
+        self.states.resize(n, M::State::default());
+        self.outputs.resize(n, ContactOutput::default());
+        let (mut r, mut at) = (w, n);
+        for &(rank, p) in sp.new.iter().rev() {
+            while r > rank {
+                r -= 1;
+                at -= 1;
+                self.swap_contacts(at, r);
+            }
+            at -= 1;
+            // Pass 1 made it from the same geometry; a template that now refuses it would be
+            // non-deterministic, and its error stops the run (the list is then not usable).
+            let (frame, model, state, output) = new_contact(pos, radius, &kernel, template, p)?;
+            self.pairs[at] = p;
+            self.frames.set(at, &frame);
+            self.models.put(at, model);
+            self.states[at] = state;
+            self.outputs[at] = output;
+        }
+        debug_assert_eq!(r, at);
+        self.models.compact();
         self.spare = sp;
-        result?;
         self.rebuild_adjacency(balls.len());
         Ok(())
+    }
+
+    /// Swaps contacts `a` and `b` in every per-contact array.
+    fn swap_contacts(&mut self, a: usize, b: usize) {
+        self.pairs.swap(a, b);
+        self.frames.swap(a, b);
+        self.models.swap(a, b);
+        self.states.swap(a, b);
+        self.outputs.swap(a, b);
+    }
+
+    /// Keeps the first `n` contacts in every per-contact array (the palette as it is).
+    fn truncate_contacts(&mut self, n: usize) {
+        self.pairs.truncate(n);
+        self.frames.truncate(n);
+        self.models.truncate(n);
+        self.states.truncate(n);
+        self.outputs.truncate(n);
+    }
+
+    /// Room for `n` contacts in all in every per-contact array: an array short of it gets
+    /// `n` and 1/32 more (so a list growing slowly is not reallocated at every rebuild), not
+    /// the doubling of `Vec`'s own growth.
+    fn reserve_contacts(&mut self, n: usize) {
+        fn room<T>(v: &mut Vec<T>, n: usize) {
+            if v.capacity() < n {
+                v.reserve_exact(n + n / 32 - v.len());
+            }
+        }
+        room(&mut self.pairs, n);
+        room(&mut self.states, n);
+        room(&mut self.outputs, n);
+        self.frames.reserve_frames(n + n / 32);
+        self.models.reserve_contacts(n + n / 32);
     }
 
     /// Whether the merge keeps old contact `a` that is not among the candidates: it carries
@@ -577,25 +626,6 @@ impl<M: ContactModel> ContactSet<M> {
     #[inline]
     fn kept_outside(&self, a: usize) -> bool {
         self.outputs[a].active || self.models.get(a).bond_status(&self.states[a]).is_bonded()
-    }
-
-    /// The length of the list [`ContactSet::merge`] makes from `candidates` (the same walk,
-    /// counting only).
-    fn merged_len(&self, candidates: &[Pair]) -> usize {
-        let (mut a, mut b, mut n) = (0usize, 0usize, 0usize);
-        let n_old = self.pairs.len();
-        while a < n_old || b < candidates.len() {
-            if b >= candidates.len() || (a < n_old && self.pairs[a] <= candidates[b]) {
-                let in_new = b < candidates.len() && self.pairs[a] == candidates[b];
-                b += usize::from(in_new);
-                n += usize::from(in_new || self.kept_outside(a));
-                a += 1;
-            } else {
-                n += 1;
-                b += 1;
-            }
-        }
-        n
     }
 
     /// Rebuilds the per-ball adjacency from `pairs` (counting sort): each ball lists its
@@ -1331,6 +1361,129 @@ mod tests {
         for k in 0..n {
             assert_eq!(bits(&f1[k]), bits(&f2[k]));
             assert_eq!(bits(&t1[k]), bits(&t2[k]));
+        }
+    }
+}
+
+#[cfg(test)]
+mod merge_tests {
+    use super::*;
+    use models::Linear;
+
+    type Entry = (
+        Pair,
+        ContactFrame,
+        Linear,
+        models::LinearState,
+        ContactOutput,
+    );
+
+    fn entries(set: &ContactSet<Linear>) -> Vec<Entry> {
+        (0..set.len())
+            .map(|c| {
+                (
+                    set.pairs[c],
+                    set.frames.get(c),
+                    set.models.get(c).clone(),
+                    set.states[c].clone(),
+                    set.outputs[c],
+                )
+            })
+            .collect()
+    }
+
+    /// The in-place merge against the plain definition: every old contact that is a candidate
+    /// or carries load keeps its frame, parameters, state and output; every other candidate
+    /// is a fresh contact; the list is sorted by pair. A template error changes nothing.
+    #[test]
+    fn merge_in_place_matches_the_definition() {
+        let s = crate::test_packing::cycled_solver(5, 30);
+        let (balls, domain) = (s.balls(), s.domain());
+        let mut set = s.contacts().clone();
+        // Distinct parameters on some contacts, so the palette is exercised.
+        for c in (0..set.len()).step_by(7) {
+            let mut m = set.models.get(c).clone();
+            m.kn *= 1.0 + c as f64 * 1e-3;
+            set.set_model(c, m);
+        }
+        let old = entries(&set);
+        assert!(old.iter().any(|e| e.4.active) && old.iter().any(|e| !e.4.active));
+        let n_balls = balls.len() as u32;
+        let present: std::collections::BTreeSet<Pair> = old.iter().map(|e| e.0).collect();
+        // Candidates: two old pairs in three, and pairs not in the list.
+        let mut candidates: Vec<Pair> = old
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| k % 3 != 0)
+            .map(|(_, e)| e.0)
+            .collect();
+        let mut x = 12345u64;
+        while candidates.len() < old.len() {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let (i, j) = ((x >> 33) as u32 % n_balls, (x >> 13) as u32 % n_balls);
+            if i < j && !present.contains(&[i, j]) {
+                candidates.push([i, j]);
+            }
+        }
+        candidates.sort();
+        candidates.dedup();
+        let template = ContactTemplate::new(set.models.get(0).clone());
+
+        // A template that fails leaves the list as it was.
+        let bad = ContactTemplate::new(Linear {
+            kn: -1.0,
+            ..Default::default()
+        });
+        let mut failed = set.clone();
+        assert!(failed.merge(&candidates, balls, domain, &bad).is_err());
+        assert!(entries(&failed) == old);
+
+        let kernel = domain.image_kernel();
+        let mut expected: Vec<Entry> = old
+            .iter()
+            .filter(|e| e.4.active || candidates.binary_search(&e.0).is_ok())
+            .cloned()
+            .collect();
+        for &p in candidates.iter().filter(|p| !present.contains(*p)) {
+            let (d, n, gap, _) =
+                pair_geometry(balls.pos(), balls.radius(), &kernel, p, &Vector3::x());
+            let geom = ContactGeometry {
+                gap,
+                ends: ContactEnds::BallBall {
+                    r1: balls.radius()[p[0] as usize],
+                    r2: balls.radius()[p[1] as usize],
+                },
+            };
+            let (m, st) = template.instantiate(&geom).unwrap();
+            let out = ContactOutput {
+                branch: d,
+                gap,
+                ..Default::default()
+            };
+            expected.push((p, ContactFrame::from_normal(n), m, st, out));
+        }
+        expected.sort_by_key(|e| e.0);
+        let added = candidates.iter().filter(|p| !present.contains(*p)).count();
+        let kept = expected.len() - added;
+        assert!(
+            added > 0 && kept < old.len(),
+            "some added ({added}), some dropped"
+        );
+
+        set.merge(&candidates, balls, domain, &template).unwrap();
+        assert!(entries(&set) == expected);
+        // The palette holds only the values in use, and the adjacency lists every end once.
+        let used: std::collections::BTreeSet<u64> =
+            set.models.iter().map(|m| m.kn.to_bits()).collect();
+        assert_eq!(set.models().distinct().len(), used.len());
+        for (c, p) in set.pairs.iter().enumerate() {
+            assert!(set.ball_contacts(p[0] as usize).contains(&(2 * c as u32)));
+            assert!(
+                set.ball_contacts(p[1] as usize)
+                    .contains(&(2 * c as u32 + 1))
+            );
         }
     }
 }

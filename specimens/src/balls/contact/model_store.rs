@@ -79,6 +79,7 @@ impl<M: ContactModel> ModelStore<M> {
     }
 
     /// Number of distinct parameter sets held (entries may be unused until [`Self::compact`]).
+    #[cfg(test)]
     pub(crate) fn distinct(&self) -> usize {
         self.palette.len()
     }
@@ -102,18 +103,11 @@ impl<M: ContactModel> ModelStore<M> {
         self.index.iter().map(|&k| &self.palette[k as usize])
     }
 
-    pub(crate) fn clear(&mut self) {
-        self.palette.clear();
-        self.hashes.clear();
-        self.stale = false;
-        self.index.clear();
-        self.lookup = None;
-        self.last = 0;
-    }
-
     /// Makes room for `n` contacts in all (the palette grows as values arrive).
     pub(crate) fn reserve_contacts(&mut self, n: usize) {
-        self.index.reserve_exact(n.saturating_sub(self.index.len()));
+        if self.index.capacity() < n {
+            self.index.reserve_exact(n - self.index.len());
+        }
     }
 
     /// Appends a contact with parameters `m`.
@@ -122,30 +116,16 @@ impl<M: ContactModel> ModelStore<M> {
         self.index.push(k);
     }
 
-    /// Appends a contact with the parameters of contact `c` of `other`, sharing `other`'s
-    /// entry through `remap` (one slot per entry of `other`'s palette, `u32::MAX` when not yet
-    /// copied): the merge of a rebuild copies each distinct value once, not once per contact,
-    /// and encodes none.
-    pub(crate) fn push_from(&mut self, other: &ModelStore<M>, c: usize, remap: &mut [u32]) {
-        let old = other.index[c] as usize;
-        let k = match remap[old] {
-            u32::MAX => {
-                // `other`'s entries are distinct already: appended without a lookup (the
-                // next new value rebuilds it from the hashes).
-                self.lookup = None;
-                let hash = if other.stale {
-                    self.stale = true;
-                    None
-                } else {
-                    other.hashes[old]
-                };
-                let k = self.append(other.palette[old].clone(), hash);
-                remap[old] = k;
-                k
-            }
-            k => k,
-        };
-        self.index.push(k);
+    /// Grows or shrinks to `n` contacts. New contacts point at entry 0, which may not exist:
+    /// each must be [`Self::put`] before the store is read.
+    pub(crate) fn resize_index(&mut self, n: usize) {
+        self.index.resize(n, 0);
+    }
+
+    /// Gives contact `c` the parameters `m`, whatever its entry held (it may hold none yet,
+    /// after [`Self::resize_index`]).
+    pub(crate) fn put(&mut self, c: usize, m: M) {
+        self.index[c] = self.intern(m);
     }
 
     /// Sets the parameters of contact `c` (its old entry stays until [`Self::compact`]).
@@ -193,7 +173,15 @@ impl<M: ContactModel> ModelStore<M> {
             }
             *k = *slot;
         }
-        if palette.len() != self.palette.len() {
+        // Replaced unless it is the same palette in the same order: with every entry used but
+        // first used in another order (a contact given a new value), the index above already
+        // points into the new order.
+        let same = palette.len() == self.palette.len()
+            && remap
+                .iter()
+                .enumerate()
+                .all(|(k, &slot)| slot as usize == k);
+        if !same {
             self.palette = palette;
             self.hashes = hashes;
             self.lookup = None;
@@ -463,37 +451,58 @@ mod tests {
         assert_eq!(back.distinct(), 2);
     }
 
+    /// Every entry used, but first used in another order than the palette's: the values of
+    /// every contact survive compaction.
     #[test]
-    fn view_and_push_from_share_entries() {
+    fn compaction_reorders_a_fully_used_palette() {
+        let mut s = ModelStore::<Linear>::default();
+        s.push(lin(1.0));
+        s.push(lin(2.0));
+        s.set(0, lin(3.0));
+        s.set(1, lin(1.0));
+        s.truncate(2);
+        let before: Vec<f64> = s.iter().map(|m| m.kn).collect();
+        s.compact();
+        assert_eq!(s.iter().map(|m| m.kn).collect::<Vec<_>>(), before);
+        assert_eq!(before, [3.0, 1.0]);
+    }
+
+    #[test]
+    fn view_put_and_compact_share_entries() {
         let mut a = ModelStore::<Linear>::default();
         for k in [1.0, 2.0, 1.0] {
             a.push(lin(k));
         }
-        let mut b = ModelStore::<Linear>::default();
-        let mut remap = vec![u32::MAX; a.distinct()];
-        for c in [2, 0, 1] {
-            b.push_from(&a, c, &mut remap);
-        }
-        assert_eq!(b.distinct(), 2);
-        let v = b.view();
-        assert_eq!((v.len(), v[0].kn, v[1].kn, v[2].kn), (3, 1.0, 1.0, 2.0));
+        assert_eq!(a.distinct(), 2);
+        let v = a.view();
+        assert_eq!((v.len(), v[0].kn, v[1].kn, v[2].kn), (3, 1.0, 2.0, 1.0));
         assert_eq!(v.range(1, 2).iter().map(|m| m.kn).sum::<f64>(), 3.0);
         assert!(v.get(3).is_none());
-        // The hashes came along: a value already copied is found, not duplicated.
-        b.push(lin(2.0));
-        b.push(lin(1.0));
-        assert_eq!(b.distinct(), 2);
+        // Grown in place (as a merge does) and filled: an existing value is found.
+        a.resize_index(5);
+        a.put(3, lin(2.0));
+        a.put(4, lin(3.0));
+        assert_eq!(a.distinct(), 3);
+        assert_eq!(
+            a.iter().map(|m| m.kn).collect::<Vec<_>>(),
+            [1.0, 2.0, 1.0, 2.0, 3.0]
+        );
+        // Compaction keeps first-use order and the hashes: values are still found.
+        a.swap(0, 4);
+        a.truncate(2);
+        a.compact();
+        assert_eq!(a.distinct(), 2);
+        assert_eq!(a.iter().map(|m| m.kn).collect::<Vec<_>>(), [3.0, 2.0]);
+        a.push(lin(2.0));
+        a.push(lin(3.0));
+        assert_eq!(a.distinct(), 2);
         // Also after the values were changed in place (the hashes are recomputed).
-        let mut c = ModelStore::<Linear>::default();
-        for m in b.distinct_mut() {
+        for m in a.distinct_mut() {
             m.kn += 10.0;
         }
-        let mut remap = vec![u32::MAX; b.distinct()];
-        for k in 0..b.len() {
-            c.push_from(&b, k, &mut remap);
-        }
-        c.push(lin(12.0));
-        assert_eq!(c.distinct(), 2);
-        assert_eq!(c.get(c.len() - 1).kn, 12.0);
+        a.compact();
+        a.push(lin(12.0));
+        assert_eq!(a.distinct(), 2);
+        assert_eq!(a.get(a.len() - 1).kn, 12.0);
     }
 }
