@@ -390,7 +390,19 @@ pub fn bench_packing(
     timing: Timing,
     reorder: bool,
 ) -> Result<Vec<BenchResult>> {
-    let mut balls = p.balls.clone();
+    bench_packing_owned(p.clone(), threads, timing, reorder)
+}
+
+/// [`bench_packing`] on a packing it may consume: its balls become the solver's, so the peak
+/// memory it reports is the solver's own, without a second copy of the balls (a 100k tile
+/// holds about 30 MB of them).
+pub fn bench_packing_owned(
+    p: Packing,
+    threads: &[usize],
+    timing: Timing,
+    reorder: bool,
+) -> Result<Vec<BenchResult>> {
+    let mut balls = p.balls;
     if reorder {
         let order = balls.spatial_order(p.domain.lo());
         balls.permute(&order)?;
@@ -399,7 +411,7 @@ pub fn bench_packing(
         timestep: Timestep::Fixed(BENCH_DT),
         ..Default::default()
     };
-    let domain = p.domain.clone();
+    let domain = p.domain;
     // Built in a pool of the first count, as the timed copies run in pools of their own: the
     // initial forces are parallel and rayon's global pool need not be started for them.
     let s = in_pool(threads.first().copied().unwrap_or(1).max(1), move || {

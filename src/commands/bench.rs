@@ -25,7 +25,8 @@ use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use specimens::bench::{
     BenchResult, BrickBench, DEFAULT_ROUNDS, MAX_ROUNDS, Timing, bench_checkpoint_in,
-    bench_packing, bench_solver, bonded_brick, peak_memory_bytes, tile_packing, time_genesis,
+    bench_packing, bench_packing_owned, bench_solver, bonded_brick, peak_memory_bytes,
+    tile_packing, time_genesis,
 };
 use specimens::genesis::BrickParams;
 use specimens::packing::{Packing, builtin_packing, read_packing};
@@ -484,7 +485,7 @@ pub fn run(args: &BenchArgs, models: &impl models::ModelSet) -> Result<ExitCode>
                 // Single runs: one thread count, so nothing to interleave with.
                 let big = tile_packing(&p, *c, 2)?;
                 let single = Timing::single(steps.unwrap_or(200))?;
-                let Some(r) = bench_packing(&big, &threads[..1], single, true)?.pop() else {
+                let Some(r) = bench_packing_owned(big, &threads[..1], single, true)?.pop() else {
                     bail!("{label}: the tiled packing gave no timing");
                 };
                 rows.push(print_single(&format!("{label} tiled {c}x along z"), &r));

@@ -67,8 +67,6 @@ const MIN_CONTACTS_PER_TASK: usize = 512;
 /// Frame blocks per rayon task of the contact loop: tasks start on a block boundary.
 const BLOCKS_PER_TASK: usize = MIN_CONTACTS_PER_TASK / LANES;
 const _: () = assert!(MIN_CONTACTS_PER_TASK.is_multiple_of(LANES));
-/// How many balls ahead the gather prefetches a ball's contacts ([`prefetch`]).
-const GATHER_PREFETCH_BALLS: usize = 4;
 /// Smallest parallel work unit of the per-ball loops.
 pub(crate) const MIN_BALLS_PER_TASK: usize = 256;
 
@@ -1151,15 +1149,6 @@ impl Gather<'_> {
             let mut fs = self.applied_f[b] + self.gravity * self.mass[b];
             let mut ts = self.applied_m[b];
             let (lo, hi) = (self.adj_start[b] as usize, self.adj_start[b + 1] as usize);
-            // The contacts of a ball a few places ahead (see [`prefetch`]).
-            if let Some(&ahead) = self.adj_start.get(b + 1 + GATHER_PREFETCH_BALLS) {
-                let from = self.adj_start[b + GATHER_PREFETCH_BALLS] as usize;
-                for &e in &self.adj[from..ahead as usize] {
-                    let o = &outputs[(e >> 1) as usize];
-                    prefetch(&o.force);
-                    prefetch(&o.torque2);
-                }
-            }
             let (mut kt, mut kr) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
             let r = if TS { self.radius[b] } else { 0.0 };
             // One loop over both ends, with the end picked by arithmetic and a reference
@@ -1186,10 +1175,11 @@ impl Gather<'_> {
 
 /// Asks the CPU to start loading the cache line holding `r` (a hint: no effect on results).
 ///
-/// Why: the contact loop reads ball `j` of every pair and the gather reads the contacts where
-/// a ball is end 2, both at indices the hardware prefetcher cannot predict; at 20k balls these
-/// misses, not arithmetic, set the cost per contact. Issuing the loads a block ahead hides
-/// their latency.
+/// Why: the contact loop reads ball `j` of every pair at indices the hardware prefetcher
+/// cannot predict; at 20k balls such misses, not arithmetic, set the cost per contact.
+/// Issuing the loads a block ahead hides their latency. (The gather's reads of the contacts
+/// where a ball is end 2 are as scattered, but a prefetch loop there, with its trip count
+/// varying from ball to ball, doubled the gather's mispredicted branches on bench-2000.)
 #[inline(always)]
 pub(crate) fn prefetch<T>(r: &T) {
     #[cfg(target_arch = "x86_64")]
