@@ -100,8 +100,17 @@ fn cylinder_fidelity_study() {
         .split(',')
         .map(|x| x.trim().parse().expect("FIDELITY_SEEDS: integers"))
         .collect();
+    // `FIDELITY_NU` (default 0.25) and `FIDELITY_STEPS` (default the deck's 1600; doubled
+    // for the tall cases) are diagnostics: ν = 0 isolates the lattice from the Poisson
+    // correction, more steps the quasi-static settling.
+    let nu: f64 = std::env::var("FIDELITY_NU")
+        .map(|s| s.trim().parse().expect("FIDELITY_NU: a number"))
+        .unwrap_or(0.25);
+    let steps: u64 = std::env::var("FIDELITY_STEPS")
+        .map(|s| s.trim().parse().expect("FIDELITY_STEPS: an integer"))
+        .unwrap_or(1600);
     println!(
-        "case,seed,blocks,E_deck/E_in,E_bulk/E_in,nu_deck/nu_in,nu_bulk/nu_in,A_section/A_cap,eps_bulk/eps_platen,E_centroids/E_in,wall_s"
+        "case,seed,blocks,E_deck/E_in,E_bulk/E_in,nu_deck/nu_in,nu_bulk/nu_in,A_section/A_cap,eps_bulk/eps_platen,E_centroids/E_in,E_drift,wall_s"
     );
     for case in CASES {
         if pick
@@ -138,7 +147,7 @@ fn cylinder_fidelity_study() {
                 smooth_platens: case.smooth,
                 // The taller specimen takes the same strain: twice the platen travel per step
                 // would double the rate, so keep the speed and double the steps.
-                steps: if case.tall { 3200 } else { 1600 },
+                steps: if case.tall { 2 * steps } else { steps },
                 ..SqueezeOptions::protocol()
             };
             let r = cylinder_squeeze(
@@ -150,22 +159,23 @@ fn cylinder_fidelity_study() {
                 },
                 &Method::ComputeStiffness {
                     emod: 80e9,
-                    poisson: 0.25,
+                    poisson: nu,
                 },
                 &so,
             )
             .expect("squeeze");
             println!(
-                "{},{seed},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.1}",
+                "{},{seed},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2e},{:.1}",
                 case.name,
                 r.blocks,
                 r.e_measured / 80e9,
                 r.e_interior / 80e9,
-                r.nu_protocol / 0.25,
-                r.nu_lateral / 0.25,
+                r.nu_protocol / nu,
+                r.nu_lateral / nu,
                 r.section_area / r.area,
                 r.strain_interior / r.strain,
                 r.e_platen_centroids / 80e9,
+                r.e_drift,
                 t.elapsed().as_secs_f64()
             );
         }

@@ -20,6 +20,12 @@
 //!   (chosen by the seed) is moved to a random point within `0.25 r` of its home position
 //!   and the set is triangulated again, at most [`DelaunayOptions::rounds`]
 //!   rounds. The mesh with the best worst `ρ` is kept and its quality reported.
+//! * **Dual lengths** ([`MeshQuality::min_dual_ratio`]): the spring length of two blocks with
+//!   circumcentre seeds is the dual Voronoi edge `h`. Five nearly co-spherical points give two
+//!   well-shaped tetrahedra whose circumcentres nearly coincide, so `h` has no floor on a
+//!   random point set (measured on the cylinder box: 1 % of faces below 0.01·r); the quality
+//!   reports the shortest. Moving one of the five points does not remove them (tried: it
+//!   trades them for slivers), so they are kept, and they are exact (docs/fidelity.md §2).
 //!
 //! Deterministic given the seed ([`super::rng::SplitMix64`]).
 
@@ -91,6 +97,9 @@ pub struct MeshQuality {
     pub min_radius_ratio: f64,
     /// Tetrahedra below the sliver bound.
     pub below_bound: usize,
+    /// Smallest dual length over the spacing, `h/r` (-): the circumcentre distance along the
+    /// normal of the faces shared by two judged tetrahedra (module docs).
+    pub min_dual_ratio: f64,
     /// Shortest edge (m).
     pub min_edge: f64,
     /// Mean edge (m), each edge counted once per tetrahedron that has it.
@@ -312,10 +321,15 @@ pub fn delaunay(pts: &[Point3<f64>]) -> GeoResult<Vec<[usize; 4]>> {
                 faces.entry(key).or_insert((t, f, 0)).2 += 1;
             }
         }
-        for (_, (mut t, f, count)) in faces.drain() {
-            if count != 1 {
-                continue;
-            }
+        // In key order, not the hash map's (randomly seeded) order: the output order of the
+        // tetrahedra must depend on the points only, as the sliver perturbation walks it.
+        let mut boundary: Vec<([usize; 3], [usize; 4], usize)> = faces
+            .drain()
+            .filter(|(_, (_, _, count))| *count == 1)
+            .map(|(key, (t, f, _))| (key, t, f))
+            .collect();
+        boundary.sort_unstable_by_key(|(key, _, _)| *key);
+        for (_, mut t, f) in boundary {
             t[f] = i;
             let v = t.map(|k| all[k]);
             if !(orient(&v[0], &v[1], &v[2], &v[3]) > 0.0) {
@@ -355,11 +369,55 @@ pub fn radius_ratio(v: [&Point3<f64>; 4]) -> f64 {
     3.0 * r_in / r2.sqrt()
 }
 
-fn quality(nodes: &[Point3<f64>], tets: &[[usize; 4]], bound: f64, rounds: usize) -> MeshQuality {
+/// The smallest dual length `h` (m, the circumcentre distance along the face normal) of the
+/// faces shared by two of `tets`.
+fn min_dual_length(nodes: &[Point3<f64>], tets: &[[usize; 4]]) -> f64 {
+    let mut open: HashMap<[usize; 3], usize> = HashMap::new();
+    let mut min_h = f64::INFINITY;
+    for (t, tet) in tets.iter().enumerate() {
+        for f in 0..4 {
+            let mut key = [0usize; 3];
+            let mut m = 0;
+            for (v, &k) in tet.iter().enumerate() {
+                if v != f {
+                    key[m] = k;
+                    m += 1;
+                }
+            }
+            key.sort_unstable();
+            let Some(t1) = open.remove(&key) else {
+                open.insert(key, t);
+                continue;
+            };
+            let other = tets[t1];
+            let apex2 = tet[f];
+            let [a, b, c] = key.map(|k| nodes[k]);
+            let mut n = (b - a).cross(&(c - a));
+            if n.dot(&(nodes[apex2] - a)) < 0.0 {
+                n = -n;
+            }
+            let n = n.normalize();
+            let (c1, _) = circumsphere(other.map(|k| &nodes[k]));
+            let (c2, _) = circumsphere(tet.map(|k| &nodes[k]));
+            let h = (c2 - c1).dot(&n);
+            min_h = min_h.min(h);
+        }
+    }
+    min_h
+}
+
+fn quality(
+    nodes: &[Point3<f64>],
+    tets: &[[usize; 4]],
+    bound: f64,
+    spacing: f64,
+    rounds: usize,
+) -> MeshQuality {
     let mut q = MeshQuality {
         tets: tets.len(),
         min_radius_ratio: f64::INFINITY,
         below_bound: 0,
+        min_dual_ratio: min_dual_length(nodes, tets) / spacing,
         min_edge: f64::INFINITY,
         mean_edge: 0.0,
         max_edge: 0.0,
@@ -413,7 +471,7 @@ impl UnstructuredMesh {
         let judged = |nodes: &[Point3<f64>], tets: &[[usize; 4]]| -> Vec<[usize; 4]> {
             tets.iter().copied().filter(|t| inside(t, nodes)).collect()
         };
-        let mut q = quality(&nodes, &judged(&nodes, &tets), opts.min_radius_ratio, 0);
+        let mut q = quality(&nodes, &judged(&nodes, &tets), opts.min_radius_ratio, r, 0);
         let mut best = (nodes.clone(), tets.clone(), q);
         for round in 1..=opts.rounds {
             if q.below_bound == 0 {
@@ -429,7 +487,13 @@ impl UnstructuredMesh {
                 }
             }
             tets = delaunay(&nodes)?;
-            q = quality(&nodes, &judged(&nodes, &tets), opts.min_radius_ratio, round);
+            q = quality(
+                &nodes,
+                &judged(&nodes, &tets),
+                opts.min_radius_ratio,
+                r,
+                round,
+            );
             if (q.below_bound, -q.min_radius_ratio) < (best.2.below_bound, -best.2.min_radius_ratio)
             {
                 best = (nodes.clone(), tets.clone(), q);
@@ -561,6 +625,10 @@ mod tests {
     fn sliver_perturbation_reaches_the_bound_and_blocks_tile() {
         let opts = DelaunayOptions::with_edge(Point3::origin(), Point3::new(8.0, 8.0, 8.0), 2.0, 3);
         let m = UnstructuredMesh::generate(&opts).unwrap();
+        // Deterministic given the seed (the cavity faces are walked in key order, not in a
+        // hash map's randomly seeded order, so the perturbation rounds see the same mesh).
+        assert_eq!(UnstructuredMesh::generate(&opts).unwrap(), m);
+        assert!(m.quality.min_dual_ratio > 0.0, "{:?}", m.quality);
         assert!(m.quality.min_radius_ratio > 0.05, "{:?}", m.quality);
         assert!(m.quality.min_edge >= 0.0 && m.quality.max_edge < 3.0 * 1.6 * 2.0);
         let set = m.blocks(BlockSeeds::Circumcentre).unwrap();
