@@ -256,3 +256,88 @@ fn a_uniform_uniaxial_strain_balances_every_block_of_the_bcc_cylinder() {
     }
     assert!(free > 3000, "{free} free blocks");
 }
+
+/// The unstructured Delaunay cylinder with circumcentre seeds: every node line is normal to
+/// its face, so a uniform uniaxial strain with ν = 0 gives the traction `E·ε·n` at every
+/// contact and balances every uncut block exactly, whatever the tetrahedra's shapes. The
+/// spring law is exact on this mesh; what the squeeze measures beyond E is the boundary and
+/// the settling (docs/fidelity.md §2). Only blocks cut by the trim (and their neighbours of
+/// deleted slivers) are out of balance.
+#[test]
+fn a_uniform_uniaxial_strain_balances_every_uncut_block_of_the_delaunay_cylinder() {
+    use contact_api::ContactEnds;
+    use nalgebra::Vector3;
+    use specimens::blocks::assembly::{BlockAssembly, BlockParams};
+    use specimens::blocks::scaling::BlockTimestep;
+    use specimens::body::Fixity;
+    use specimens::geometry::FaceTag;
+    use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_tet};
+    use specimens::geometry::tetmesh::TetLattice;
+
+    let opts = CylinderSpecimenOptions {
+        replica: None,
+        ..CylinderSpecimenOptions::protocol()
+    };
+    let spec = cylinder_tet(&opts, 3.0, 0.0, TetLattice::Delaunay, 1).unwrap();
+    let (e, eps_zz) = (80e9, -1e-7);
+    let eps = Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, eps_zz));
+    let sn = models::SpringNetwork {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let method = Method::ComputeStiffness {
+        emod: e,
+        poisson: 0.0,
+    };
+    let params = BlockParams {
+        timestep: BlockTimestep::Fixed(1.0),
+        damping: 0.0,
+        ..BlockParams::default()
+    };
+    let mut a = BlockAssembly::new(
+        &spec.blocks,
+        &spec.contacts,
+        &sn,
+        Some(&method),
+        true,
+        params,
+    )
+    .unwrap();
+    for (k, b) in spec.blocks.blocks.iter().enumerate() {
+        a.blocks
+            .set_velocity(k, eps * b.seed.unwrap().coords, Vector3::zeros());
+        a.blocks.fix(k, Fixity::ALL);
+    }
+    a.cycle(1).unwrap();
+    let mut h_min = f64::INFINITY;
+    for k in 0..a.contacts.len() {
+        let ContactEnds::Faces { area, length } = a.contacts.geometry[k].ends else {
+            panic!("block contacts have faces")
+        };
+        h_min = h_min.min(length);
+        let err = (a.contacts.load[k].force / area - eps * a.contacts.normal0[k] * e).norm();
+        assert!(err < 1e-9 * e * eps_zz.abs(), "contact {k}: {err}");
+    }
+    // Exact even across the shortest dual edges (h of a few thousandths of the edge).
+    assert!(h_min < 0.05, "shortest h {h_min}");
+    let (mut uncut, mut cut_unbalanced) = (0, 0);
+    for (k, b) in spec.blocks.blocks.iter().enumerate() {
+        let scale = e * eps_zz.abs() * a.blocks.volume[k].powf(2.0 / 3.0);
+        let balanced = a.blocks.force[k].norm() < 1e-9 * scale
+            && a.blocks.moment[k].norm() < 1e-9 * scale * a.blocks.volume[k].cbrt();
+        if b.shape
+            .faces()
+            .iter()
+            .any(|f| matches!(f.tag, FaceTag::Clip(_)))
+        {
+            cut_unbalanced += usize::from(!balanced);
+            continue;
+        }
+        uncut += 1;
+        assert!(balanced, "uncut block {k} out of balance");
+    }
+    assert!(uncut > 1500, "{uncut} uncut blocks");
+    // The cut ones are not all balanced: a face of a deleted sliver carries no traction.
+    assert!(cut_unbalanced > 0);
+}
