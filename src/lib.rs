@@ -22,6 +22,9 @@
 //!   ([`Registration::conformance`]), then the brick lab tests (genesis, bonding, tt, tt2,
 //!   ucs, ucs2, triax; `--jobs` runs at a time) with their consistency checks, and prints the
 //!   tables; exits non-zero when a check fails.
+//! * `verify --extremes [--out DIR]` runs only the stability map
+//!   (`specimens::extremes`): every model on a small specimen, one knob at a time over
+//!   decades, each cell stable, stopped by the divergence guard or missed.
 //! * `run SCENE.toml [--out DIR] [--threads N] [--resume]` runs a scene (genesis, bonding, …)
 //!   with a progress bar, checkpoints, history.csv and VTK snapshots; `[genesis] model` may
 //!   name any registered model.
@@ -260,7 +263,11 @@ impl<S: ModelSet> Cli<S> {
                 jobs,
                 heartbeat,
                 compression_positive,
+                extremes,
             } => {
+                if extremes {
+                    return commands::verify_extremes::run(&out);
+                }
                 let suites: Vec<_> = self
                     .conformance
                     .iter()
@@ -372,6 +379,11 @@ enum Command {
         /// Draw the brick lab figures compression positive (default: tension positive).
         #[arg(long)]
         compression_positive: bool,
+        /// Run only the stability map instead: each model on a small specimen, one knob at a
+        /// time (timestep, stiffness, size ratio, strain rate, damping, length unit) swept over
+        /// decades; writes OUT/extremes/extremes.{json,md,svg,png}.
+        #[arg(long, conflicts_with_all = ["quick", "jobs", "heartbeat", "compression_positive"])]
+        extremes: bool,
     },
     /// Run a scene (specimen genesis, bonding, ...) written in TOML (see specimens/scenes/).
     Run {

@@ -106,6 +106,7 @@ pub use genesis::{
 };
 pub mod bench;
 pub mod bonding;
+pub mod extremes;
 pub mod lab;
 pub mod scene;
 #[cfg(test)]

@@ -10,3 +10,4 @@ pub mod run;
 pub mod verify;
 pub mod verify_blocks;
 pub mod verify_brick;
+pub mod verify_extremes;

@@ -1,6 +1,7 @@
 //! Reports: CSV histories, SVG plots and a text summary, written atomically.
 
 pub mod csv;
+pub mod heatmap;
 pub mod plot;
 pub mod summary;
 

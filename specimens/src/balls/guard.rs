@@ -165,6 +165,17 @@ impl<M: ContactModel> Solver<M> {
         self.guard_energy()
     }
 
+    /// The energy check at the end of a run, when a cycle ran since the last one: a run
+    /// shorter than [`CHECK_EVERY`] cycles (a fast loading at a large timestep reaches its
+    /// strain in a few dozen) would otherwise end unchecked, whatever it did.
+    pub(crate) fn guard_finish(&mut self) -> Result<()> {
+        if self.cycles + CHECK_EVERY > self.guard.next {
+            self.guard_energy()
+        } else {
+            Ok(())
+        }
+    }
+
     #[inline(never)]
     fn guard_energy(&mut self) -> Result<()> {
         let g = &mut self.guard;

@@ -341,6 +341,17 @@ impl<M: ContactModel> Solver<M> {
         }
     }
 
+    /// Replaces the timestep rule by a fixed timestep `dt` (s, finite, > 0) from the next
+    /// cycle on, with no cap: unlike [`Solver::set_timestep_safety`], which stops at the
+    /// stable estimate, this can go past it (the stability map runs Δt = f × the estimate
+    /// for f up to 2, and the divergence guard must catch what diverges).
+    pub fn set_fixed_timestep(&mut self, dt: f64) -> Result<()> {
+        check_range("timestep (s)", dt, f64::MIN_POSITIVE, f64::MAX, "(0, inf)")?;
+        self.params.timestep = Timestep::Fixed(dt);
+        self.dt_next = None;
+        self.update_timestep(true)
+    }
+
     /// Sets how often the automatic timestep is recomputed: every `interval` cycles (≥ 1, as
     /// [`Timestep::Auto`]; 1 is PFC's behaviour, recomputing every cycle), on the cycles whose
     /// count is a multiple of `interval`; the safety factor is kept. The timestep is
@@ -650,7 +661,10 @@ impl<M: ContactModel> Solver<M> {
         }
         let mut done = 0;
         self.guard_start();
-        while done < opts.max_cycles {
+        let reason = loop {
+            if done >= opts.max_cycles {
+                break StopReason::Cycles;
+            }
             self.step()?;
             self.guard_check()?;
             done += 1;
@@ -663,13 +677,15 @@ impl<M: ContactModel> Solver<M> {
             if let Some(l) = opts.ratio_limit
                 && self.average_ratio() <= l
             {
-                return Ok(self.report(done, StopReason::Ratio));
+                break StopReason::Ratio;
             }
             if callback(self).is_break() {
-                return Ok(self.report(done, StopReason::Callback));
+                break StopReason::Callback;
             }
-        }
-        Ok(self.report(done, StopReason::Cycles))
+        };
+        // The cycles since the last energy check are checked too, however few.
+        self.guard_finish()?;
+        Ok(self.report(done, reason))
     }
 
     /// Cycles until the average ratio is at or below `limit` (or `max_cycles`).
