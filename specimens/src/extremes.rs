@@ -26,6 +26,7 @@
 //! stresses × ℓ, forces / ℓ; masses, times, rates and spring stiffnesses (N/m) unchanged.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -287,8 +288,8 @@ pub fn values(sp: SpecimenKind, knob: Knob) -> Vec<f64> {
         // A polydisperse Laguerre cylinder meshes slowly (seeds down to r_max/10 fill the box
         // with small cells): 2 is the widest the time budget allows.
         (SpecimenKind::BlockCylinder, Knob::SizeRatio) => vec![1.0, 1.2, 2.0],
-        // A block step costs about a thousand times a ball's (1 158 face contacts with their
-        // sub-contacts): fewer values, and no 0.01 s⁻¹ (13 000 steps at physical masses).
+        // Block cells stop at BLOCK_STEPS steps (Δt 2.6e-6 s at safety 0.5): fewer values,
+        // and none below 0.1 s⁻¹, which the cap already loads at 0.78 s⁻¹.
         (SpecimenKind::BlockCylinder, Knob::Timestep) => vec![0.1, 0.5, 1.0, 1.5, 2.0],
         (SpecimenKind::BlockCylinder, Knob::Stiffness) => vec![1e6, 1e9, 1e12],
         (SpecimenKind::BlockCylinder, Knob::Rate) => decades(-1, 3),
@@ -481,8 +482,8 @@ pub fn run_cells(
         let t0 = Instant::now();
         let mut r = match sp {
             SpecimenKind::Brick | SpecimenKind::LinearPacking => {
-                if !packings.contains_key(&set.size_ratio.to_bits()) {
-                    packings.insert(set.size_ratio.to_bits(), packing(set.size_ratio)?);
+                if let Entry::Vacant(e) = packings.entry(set.size_ratio.to_bits()) {
+                    e.insert(packing(set.size_ratio)?);
                 }
                 let p = &packings[&set.size_ratio.to_bits()];
                 if sp == SpecimenKind::Brick {
@@ -493,8 +494,8 @@ pub fn run_cells(
             }
             SpecimenKind::BlockCylinder => {
                 let key = [set.size_ratio.to_bits(), set.unit.to_bits()];
-                if !cylinders.contains_key(&key) {
-                    cylinders.insert(key, cylinder(set.size_ratio, set.unit)?);
+                if let Entry::Vacant(e) = cylinders.entry(key) {
+                    e.insert(cylinder(set.size_ratio, set.unit)?);
                 }
                 let (spec, so) = &cylinders[&key];
                 block_run(spec, so, &set)?
