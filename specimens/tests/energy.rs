@@ -93,11 +93,20 @@ fn tension_balances() {
     check(LabTest::Tt, None, 2_000_000, false);
 }
 
-/// `ucs` up to the onset of failure (4000 cycles, e_zz ≈ −3e-4, no bond broken yet); past
-/// the peak, with the platens, the balance does not close (docs/stability.md §4.3).
+/// `ucs` up to the onset of failure (4000 cycles, e_zz ≈ −3e-4, no bond broken yet): only
+/// the end terms are left.
 #[test]
 fn unconfined_compression_by_platens_balances_before_failure() {
     check(LabTest::Ucs, None, 4000, true);
+}
+
+/// `ucs` over the whole run, past its peak to the post-peak stop (about 21 600 cycles, some
+/// 250 bonds broken), within the same bound as the other breaking runs. Before the lab
+/// set-up rebuilt its contact list, this run gained 0.58 J against 0.064 J of platen work
+/// (docs/stability.md §4.3).
+#[test]
+fn unconfined_compression_by_platens_balances_past_its_peak() {
+    check(LabTest::Ucs, None, 2_000_000, false);
 }
 
 #[test]

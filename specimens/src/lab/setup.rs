@@ -148,6 +148,13 @@ pub fn prepare<M: ContactModel>(s: &mut Solver<M>, gap: f64) -> Result<BrickSetu
     let n = s.balls().len();
     let active: Vec<bool> = s.contacts().outputs().iter().map(|o| o.active).collect();
     s.contacts.retain(n, |c| active[c]);
+    // The Verlet list must again hold every pair within the search distance: a pair dropped
+    // here would otherwise be found only at the next rebuild, which a slow loading stage may
+    // not reach for 10⁴ cycles, while its balls come into contact and overlap unseen; the
+    // rebuild then makes the contact at a deep overlap, with strain energy from nothing (the
+    // `ucs` post-peak energy gain, docs/stability.md §4.3). The pairs found again start as
+    // fresh, open unbonded contacts: what the dropped ones were.
+    s.rebuild()?;
     s.recompute_timestep()?;
     let b = s.bond_counts();
     Ok(BrickSetup {
