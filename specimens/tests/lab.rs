@@ -538,14 +538,16 @@ fn ucs_agrees_with_ucs2_and_run_lists_give_the_same_results_on_one_and_two_jobs(
         u.stop_reason,
         u2.stop_reason
     );
-    // The two compression methods agree: platens within 40 % of the domain-strain peak (the
-    // verify check asks 10 % at resolution 6 and 10; resolution 5 has ~3 balls per end, and
-    // the rough platens confine them), E within 30 % (the platen strain includes the end
-    // zones). Measured 1.34 since the lab set-up rebuilds its contact list; 1.12 before, when
-    // contacts missed by the list made the specimen fail early (docs/stability.md §4.3).
+    // The two compression methods: rough platens (μ 0.5) confine the ends, so their peak is
+    // at least the domain-strain one (the upper side of the platen bracket
+    // |ucs(μ=0)| ≤ |ucs2| ≤ |ucs(μ=0.5)| that verify checks at resolutions 6 and 10), and
+    // within 40 % of it (resolution 5 has ~3 balls per end); E within 30 % (the platen strain
+    // includes the end zones). Measured 1.34 since the lab set-up rebuilds its contact list;
+    // 1.12 before, when contacts missed by the list made the specimen fail early
+    // (docs/stability.md §4.3).
     assert!(u.peak_stress_pa < 0.0, "{}", u.peak_stress_pa);
     let ratio = u.peak_stress_pa / u2.peak_stress_pa;
-    assert!(ratio > 0.75 && ratio < 1.4, "ucs/ucs2 peak {ratio}");
+    assert!(ratio >= 1.0 && ratio < 1.4, "ucs/ucs2 peak {ratio}");
     let er = u.youngs_modulus_pa / u2.youngs_modulus_pa;
     assert!(er > 0.7 && er < 1.3, "ucs/ucs2 E {er}");
     assert!(

@@ -52,6 +52,8 @@ pub(crate) struct EnergyBook {
     damping: f64,
     /// Kinetic energy removed by `calm` and stop faces.
     removed: f64,
+    /// The cycle count when bookkeeping started.
+    cycle0: u64,
 }
 
 /// The energy balance of an assembly (J; see the module docs). Serialised into a lab run's
@@ -166,6 +168,7 @@ impl<M: ContactModel> Solver<M> {
                 strain0: e.strain,
                 kinetic0: self.kinetic_energy(),
                 contacts0: e,
+                cycle0: self.cycles,
                 ..Default::default()
             });
         }
@@ -190,6 +193,11 @@ impl<M: ContactModel> Solver<M> {
             &d,
             [book.damping, book.removed],
         ))
+    }
+
+    /// Cycles run since energy bookkeeping started; `None` while it is off.
+    pub fn energy_cycles(&self) -> Option<u64> {
+        Some(self.cycles - self.book.as_ref()?.cycle0)
     }
 
     /// The law of motion of one cycle, with the book when it is on (see [`crate::cycle`]).

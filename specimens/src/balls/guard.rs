@@ -1,7 +1,7 @@
 //! The divergence guard of [`Solver::run`]: a run that goes unstable stops at once, with an
 //! error that says where and why, before a diverged number reaches a file.
 //!
-//! Two tests:
+//! Two tests, and a third with energy bookkeeping on:
 //! 1. **Non-finite state**, every cycle: the law of motion already reduces every ball's
 //!    displacement to one number for the Verlet check, and a NaN or infinite position,
 //!    velocity or force makes it non-finite ([`crate::cycle`]); so this costs no extra pass.
@@ -24,6 +24,13 @@
 //! and the cell stress under a strain rate) every 50 cycles: about 2 % of one cycle's work
 //! spread over 50 cycles, well under the 2 % budget (measured: docs/stability.md).
 //!
+//! 3. **Energy balance**, at the same checks, when `energies = true`
+//!    ([`Solver::set_energies`]): the budget then uses the book's boundary work, integrated
+//!    every cycle, and the run also stops when the assembly holds more energy than the work
+//!    put in by more than the balance's own bound, `−(W − ΔU − ΔK − D) > 2|W|/N + D_bonds +
+//!    D_friction` (docs/stability.md §4.2). A timestep a little past the critical one creates
+//!    energy too slowly to trip the budget in a short run, but not this.
+//!
 //! The error ([`SpecimenError::Diverged`]) names the cycle, the ball (fastest, or first
 //! non-finite) or contact (first non-finite force), the timestep and the knob most likely at
 //! fault: the timestep when it exceeds the current stable estimate, the loading rate when the
@@ -33,6 +40,7 @@
 
 use crate::body::Fixity;
 use crate::cycle;
+use crate::energy::EnergyBalance;
 use crate::error::{Result, SpecimenError};
 use crate::solver::{Solver, Timestep};
 use contact_api::ContactModel;
@@ -186,9 +194,21 @@ impl<M: ContactModel> Solver<M> {
         g.work += 0.5 * (g.power + power) * (self.time - g.time);
         g.power = power;
         g.time = self.time;
-        let budget = g.start + g.work.abs();
+        // With bookkeeping on, its work is integrated every cycle: exact where the samples
+        // every 50 cycles miss a burst of power (a loading fast enough to tear the grips off
+        // between two samples would otherwise leave a budget of zero).
+        let balance = self.energy_balance();
+        let budget = match &balance {
+            Some(e) => {
+                (e.kinetic - e.kinetic_change) + (e.strain - e.strain_change) + e.boundary_work.abs()
+            }
+            None => self.guard.start + self.guard.work.abs(),
+        };
         if kinetic.is_finite() && budget.is_finite() && kinetic <= FACTOR * budget {
-            return Ok(());
+            return match balance {
+                Some(e) => self.guard_balance(&e),
+                None => Ok(()),
+            };
         }
         if !kinetic.is_finite() || !power.is_finite() {
             return Err(self.non_finite_error());
@@ -200,8 +220,41 @@ impl<M: ContactModel> Solver<M> {
             timestep: self.dt,
             why: format!(
                 "kinetic energy {kinetic:.3e} J is more than {FACTOR} times the energy budget \
-                 {budget:.3e} J (start {:.3e} J + boundary work {:.3e} J)",
-                self.guard.start, self.guard.work
+                 {budget:.3e} J (start energy + boundary work)"
+            ),
+            knob: self.likely_knob(ball, speed),
+        })
+    }
+
+    /// With energy bookkeeping on, the sharper test: the assembly may not hold more energy
+    /// than the work put in, `−(W − ΔU − ΔK − D) ≤ 2|W|/N + D_bonds + D_friction` (N cycles
+    /// since bookkeeping started). The bound is the one the balance is checked against
+    /// (docs/stability.md §4.2): the scheme's error on W plus the terms booked once per event.
+    /// A timestep a little past the critical one creates energy slowly, never enough to
+    /// trip the kinetic-energy budget in a short run, but it shows here.
+    fn guard_balance(&self, e: &EnergyBalance) -> Result<()> {
+        let Some(n) = self.energy_cycles() else {
+            return Ok(());
+        };
+        let bound = 2.0 * e.boundary_work.abs() / n.max(1) as f64 + e.bonds + e.friction;
+        // Round-off of the sums themselves (terms of up to the largest one's size).
+        let scale = e
+            .boundary_work
+            .abs()
+            .max(e.strain_change.abs())
+            .max(e.kinetic_change.abs())
+            .max(e.dissipation.abs());
+        if e.residual >= -(bound + 1e-9 * scale) {
+            return Ok(());
+        }
+        let (ball, speed) = self.fastest_ball();
+        Err(SpecimenError::Diverged {
+            cycle: self.cycles,
+            at: format!("ball {ball} (fastest, {speed:.3e} m/s)"),
+            timestep: self.dt,
+            why: format!(
+                "the assembly created {:.3e} J of energy over {n} cycles (boundary work                  {:.3e} J, strain change {:.3e} J, kinetic change {:.3e} J, dissipation                  {:.3e} J), more than the balance's bound {bound:.3e} J",
+                -e.residual, e.boundary_work, e.strain_change, e.kinetic_change, e.dissipation
             ),
             knob: self.likely_knob(ball, speed),
         })
