@@ -200,7 +200,9 @@ impl<M: ContactModel> Solver<M> {
         let balance = self.energy_balance();
         let budget = match &balance {
             Some(e) => {
-                (e.kinetic - e.kinetic_change) + (e.strain - e.strain_change) + e.boundary_work.abs()
+                (e.kinetic - e.kinetic_change)
+                    + (e.strain - e.strain_change)
+                    + e.boundary_work.abs()
             }
             None => self.guard.start + self.guard.work.abs(),
         };
