@@ -146,6 +146,40 @@ fn a_quick_cylinder_scene_runs_and_reports_both_copies() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `energies = true`: each copy's squeeze writes its energy balance, which closes within the
+/// bound of docs/stability.md §4.2 (`2·|W|/N` plus what the contacts booked); springs without
+/// the Poisson force (ν = 0), whose balance can close (the Poisson force has no potential).
+/// A hole scene refuses the key.
+#[test]
+fn a_block_scene_with_energies_writes_each_copys_balance() {
+    let text = format!("energies = true\n{GOOD}")
+        .replace("steps = 100", "steps = 300")
+        .replace(
+            "kind = \"springnetwork\"\n",
+            "kind = \"springnetwork\"\npoisson = 0.0\n\n[[models]]\ngroup = 1\nkind = \"softbond\"\n",
+        );
+    let s = parse(Path::new("energy.toml"), &text).unwrap();
+    assert!(s.energies);
+    let dir = std::env::temp_dir().join(format!("bondlab-benergy-{}", std::process::id()));
+    scene::run_block_scene(&s, &dir).unwrap();
+    for f in ["energy-g0-springnetwork.json", "energy-g1-softbond.json"] {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        let e: specimens::blocks::energy::BlockEnergyBalance = serde_json::from_str(&text).unwrap();
+        assert!(e.boundary_work > 0.0 && e.strain_change > 0.0, "{f}: {e:?}");
+        let allowed = 2.0 * e.boundary_work / 300.0 + e.contacts;
+        assert!(
+            e.residual.abs() <= allowed,
+            "{f}: {e:?}, allowed {allowed:e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let hole = format!("energies = true\n{GOOD}")
+        .replace("cylinder-tet", "plate-hole")
+        .replace("kind = \"squeeze\"\nsteps = 100", "kind = \"hole\"");
+    let e = err(&hole);
+    assert!(e.contains("`energies`") && e.contains("hole"), "{e}");
+}
+
 /// A stop request: set before the run, nothing runs and no summary is written; set once the
 /// first copy's history is on disk, the run ends with that copy's row alone, inside the
 /// second copy's loading (400 steps, read every 10), and again without a summary.

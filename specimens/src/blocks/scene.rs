@@ -4,6 +4,8 @@
 //! ```toml
 //! kind = "blocks"               # required: marks a block scene (ball scenes have no `kind`)
 //! name = "cylinder-tet"         # optional, default the file stem
+//! energies = false              # optional, squeeze only: book the energy balance of the
+//!                               #   loading and write it to energy-g<group>-<model>.json
 //!
 //! [specimen]
 //! geometry = "cylinder-tet"     # "cylinder-tet", "cylinder-voronoi" (Laguerre) or "plate-hole"
@@ -186,6 +188,8 @@ pub struct BlockScene {
     pub models: Vec<(u32, ModelSpec)>,
     /// The test.
     pub test: TestSpec,
+    /// Whether the squeeze books its energy balance (`energies`; off by default).
+    pub energies: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -193,6 +197,7 @@ pub struct BlockScene {
 struct RawScene {
     kind: String,
     name: Option<String>,
+    energies: Option<bool>,
     specimen: Spanned<RawSpecimen>,
     models: Vec<Spanned<RawModel>>,
     test: Spanned<RawTest>,
@@ -566,6 +571,14 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
             }
         }
     };
+    let energies = raw.energies.unwrap_or(false);
+    if energies && matches!(test, TestSpec::Hole { .. }) {
+        return Err(cx.at(
+            None,
+            "energies",
+            "true: the hole test books no energy balance (the squeeze does)",
+        ));
+    }
     let name = raw.name.unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -577,6 +590,7 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
         specimen,
         models,
         test,
+        energies,
     })
 }
 

@@ -293,7 +293,7 @@ fn run_squeeze(
                 },
                 &Method::ComputeStiffness { emod, poisson },
                 &so,
-                false,
+                scene.energies,
                 stop,
             ),
             ModelSpec::SoftBond { emod, kratio } => cylinder_squeeze_until(
@@ -305,7 +305,7 @@ fn run_squeeze(
                 },
                 &Method::Deformability { emod, kratio },
                 &so,
-                false,
+                scene.energies,
                 stop,
             ),
         };
@@ -314,6 +314,12 @@ fn run_squeeze(
             r => r?,
         };
         r.write_history_csv(&out.join(format!("squeeze-g{group}-{}.csv", model.name())))?;
+        if let Some(e) = &r.energy {
+            let json = serde_json::to_string_pretty(e)
+                .map_err(|e| super::error::invalid("energy balance", e, "serialisable"))?;
+            let path = out.join(format!("energy-g{group}-{}.json", model.name()));
+            crate::checkpoint::atomic_write(&path, json.as_bytes())?;
+        }
         rows.push(squeeze_row(scene, *group, model, &r, quick));
     }
     Ok((rows, false))

@@ -59,6 +59,7 @@ pub fn verify_scenes(size: SpecimenSize) -> Vec<BlockScene> {
         specimen: specimen(geometry),
         models,
         test,
+        energies: false,
     };
     vec![
         scene(
