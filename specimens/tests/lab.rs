@@ -547,7 +547,7 @@ fn ucs_agrees_with_ucs2_and_run_lists_give_the_same_results_on_one_and_two_jobs(
     // (docs/stability.md §4.3).
     assert!(u.peak_stress_pa < 0.0, "{}", u.peak_stress_pa);
     let ratio = u.peak_stress_pa / u2.peak_stress_pa;
-    assert!(ratio >= 1.0 && ratio < 1.4, "ucs/ucs2 peak {ratio}");
+    assert!((1.0..1.4).contains(&ratio), "ucs/ucs2 peak {ratio}");
     let er = u.youngs_modulus_pa / u2.youngs_modulus_pa;
     assert!(er > 0.7 && er < 1.3, "ucs/ucs2 E {er}");
     assert!(
