@@ -23,7 +23,7 @@
 //! `len` (the others hold values of an earlier block, or zeros: their results are unused).
 
 use super::frame_store::{FrameBlock, LANES, Lanes, V3};
-use super::{ContactOutput, ForceKernel, caps, prefetch};
+use super::{ContactOutput, ForceKernel, PREFETCH_MIN_BALLS, caps, prefetch};
 use crate::cycle::StiffnessTerms;
 use crate::domain::image_axis;
 use contact_api::{ContactEnds, ContactGeometry, ContactModel, Events, StepInput};
@@ -415,8 +415,13 @@ impl<M: ContactModel> ForceKernel<'_, M> {
         let models = self.models.range(c0, len);
         let dt = self.dt;
         // The next block's second balls, at indices no hardware prefetcher predicts: their
-        // loads are in flight while this block runs ([`prefetch`]).
-        let next = (c0 + len).min(self.pairs.len())..(c0 + len + LANES).min(self.pairs.len());
+        // loads are in flight while this block runs ([`prefetch`]); only where the balls
+        // outgrow the cache ([`PREFETCH_MIN_BALLS`]).
+        let next = if self.pos.len() >= PREFETCH_MIN_BALLS {
+            (c0 + len).min(self.pairs.len())..(c0 + len + LANES).min(self.pairs.len())
+        } else {
+            0..0
+        };
         for p in &self.pairs[next] {
             let j = p[1] as usize;
             prefetch(&self.pos[j]);

@@ -1173,6 +1173,14 @@ impl Gather<'_> {
     }
 }
 
+/// Ball count from which the contact loop prefetches the second balls ([`prefetch`]).
+///
+/// Why: the loop reads about 80 bytes of ball data per end (position, velocity, spin, radius);
+/// below 4096 balls (320 KiB) those arrays stay in a core's L2 cache, there are no misses to
+/// hide, and the prefetch loop is only extra instructions: on bench-2000 it cost 10–20 %
+/// (specimens/PERFORMANCE.md, eleventh round), on bench-20000 it saves 1–13 %.
+pub(crate) const PREFETCH_MIN_BALLS: usize = 4096;
+
 /// Asks the CPU to start loading the cache line holding `r` (a hint: no effect on results).
 ///
 /// Why: the contact loop reads ball `j` of every pair at indices the hardware prefetcher
