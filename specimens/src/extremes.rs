@@ -613,13 +613,7 @@ fn brick_run(p: &Packing, set: &Settings) -> Result<Run> {
             let sm = &o.summary;
             let e = sm.energy.ok_or_else(|| invalid("energies", "off", "on"))?;
             let n = sm.cycles.max(1);
-            let allowed = 2.0 * e.boundary_work.abs() / n as f64 + e.bonds + e.friction;
-            let scale = e
-                .boundary_work
-                .abs()
-                .max(e.strain_change.abs())
-                .max(e.kinetic_change.abs())
-                .max(e.dissipation.abs());
+            let (allowed, scale) = (e.bound(n), e.term_scale());
             let result = sm.peak_stress_pa / v.emod;
             let finite = e.is_finite()
                 && o.rows
@@ -635,8 +629,7 @@ fn brick_run(p: &Packing, set: &Settings) -> Result<Run> {
                 if let Ok(p) = run_test(&s, &spec, &to_peak, None)
                     && let Some(ep) = p.summary.energy
                 {
-                    let n = p.summary.cycles.max(1) as f64;
-                    let bound = 2.0 * ep.boundary_work.abs() / n + ep.bonds + ep.friction;
+                    let bound = ep.bound(p.summary.cycles);
                     let verdict = if ep.residual.abs() <= bound {
                         "within it: the energy appears after the peak"
                     } else {
@@ -734,13 +727,7 @@ fn linear_run(p: &Packing, set: &Settings) -> Result<Run> {
             // Tension positive: compression lowers p, so the modulus is (p0 − p1)/ε_v.
             let result = (p0 - p1) / ev / (set.stiffness * u);
             let n = rep.cycles.max(1);
-            let allowed = 2.0 * e.boundary_work.abs() / n as f64 + e.bonds + e.friction;
-            let scale = e
-                .boundary_work
-                .abs()
-                .max(e.strain_change.abs())
-                .max(e.kinetic_change.abs())
-                .max(e.dissipation.abs());
+            let (allowed, scale) = (e.bound(n), e.term_scale());
             let (outcome, note) = classify(result, e.residual, allowed, scale, e.is_finite());
             Ok(Run {
                 outcome,

@@ -184,9 +184,6 @@ mod tetrahedra {
 fn a_uniform_uniaxial_strain_balances_every_block_of_the_bcc_cylinder() {
     use contact_api::ContactEnds;
     use nalgebra::Vector3;
-    use specimens::blocks::assembly::{BlockAssembly, BlockParams};
-    use specimens::blocks::scaling::BlockTimestep;
-    use specimens::body::Fixity;
     use specimens::geometry::FaceTag;
     use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_tet};
     use specimens::geometry::tetmesh::TetLattice;
@@ -199,35 +196,9 @@ fn a_uniform_uniaxial_strain_balances_every_block_of_the_bcc_cylinder() {
     let e = 80e9;
     let eps_zz = -1e-7;
     let eps = Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, eps_zz));
-    let sn = models::SpringNetwork {
-        ten: 1e100,
-        coh: 1e100,
-        ..Default::default()
-    };
-    let method = Method::ComputeStiffness {
-        emod: e,
-        poisson: 0.0,
-    };
-    let params = BlockParams {
-        timestep: BlockTimestep::Fixed(1.0),
-        damping: 0.0,
-        ..BlockParams::default()
-    };
-    let mut a = BlockAssembly::new(
-        &spec.blocks,
-        &spec.contacts,
-        &sn,
-        Some(&method),
-        true,
-        params,
-    )
-    .unwrap();
-    for (k, b) in spec.blocks.blocks.iter().enumerate() {
-        a.blocks
-            .set_velocity(k, eps * b.seed.unwrap().coords, Vector3::zeros());
-        a.blocks.fix(k, Fixity::ALL);
-    }
-    a.cycle(1).unwrap();
+    let a = impose_once(&spec.blocks, &spec.contacts, |k| {
+        eps * spec.blocks.blocks[k].seed.unwrap().coords
+    });
     for k in 0..a.contacts.len() {
         let ContactEnds::Faces { area, .. } = a.contacts.geometry[k].ends else {
             panic!("block contacts have faces")
@@ -267,9 +238,6 @@ fn a_uniform_uniaxial_strain_balances_every_block_of_the_bcc_cylinder() {
 fn a_uniform_uniaxial_strain_balances_every_uncut_block_of_the_delaunay_cylinder() {
     use contact_api::ContactEnds;
     use nalgebra::Vector3;
-    use specimens::blocks::assembly::{BlockAssembly, BlockParams};
-    use specimens::blocks::scaling::BlockTimestep;
-    use specimens::body::Fixity;
     use specimens::geometry::FaceTag;
     use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_tet};
     use specimens::geometry::tetmesh::TetLattice;
@@ -281,35 +249,9 @@ fn a_uniform_uniaxial_strain_balances_every_uncut_block_of_the_delaunay_cylinder
     let spec = cylinder_tet(&opts, 3.0, 0.0, TetLattice::Delaunay, 1).unwrap();
     let (e, eps_zz) = (80e9, -1e-7);
     let eps = Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, eps_zz));
-    let sn = models::SpringNetwork {
-        ten: 1e100,
-        coh: 1e100,
-        ..Default::default()
-    };
-    let method = Method::ComputeStiffness {
-        emod: e,
-        poisson: 0.0,
-    };
-    let params = BlockParams {
-        timestep: BlockTimestep::Fixed(1.0),
-        damping: 0.0,
-        ..BlockParams::default()
-    };
-    let mut a = BlockAssembly::new(
-        &spec.blocks,
-        &spec.contacts,
-        &sn,
-        Some(&method),
-        true,
-        params,
-    )
-    .unwrap();
-    for (k, b) in spec.blocks.blocks.iter().enumerate() {
-        a.blocks
-            .set_velocity(k, eps * b.seed.unwrap().coords, Vector3::zeros());
-        a.blocks.fix(k, Fixity::ALL);
-    }
-    a.cycle(1).unwrap();
+    let a = impose_once(&spec.blocks, &spec.contacts, |k| {
+        eps * spec.blocks.blocks[k].seed.unwrap().coords
+    });
     let mut h_min = f64::INFINITY;
     for k in 0..a.contacts.len() {
         let ContactEnds::Faces { area, length } = a.contacts.geometry[k].ends else {
@@ -340,4 +282,118 @@ fn a_uniform_uniaxial_strain_balances_every_uncut_block_of_the_delaunay_cylinder
     assert!(uncut > 1500, "{uncut} uncut blocks");
     // The cut ones are not all balanced: a face of a deleted sliver carries no traction.
     assert!(cut_unbalanced > 0);
+}
+
+/// One cycle of the spring network (ν = 0, E = 80e9) on `set` with `contacts`, every block held
+/// at the velocity `velocity(k)` (a displacement per unit step): the contact forces of that
+/// imposed field.
+fn impose_once(
+    set: &specimens::geometry::BlockSet,
+    contacts: &[specimens::geometry::BlockContact],
+    velocity: impl Fn(usize) -> nalgebra::Vector3<f64>,
+) -> specimens::blocks::assembly::BlockAssembly<models::SpringNetwork> {
+    use nalgebra::Vector3;
+    use specimens::blocks::assembly::{BlockAssembly, BlockParams};
+    use specimens::blocks::scaling::BlockTimestep;
+    use specimens::body::Fixity;
+    let sn = models::SpringNetwork {
+        ten: 1e100,
+        coh: 1e100,
+        ..Default::default()
+    };
+    let method = Method::ComputeStiffness {
+        emod: 80e9,
+        poisson: 0.0,
+    };
+    let params = BlockParams {
+        timestep: BlockTimestep::Fixed(1.0),
+        damping: 0.0,
+        ..BlockParams::default()
+    };
+    let mut a = BlockAssembly::new(set, contacts, &sn, Some(&method), true, params).unwrap();
+    for k in 0..set.len() {
+        a.blocks.set_velocity(k, velocity(k), Vector3::zeros());
+        a.blocks.fix(k, Fixity::ALL);
+    }
+    a.cycle(1).unwrap();
+    a
+}
+
+/// `PlatenSprings::FromCap` (docs/fidelity.md §2.2): the springs from the platen pieces to the
+/// free blocks span from the cap plane. Under a uniform uniaxial strain (ν = 0) with each
+/// platen moving as its cap plane, every such spring whose normal line reaches the cap carries
+/// the exact traction `E·ε·n`, on the unstructured cylinder; the built springs (from the cut
+/// pieces' own seeds) miss it by order one, which is why the deck's platen strain reads the
+/// specimen about one length unit short at each end.
+#[test]
+fn from_cap_platen_springs_carry_the_exact_traction_of_a_uniform_strain() {
+    use contact_api::ContactEnds;
+    use nalgebra::Vector3;
+    use specimens::blocks::lab::{platen_blocks, springs_from_cap};
+    use specimens::geometry::specimen::{CylinderSpecimenOptions, cylinder_tet};
+    use specimens::geometry::tetmesh::TetLattice;
+
+    let opts = CylinderSpecimenOptions {
+        replica: None,
+        ..CylinderSpecimenOptions::protocol()
+    };
+    let spec = cylinder_tet(&opts, 3.0, 0.0, TetLattice::Delaunay, 1).unwrap();
+    let (bottom, top) = platen_blocks(&spec.blocks, &opts.cylinder);
+    let mut side = vec![0.0; spec.blocks.len()];
+    let half = 0.5 * opts.cylinder.height;
+    for &k in &bottom {
+        side[k] = opts.cylinder.centre.z - half;
+    }
+    for &k in &top {
+        side[k] = opts.cylinder.centre.z + half;
+    }
+    let mut from_cap = spec.contacts.clone();
+    let fallbacks = springs_from_cap(&spec.blocks, &mut from_cap, &bottom, &top, &opts.cylinder);
+    let (e, eps_zz) = (80e9, -1e-7);
+    let eps = Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, eps_zz));
+    // Free blocks at the field at their seeds, platens at the field at their cap plane.
+    let field = |k: usize| {
+        if side[k] != 0.0 {
+            Vector3::new(0.0, 0.0, eps_zz * side[k])
+        } else {
+            eps * spec.blocks.blocks[k].seed.unwrap().coords
+        }
+    };
+    let rel_err = |a: &specimens::blocks::assembly::BlockAssembly<models::SpringNetwork>,
+                   k: usize| {
+        let ContactEnds::Faces { area, .. } = a.contacts.geometry[k].ends else {
+            panic!("block contacts have faces")
+        };
+        (a.contacts.load[k].force / area - eps * a.contacts.normal0[k] * e).norm()
+            / (e * eps_zz.abs())
+    };
+    let cap = impose_once(&spec.blocks, &from_cap, field);
+    let built = impose_once(&spec.blocks, &spec.contacts, field);
+    let (mut exact, mut built_worst) = (0, 0.0f64);
+    assert_eq!(cap.contacts.len(), from_cap.len());
+    for (k, (c, c0)) in from_cap.iter().zip(&spec.contacts).enumerate() {
+        let (i, j) = (cap.contacts.i[k], cap.contacts.j[k]);
+        assert_eq!((i, j), (c.i, c.j), "contacts keep the list order");
+        let platen_free = (side[i] != 0.0) != (side[j] != 0.0);
+        if !platen_free {
+            continue;
+        }
+        built_worst = built_worst.max(rel_err(&built, k));
+        let changed = c.h != c0.h;
+        if changed {
+            let err = rel_err(&cap, k);
+            assert!(
+                err < 1e-9,
+                "contact {k} ({i}, {j}): relative traction error {err}"
+            );
+            exact += 1;
+        }
+    }
+    assert!(exact > 150, "{exact} platen–free contacts from the cap");
+    // A handful of free seeds lie beyond the cap: they keep the built h.
+    assert!(fallbacks * 10 < exact, "{fallbacks} fallbacks");
+    assert!(
+        built_worst > 0.1,
+        "built springs: worst error {built_worst}"
+    );
 }

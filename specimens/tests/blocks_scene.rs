@@ -99,6 +99,23 @@ fn bad_block_scenes_name_the_file_the_line_and_the_key() {
         e.contains("line 6") && e.contains("fcc") && e.contains("bcc"),
         "{e}"
     );
+    let e = err(&GOOD.replace("steps = 100", "steps = 100\nplatens = \"glued\""));
+    assert!(
+        e.contains("line 14") && e.contains("glued") && e.contains("at-cap"),
+        "{e}"
+    );
+    let at_cap = parse(
+        Path::new("good.toml"),
+        &GOOD.replace("steps = 100", "steps = 100\nplatens = \"at-cap\""),
+    )
+    .unwrap();
+    assert!(matches!(
+        at_cap.test,
+        specimens::blocks::scene::TestSpec::Squeeze {
+            platens: specimens::blocks::scene::Platens::AtCap,
+            ..
+        }
+    ));
     let e = err(&GOOD.replace("kind = \"squeeze\"", "kind = \"hole\""));
     assert!(e.contains("`kind`") && e.contains("plate-hole"), "{e}");
     let e = err(&GOOD.replace("steps = 100", "steps = 100\nstress = [1, 2, 3]"));

@@ -10,7 +10,7 @@
 
 use contact_api::Method;
 use nalgebra::Point3;
-use specimens::blocks::lab::{SqueezeOptions, cylinder_squeeze};
+use specimens::blocks::lab::{PlatenSprings, SqueezeOptions, cylinder_squeeze};
 use specimens::geometry::delaunay::{BlockSeeds, DelaunayOptions, UnstructuredMesh};
 use specimens::geometry::packing::PackingOptions;
 use specimens::geometry::specimen::{
@@ -24,68 +24,121 @@ struct Case {
     packing: &'static str,
     smooth: bool,
     tall: bool,
+    cap: bool,
 }
 
 const CASES: &[Case] = &[
+    Case {
+        name: "delaunay-cap",
+        packing: "delaunay",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
+    Case {
+        name: "delaunay-platens",
+        packing: "delaunay",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
+    Case {
+        name: "bcc-platens",
+        packing: "bcc",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
+    Case {
+        name: "laguerre-platens",
+        packing: "laguerre",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
+    Case {
+        name: "bcc-cap",
+        packing: "bcc",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
+    Case {
+        name: "laguerre-cap",
+        packing: "laguerre",
+        smooth: false,
+        tall: false,
+        cap: true,
+    },
     Case {
         name: "bcc",
         packing: "bcc",
         smooth: false,
         tall: false,
+        cap: false,
     },
     Case {
         name: "delaunay",
         packing: "delaunay",
         smooth: false,
         tall: false,
+        cap: false,
     },
     Case {
         name: "laguerre",
         packing: "laguerre",
         smooth: false,
         tall: false,
+        cap: false,
     },
     Case {
         name: "bcc-smooth",
         packing: "bcc",
         smooth: true,
         tall: false,
+        cap: false,
     },
     Case {
         name: "delaunay-smooth",
         packing: "delaunay",
         smooth: true,
         tall: false,
+        cap: false,
     },
     Case {
         name: "delaunay-tall",
         packing: "delaunay",
         smooth: false,
         tall: true,
+        cap: false,
     },
     Case {
         name: "laguerre-smooth",
         packing: "laguerre",
         smooth: true,
         tall: false,
+        cap: false,
     },
     Case {
         name: "delaunay-centroid",
         packing: "delaunay-centroid",
         smooth: false,
         tall: false,
+        cap: false,
     },
     Case {
         name: "bcc-tall",
         packing: "bcc",
         smooth: false,
         tall: true,
+        cap: false,
     },
     Case {
         name: "laguerre-tall",
         packing: "laguerre",
         smooth: false,
         tall: true,
+        cap: false,
     },
 ];
 
@@ -109,8 +162,10 @@ fn cylinder_fidelity_study() {
     let steps: u64 = std::env::var("FIDELITY_STEPS")
         .map(|s| s.trim().parse().expect("FIDELITY_STEPS: an integer"))
         .unwrap_or(1600);
+    // `FIDELITY_KEEP_SLIVERS` (diagnostic): keep the trimmed slivers the deck deletes.
+    let keep_slivers = std::env::var("FIDELITY_KEEP_SLIVERS").is_ok();
     println!(
-        "case,seed,blocks,E_deck/E_in,E_bulk/E_in,nu_deck/nu_in,nu_bulk/nu_in,A_section/A_cap,eps_bulk/eps_platen,E_centroids/E_in,E_drift,wall_s"
+        "case,seed,blocks,E_deck/E_in,E_bulk/E_in,nu_deck/nu_in,nu_blocks/nu_in,nu_bulk/nu_in,A_section/A_cap,eps_bulk/eps_platen,E_centroids/E_in,E_drift,fallbacks,wall_s"
     );
     for case in CASES {
         if pick
@@ -122,6 +177,13 @@ fn cylinder_fidelity_study() {
         for &seed in &seeds {
             let mut opts = CylinderSpecimenOptions::protocol();
             opts.replica = None;
+            // "-platens": the platen springs from the cap and the cap pieces kept as platens.
+            opts.slivers.keep_cap_pieces = case.name.ends_with("-platens");
+            if keep_slivers {
+                // Only flat pieces go: the cap-area deficit without sliver deletion.
+                opts.slivers.max_aspect_ratio = f64::MAX;
+                opts.slivers.min_volume = 0.0;
+            }
             if case.tall {
                 // Twice the height, the same radius and box section.
                 opts.min = Point3::new(-30.0, -10.0, -36.0);
@@ -145,6 +207,11 @@ fn cylinder_fidelity_study() {
             let so = SqueezeOptions {
                 cylinder: opts.cylinder,
                 smooth_platens: case.smooth,
+                platen_springs: if case.cap {
+                    PlatenSprings::FromCap
+                } else {
+                    PlatenSprings::AsBuilt
+                },
                 // The taller specimen takes the same strain: twice the platen travel per step
                 // would double the rate, so keep the speed and double the steps.
                 steps: if case.tall { 2 * steps } else { steps },
@@ -165,17 +232,19 @@ fn cylinder_fidelity_study() {
             )
             .expect("squeeze");
             println!(
-                "{},{seed},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2e},{:.1}",
+                "{},{seed},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.2e},{},{:.1}",
                 case.name,
                 r.blocks,
                 r.e_measured / 80e9,
                 r.e_interior / 80e9,
                 r.nu_protocol / nu,
+                r.nu_measured / nu,
                 r.nu_lateral / nu,
                 r.section_area / r.area,
                 r.strain_interior / r.strain,
                 r.e_platen_centroids / 80e9,
                 r.e_drift,
+                r.platen_fallbacks,
                 t.elapsed().as_secs_f64()
             );
         }

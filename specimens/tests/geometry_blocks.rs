@@ -401,6 +401,7 @@ fn trimming_reproduces_the_faceted_cylinder() {
         max_aspect_ratio: f64::INFINITY,
         min_volume_fraction: 0.0,
         only_cut: false,
+        keep_cap_pieces: false,
     };
     let (min, max) = (Point3::origin(), Point3::new(4.0, 4.0, 6.0));
     // Tets.
@@ -770,4 +771,43 @@ fn kuhn_meshes_are_unchanged_by_the_lattice_option() {
     assert_eq!(m.tets.len(), 48);
     assert!(m.node(0).is_none());
     assert!(m.blocks().unwrap().blocks.iter().all(|b| b.seed.is_none()));
+}
+
+/// `SliverRule::keep_cap_pieces`: every piece with a face on a cap and a volume of at least
+/// the floor survives the trim, so the caps are covered (their area is the faceted polygon's
+/// to 1e-4), while the deck's rule deletes the thin cap pieces and leaves holes; side slivers
+/// go either way.
+#[test]
+fn keeping_the_cap_pieces_covers_the_caps_exactly() {
+    use specimens::geometry::delaunay::{BlockSeeds, DelaunayOptions, UnstructuredMesh};
+    let (min, max) = (Point3::new(-4.0, -4.0, -5.0), Point3::new(4.0, 4.0, 5.0));
+    let mesh = UnstructuredMesh::generate(&DelaunayOptions::with_edge(min, max, 1.5, 3)).unwrap();
+    let cyl = Cylinder::along_z(Point3::origin(), 3.2, 8.0);
+    let nf = cyl.facets;
+    // The faceted cap: n triangles of circumradius R.
+    let polygon =
+        0.5 * nf as f64 * cyl.radius.powi(2) * (2.0 * std::f64::consts::PI / nf as f64).sin();
+    let mut deck = mesh.blocks(BlockSeeds::default()).unwrap();
+    let mut kept = deck.clone();
+    let r_deck = trim_to_cylinder(&mut deck, &cyl, &SliverRule::default()).unwrap();
+    let rule = SliverRule {
+        keep_cap_pieces: true,
+        ..SliverRule::default()
+    };
+    let r_kept = trim_to_cylinder(&mut kept, &cyl, &rule).unwrap();
+    for tag in [FaceTag::Clip(nf), FaceTag::Clip(nf + 1)] {
+        // Only pieces below the absolute volume floor (1e-5) still go: a cap covered to 1e-4.
+        let gap_kept = 1.0 - kept.tagged_area(tag) / polygon;
+        let gap_deck = 1.0 - deck.tagged_area(tag) / polygon;
+        assert!(
+            (0.0..1e-4).contains(&gap_kept),
+            "cap {tag:?}: kept gap {gap_kept}"
+        );
+        assert!(
+            gap_deck > 10.0 * gap_kept.max(1e-6),
+            "cap {tag:?}: deck gap {gap_deck}"
+        );
+    }
+    assert!(r_kept.slivers < r_deck.slivers);
+    assert!(r_kept.slivers > 0, "side slivers still go");
 }

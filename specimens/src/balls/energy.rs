@@ -97,12 +97,7 @@ impl EnergyBalance {
         let bonds = d.softening + d.breakage;
         let dissipation = friction + d.dashpot + bonds + damping + removed;
         let residual = work - du - dk - dissipation;
-        let scale = work
-            .abs()
-            .max(du.abs())
-            .max(dk.abs())
-            .max(dissipation.abs());
-        EnergyBalance {
+        let mut b = EnergyBalance {
             boundary_work: work,
             strain: u,
             strain_change: du,
@@ -115,12 +110,31 @@ impl EnergyBalance {
             removed,
             dissipation,
             residual,
-            relative_error: if scale > 0.0 {
-                residual.abs() / scale
-            } else {
-                0.0
-            },
+            relative_error: 0.0,
+        };
+        let scale = b.term_scale();
+        if scale > 0.0 {
+            b.relative_error = residual.abs() / scale;
         }
+        b
+    }
+
+    /// The residual the time scheme allows over `cycles` cycles (J, ≥ 0):
+    /// `2·|W|/N + D_bonds + D_friction` (docs/stability.md §4.2). Velocity Verlet books the
+    /// boundary power at half steps, which errs by up to `|W|/N` at each end of the run;
+    /// softening, breakage and slip release energy within one cycle, booked in full.
+    pub fn bound(&self, cycles: u64) -> f64 {
+        2.0 * self.boundary_work.abs() / cycles.max(1) as f64 + self.bonds + self.friction
+    }
+
+    /// The largest of `|W|`, `|ΔU|`, `|ΔK|`, `|D|` (J): the size of the terms the residual is
+    /// summed from, so `1e-9 ×` it is the sums' own round-off.
+    pub fn term_scale(&self) -> f64 {
+        self.boundary_work
+            .abs()
+            .max(self.strain_change.abs())
+            .max(self.kinetic_change.abs())
+            .max(self.dissipation.abs())
     }
 
     /// True when every term is finite.

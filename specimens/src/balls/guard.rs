@@ -215,17 +215,23 @@ impl<M: ContactModel> Solver<M> {
         if !kinetic.is_finite() || !power.is_finite() {
             return Err(self.non_finite_error());
         }
+        Err(self.diverged(format!(
+            "kinetic energy {kinetic:.3e} J is more than {FACTOR} times the energy budget \
+             {budget:.3e} J (start energy + boundary work)"
+        )))
+    }
+
+    /// A [`SpecimenError::Diverged`] at this cycle for `why`, naming the fastest ball and the
+    /// knob most likely to blame.
+    fn diverged(&self, why: String) -> SpecimenError {
         let (ball, speed) = self.fastest_ball();
-        Err(SpecimenError::Diverged {
+        SpecimenError::Diverged {
             cycle: self.cycles,
             at: format!("ball {ball} (fastest, {speed:.3e} m/s)"),
             timestep: self.dt,
-            why: format!(
-                "kinetic energy {kinetic:.3e} J is more than {FACTOR} times the energy budget \
-                 {budget:.3e} J (start energy + boundary work)"
-            ),
+            why,
             knob: self.likely_knob(ball, speed),
-        })
+        }
     }
 
     /// With energy bookkeeping on, the sharper test: the assembly may not hold more energy
@@ -238,28 +244,18 @@ impl<M: ContactModel> Solver<M> {
         let Some(n) = self.energy_cycles() else {
             return Ok(());
         };
-        let bound = 2.0 * e.boundary_work.abs() / n.max(1) as f64 + e.bonds + e.friction;
+        let bound = e.bound(n);
         // Round-off of the sums themselves (terms of up to the largest one's size).
-        let scale = e
-            .boundary_work
-            .abs()
-            .max(e.strain_change.abs())
-            .max(e.kinetic_change.abs())
-            .max(e.dissipation.abs());
+        let scale = e.term_scale();
         if e.residual >= -(bound + 1e-9 * scale) {
             return Ok(());
         }
-        let (ball, speed) = self.fastest_ball();
-        Err(SpecimenError::Diverged {
-            cycle: self.cycles,
-            at: format!("ball {ball} (fastest, {speed:.3e} m/s)"),
-            timestep: self.dt,
-            why: format!(
-                "the assembly created {:.3e} J of energy over {n} cycles (boundary work                  {:.3e} J, strain change {:.3e} J, kinetic change {:.3e} J, dissipation                  {:.3e} J), more than the balance's bound {bound:.3e} J",
-                -e.residual, e.boundary_work, e.strain_change, e.kinetic_change, e.dissipation
-            ),
-            knob: self.likely_knob(ball, speed),
-        })
+        Err(self.diverged(format!(
+            "the assembly created {:.3e} J of energy over {n} cycles (boundary work {:.3e} J, \
+             strain change {:.3e} J, kinetic change {:.3e} J, dissipation {:.3e} J), more than \
+             the balance's bound {bound:.3e} J",
+            -e.residual, e.boundary_work, e.strain_change, e.kinetic_change, e.dissipation
+        )))
     }
 
     /// The error of a state that became non-finite: the first ball with a non-finite

@@ -58,6 +58,10 @@ pub struct BlockAssembly<M: BlockModel> {
     /// The divergence guard's budget and the energy balance ([`super::energy`]); not saved.
     #[serde(skip)]
     pub(crate) watch: super::energy::BlockWatch,
+    /// Blocks whose stress is borrowed from their neighbours ([`Self::borrow_stress`]), with
+    /// the contacts and areas to borrow from; empty: none.
+    #[serde(default)]
+    borrowed: Vec<(usize, Vec<(usize, f64)>)>,
 }
 
 impl<M: BlockModel> BlockAssembly<M> {
@@ -84,6 +88,7 @@ impl<M: BlockModel> BlockAssembly<M> {
             dt: 0.0,
             cycles: 0,
             watch: Default::default(),
+            borrowed: Vec::new(),
         };
         a.update_timestep()?;
         Ok(a)
@@ -118,6 +123,7 @@ impl<M: BlockModel> BlockAssembly<M> {
             self.contacts
                 .step(&self.blocks, self.dt, self.params.elastic_only);
             self.contacts.gather(&mut self.blocks);
+            self.lend_stress();
             self.cycles += 1;
             if old.is_some() {
                 self.book_after_gather();
@@ -131,6 +137,53 @@ impl<M: BlockModel> BlockAssembly<M> {
     /// applied loads (no motion, no model step).
     pub fn refresh_resultants(&mut self) {
         self.contacts.gather(&mut self.blocks);
+        self.lend_stress();
+    }
+
+    /// From now on each block of `ids` takes as its stress the contact-area-weighted mean of
+    /// its other neighbours' stresses (zero with none), in place of its own contact sum.
+    ///
+    /// Why: a held loading block (a platen piece) takes a reaction from its holder that is no
+    /// contact, so `(1/V)·Σ r ⊗ F` over its contacts alone is not a stress of the material:
+    /// on a thin piece it grows as the piece thins, and through the Poisson correction of its
+    /// contacts (which uses the mean of both blocks' stresses) it blows the run up. The
+    /// neighbours' stress is what the material at the loaded face carries.
+    pub fn borrow_stress(&mut self, ids: &[usize]) {
+        let mut lender = vec![false; self.blocks.len()];
+        for &b in ids {
+            lender[b] = true;
+        }
+        let mut from: Vec<Vec<(usize, f64)>> = vec![Vec::new(); self.blocks.len()];
+        for k in 0..self.contacts.len() {
+            let (a, b) = (self.contacts.i[k], self.contacts.j[k]);
+            let area = match self.contacts.geometry[k].ends {
+                contact_api::ContactEnds::Faces { area, .. } => area,
+                _ => 0.0,
+            };
+            if lender[a] && !lender[b] {
+                from[a].push((b, area));
+            } else if lender[b] && !lender[a] {
+                from[b].push((a, area));
+            }
+        }
+        self.borrowed = ids
+            .iter()
+            .map(|&b| (b, std::mem::take(&mut from[b])))
+            .collect();
+        self.lend_stress();
+    }
+
+    fn lend_stress(&mut self) {
+        for (b, from) in &self.borrowed {
+            let total: f64 = from.iter().map(|(_, a)| a).sum();
+            let mut s = nalgebra::Matrix3::zeros();
+            if total > 0.0 {
+                for (n, a) in from {
+                    s += self.blocks.stress[*n] * (*a / total);
+                }
+            }
+            self.blocks.stress[*b] = s;
+        }
     }
 
     /// Deletes the blocks `k` with `remove[k]` and every contact touching them (the others keep
@@ -157,6 +210,15 @@ impl<M: BlockModel> BlockAssembly<M> {
         }
         self.blocks.retain_mask(remove);
         let removed = self.contacts.retain_ends(&map);
+        // Borrowed stresses follow their blocks; a removed block neither borrows nor lends.
+        if !self.borrowed.is_empty() {
+            let ids: Vec<usize> = self
+                .borrowed
+                .iter()
+                .filter_map(|(b, _)| (map[*b] != usize::MAX).then_some(map[*b]))
+                .collect();
+            self.borrow_stress(&ids);
+        }
         self.refresh_resultants();
         Ok(removed)
     }

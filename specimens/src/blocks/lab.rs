@@ -12,10 +12,16 @@
 //! * **E** = σ/ε, the secant at the end of loading.
 //! * **ν**: over the outer-surface blocks (a face on a side facet) with centroid
 //!   `−1 < z − z_0 < 1`, the radial displacement `u_r = Δx·e_r` (e_r from the axis to the initial
-//!   centroid). `nu_measured = −mean(u_r/r_b)/ε` with `r_b` each block's initial radial distance
-//!   (the radial strain at the block); the example's literal `−mean(u_r)/(R·ε)` (docs/protocols.md §3) (R the cylinder
+//!   centroid). `nu_measured = −mean(u_r/r_b)/ε` with `r_b` the initial radial distance of each
+//!   block's seed (its centroid when it has none): the radial strain at the block, since a
+//!   uniform strain moves the seeds, not the centroids, affinely; the example's literal `−mean(u_r)/(R·ε)` (docs/protocols.md §3) (R the cylinder
 //!   radius) is reported as `nu_protocol`: it is biased low by the ratio of the blocks'
 //!   centroid radius to R (about −8 % for edge-3 tetrahedra).
+//!
+//! ## Platens at the caps
+//! [`PlatenSprings::FromCap`] (with the cap pieces kept, `SliverRule::keep_cap_pieces`) makes
+//! the platens act at the cap planes; the held platen pieces then borrow their neighbours'
+//! stress ([`BlockAssembly::borrow_stress`]). docs/fidelity.md §2.2 measures it.
 //!
 //! ## Measures
 //! Besides the example's literal ones (docs/protocols.md §3) (`e_measured`, `nu_protocol`) the result carries the
@@ -96,6 +102,10 @@ pub struct SqueezeOptions {
     /// are fixed, their lateral motion is free (no end friction, no barrelling). The example
     /// fixes the whole velocity (`false`, rough platens).
     pub smooth_platens: bool,
+    /// How the springs that join a platen block to a free block get their length `h`
+    /// (default [`PlatenSprings::AsBuilt`], the specimen's own rule).
+    #[serde(default)]
+    pub platen_springs: PlatenSprings,
     /// Loading steps.
     pub steps: u64,
     /// Assembly parameters (density, damping, timestep rule).
@@ -115,11 +125,89 @@ impl SqueezeOptions {
             platen_velocity: 1e-5,
             tension: false,
             smooth_platens: false,
+            platen_springs: PlatenSprings::AsBuilt,
             steps: 1600,
             params: BlockParams::default(),
             history_every: 10,
         }
     }
+}
+
+/// The length `h` of a spring between a platen block and a free block.
+///
+/// The platen blocks (the pieces cut at the caps) are rigid and held, so the deck's strain
+/// `2·Δz_platen/H` is right only if the material the springs represent spans the whole height
+/// `H`. With the specimen's own rule the platen side of such a spring is the platen piece's seed
+/// (or centroid), which lies inside the cap; the load goes through the deepest pieces (their
+/// springs are the shortest and stiffest), and on an edge-3 tetrahedral mesh the specimen then
+/// behaves as if it were about one length unit shorter at each end (docs/fidelity.md §2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlatenSprings {
+    /// `h` as the specimen was built (seed or centroid rule of its contacts).
+    #[default]
+    AsBuilt,
+    /// `h` from the cap plane: the distance from the free block's seed (its centroid when it
+    /// has none) back along the contact normal to the cap plane, `t = (p_z − z_cap)/n_z` with
+    /// `n` pointing from the platen into the free block. Under a uniform strain with the platen
+    /// moving as the cap plane does, every such spring then carries the exact traction `σ·n`
+    /// (the node line is the normal line, as for the seed rule inside), so the deformable length
+    /// is `H`. A contact where the line does not reach the cap (`t ≤ 0` or not finite: a free
+    /// seed beyond the cap, or a normal pointing away from it) keeps its built `h` and is
+    /// counted in [`SqueezeResult::platen_fallbacks`].
+    FromCap,
+}
+
+/// The platen blocks of a specimen cut with `cylinder` (axis z): the blocks with a face on its
+/// bottom cap and those with a face on its top cap (tags `Clip(facets)`, `Clip(facets + 1)`).
+pub fn platen_blocks(set: &BlockSet, cylinder: &Cylinder) -> (Vec<usize>, Vec<usize>) {
+    let on = |tag: FaceTag| -> Vec<usize> {
+        (0..set.len())
+            .filter(|&k| set.blocks[k].shape.faces().iter().any(|f| f.tag == tag))
+            .collect()
+    };
+    let nf = cylinder.facets;
+    (on(FaceTag::Clip(nf)), on(FaceTag::Clip(nf + 1)))
+}
+
+/// Rewrites `h` of the contacts of `list` between a platen block (`bottom`, `top`) and a free
+/// block per [`PlatenSprings::FromCap`], the caps of `cylinder` (axis z) being the planes
+/// `z = centre_z ∓ height/2`; returns how many kept their built `h`.
+pub fn springs_from_cap(
+    set: &BlockSet,
+    list: &mut [BlockContact],
+    bottom: &[usize],
+    top: &[usize],
+    cylinder: &Cylinder,
+) -> usize {
+    let half = 0.5 * cylinder.height;
+    let caps = (cylinder.centre.z - half, cylinder.centre.z + half);
+    let mut side = vec![0i8; set.len()];
+    for &k in bottom {
+        side[k] = -1;
+    }
+    for &k in top {
+        side[k] = 1;
+    }
+    let mut fallbacks = 0;
+    for c in list.iter_mut() {
+        let (platen, free, n) = match (side[c.i], side[c.j]) {
+            (0, 0) => continue,
+            (p, 0) => (p, c.j, c.normal),
+            (0, p) => (p, c.i, -c.normal),
+            _ => continue,
+        };
+        let z_cap = if platen < 0 { caps.0 } else { caps.1 };
+        let b = &set.blocks[free];
+        let p = b.seed.unwrap_or_else(|| b.shape.centroid());
+        let t = (p.z - z_cap) / n.z;
+        if t.is_finite() && t > 0.0 {
+            c.h = t;
+        } else {
+            fallbacks += 1;
+        }
+    }
+    fallbacks
 }
 
 /// One row of the stress–strain history.
@@ -154,7 +242,8 @@ pub struct SqueezeResult {
     pub area: f64,
     /// Secant Young's modulus at the end (Pa).
     pub e_measured: f64,
-    /// Poisson's ratio at the end, from `u_r/r_b` (see the module docs).
+    /// Poisson's ratio at the end, from `u_r/r_b` with `r_b` the radius of each outer block's
+    /// seed (see the module docs): the deck's rule read with each block's own radius.
     pub nu_measured: f64,
     /// Poisson's ratio at the end, from `u_r/R` (the example's literal rule, docs/protocols.md §3).
     pub nu_protocol: f64,
@@ -189,6 +278,9 @@ pub struct SqueezeResult {
     pub e_platen_centroids: f64,
     /// Relative change of the secant modulus over the last 25 % of the steps (settling).
     pub e_drift: f64,
+    /// Platen–free contacts that kept their built `h` under [`PlatenSprings::FromCap`].
+    #[serde(default)]
+    pub platen_fallbacks: usize,
     /// Axial strain and stress at the end.
     pub strain: f64,
     /// Axial stress at the end (Pa).
@@ -400,7 +492,7 @@ pub fn cylinder_squeeze_until<M: BlockModel>(
         return Err(invalid("steps / history_every", opts.steps, "≥ 1"));
     }
     let t_setup = Instant::now();
-    let (set, list) = select_group(spec, opts.group);
+    let (set, mut list) = select_group(spec, opts.group);
     if set.is_empty() {
         return Err(invalid(
             "specimen group",
@@ -408,17 +500,7 @@ pub fn cylinder_squeeze_until<M: BlockModel>(
             "a group with blocks",
         ));
     }
-    let nf = opts.cylinder.facets;
-    let (bottom_tag, top_tag) = (FaceTag::Clip(nf), FaceTag::Clip(nf + 1));
-    let has = |k: usize, pred: &dyn Fn(FaceTag) -> bool| {
-        set.blocks[k].shape.faces().iter().any(|f| pred(f.tag))
-    };
-    let bottom: Vec<usize> = (0..set.len())
-        .filter(|&k| has(k, &|t| t == bottom_tag))
-        .collect();
-    let top: Vec<usize> = (0..set.len())
-        .filter(|&k| has(k, &|t| t == top_tag))
-        .collect();
+    let (bottom, top) = platen_blocks(&set, &opts.cylinder);
     if bottom.is_empty() || top.is_empty() {
         return Err(invalid(
             "platens",
@@ -426,7 +508,21 @@ pub fn cylinder_squeeze_until<M: BlockModel>(
             "blocks on both caps (is the cylinder the one the specimen was cut with?)",
         ));
     }
+    let nf = opts.cylinder.facets;
+    let (bottom_tag, top_tag) = (FaceTag::Clip(nf), FaceTag::Clip(nf + 1));
+    let has = |k: usize, pred: &dyn Fn(FaceTag) -> bool| {
+        set.blocks[k].shape.faces().iter().any(|f| pred(f.tag))
+    };
+    let platen_fallbacks = match opts.platen_springs {
+        PlatenSprings::AsBuilt => 0,
+        PlatenSprings::FromCap => springs_from_cap(&set, &mut list, &bottom, &top, &opts.cylinder),
+    };
     let mut a = BlockAssembly::new(&set, &list, template, Some(method), true, opts.params)?;
+    if opts.platen_springs == PlatenSprings::FromCap {
+        // The platens are loading blocks at the caps, not material (see `borrow_stress`).
+        let platens: Vec<usize> = bottom.iter().chain(&top).copied().collect();
+        a.borrow_stress(&platens);
+    }
     let vol: f64 = a.blocks.volume.iter().sum();
     let centre: Vector3<f64> = (0..a.blocks.len())
         .map(|k| a.blocks.pos0[k] * a.blocks.volume[k])
@@ -440,7 +536,11 @@ pub fn cylinder_squeeze_until<M: BlockModel>(
         let p = a.blocks.pos0[k];
         let d = Vector3::new(p.x - centre.x, p.y - centre.y, 0.0);
         if side && (p.z - z0).abs() < 1.0 && d.norm() > 0.0 {
-            outer.push((k, d.normalize(), d.norm()));
+            // The radius of the point whose displacement the block carries: its seed where it
+            // has one (a uniform strain moves the seeds affinely), else its centroid.
+            let q = set.blocks[k].seed.map_or(p, |q| q.coords);
+            let r = Vector3::new(q.x - centre.x, q.y - centre.y, 0.0).norm();
+            outer.push((k, d.normalize(), if r > 0.0 { r } else { d.norm() }));
         }
     }
     let probe = Probe {
@@ -519,6 +619,7 @@ pub fn cylinder_squeeze_until<M: BlockModel>(
         nu_measured: nu,
         nu_protocol: nu_p,
         e_drift: (e - back) / e,
+        platen_fallbacks,
         strain_interior,
         section_area,
         stress_interior,

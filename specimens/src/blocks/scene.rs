@@ -35,6 +35,8 @@
 //! platen_velocity = 1e-5        # squeeze: each platen (m/step under density scaling), > 0
 //! tension = false               # squeeze: pull instead
 //! smooth_platens = false        # squeeze: fix only the axial velocity and the spin of platens
+//! platens = "as-built"          # squeeze: or "at-cap": the platens act at the cap planes
+//!                               #   (cap pieces kept whatever their shape, springs from the cap)
 //! history_every = 10            # squeeze: history rows every this many steps (≥ 1)
 //! # hole: stress = [-10e6, -10e6, 10e6] (σxx, σyy, σzz, Pa, tension positive),
 //! #       ratio_limit = 1e-6, settle_tol = 1e-4, max_steps = 40000, check_every = 200
@@ -115,6 +117,24 @@ pub struct SpecimenSpec {
     pub seed: u64,
 }
 
+/// Where a squeeze's platens act (`[test].platens`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Platens {
+    /// The deck as written: the blocks with a face on a cap are the platens, cap pieces are
+    /// sliver-tested like the rest, and their springs keep the specimen's length rule.
+    #[default]
+    AsBuilt,
+    /// The platens act at the cap planes: every piece with a face on a cap is kept whatever
+    /// its shape ([`SliverRule::keep_cap_pieces`]), and its springs to the specimen span from
+    /// the cap plane ([`PlatenSprings::FromCap`]). The specimen between the caps is then the
+    /// whole height the deck's strain divides by (docs/fidelity.md §2.2).
+    ///
+    /// [`SliverRule::keep_cap_pieces`]: crate::geometry::trim::SliverRule::keep_cap_pieces
+    /// [`PlatenSprings::FromCap`]: crate::blocks::lab::PlatenSprings::FromCap
+    AtCap,
+}
+
 /// One `[[models]]` entry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ModelSpec {
@@ -157,6 +177,8 @@ pub enum TestSpec {
         tension: bool,
         /// Smooth platens.
         smooth_platens: bool,
+        /// Where the platens act.
+        platens: Platens,
         /// History every this many steps.
         history_every: u64,
     },
@@ -247,6 +269,7 @@ struct RawTest {
     platen_velocity: Option<f64>,
     tension: Option<bool>,
     smooth_platens: Option<bool>,
+    platens: Option<Platens>,
     history_every: Option<u64>,
     stress: Option<[f64; 3]>,
     ratio_limit: Option<f64>,
@@ -457,6 +480,7 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
         ("platen_velocity", t.platen_velocity.is_some()),
         ("tension", t.tension.is_some()),
         ("smooth_platens", t.smooth_platens.is_some()),
+        ("platens", t.platens.is_some()),
         ("history_every", t.history_every.is_some()),
     ];
     let hole_keys = [
@@ -494,6 +518,7 @@ pub fn parse(path: &Path, text: &str) -> Result<BlockScene, BlockSceneError> {
                 )?,
                 tension: t.tension.unwrap_or(false),
                 smooth_platens: t.smooth_platens.unwrap_or(false),
+                platens: t.platens.unwrap_or_default(),
                 history_every: cx.check(
                     &span,
                     "history_every",

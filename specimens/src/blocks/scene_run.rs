@@ -9,31 +9,31 @@
 //!   a few hundred blocks per copy), and [`HoleOptions::quick`].
 //!
 //! ## Measures of a squeeze row
-//! "The" modulus and Poisson's ratio are the **middle-half** ones (`e_interior`,
-//! `nu_lateral` of [`SqueezeResult`]): the axial strain is the least-squares slope of `Δz`
-//! against `z` over the free blocks with `|z − z_0| < H/4`, the lateral strain the mean slope
-//! of `Δx` against `x` and `Δy` against `y` over the same blocks, and the axial stress the
-//! platen force over the cross-section of the blocks at mid-height. the example's literal rule
-//! (platen force over the cap faces, platen strain `2·Δz_platen/H`, ν from `u_r/R` of the
-//! outer blocks) is reported beside them. Reasons, each measured on the exact (patch-test)
-//! BCC lattice, where the bulk rule gives E 1.000–1.002:
-//! * the platen blocks are rigid and fixed, so the layer between their centroids and the caps
-//!   does not deform and the platen strain under-counts the deforming length (E high by about
-//!   one block layer over H);
-//! * the sliver rule deletes thin pieces at the cut ends, so the cap faces miss part of the
-//!   section that carries the load (26 % on an unjittered BCC mesh, 4 % jittered: E high by as
-//!   much);
-//! * the outer-surface blocks are the trimmed ones, next to the holes the deleted slivers
-//!   leave, and `u_r/R` takes their centroids for the surface (ν biased both ways).
+//! Each row carries two sets of measures ([`Measured`]):
+//! * **the deck's** (docs/protocols.md §3): E from the platen force over the cap faces and the
+//!   platen strain `2·Δz_platen/H`; ν from the outer blocks in `−1 < z − z_0 < 1`, each block's
+//!   `u_r` over the radius of its seed (`nu_measured` of [`SqueezeResult`]), with the literal
+//!   `u_r/R` beside it;
+//! * **the bulk** (middle-half) ones, `e_interior` and `nu_lateral`: the least-squares slopes
+//!   of `Δz` against `z` (and of `Δx`, `Δy` against `x`, `y`) over the free blocks with
+//!   `|z − z_0| < H/4`, stress from the platen force over the section at mid-height.
 //!
-//! Neither is a property of the lattice; the bulk measures use only quantities inside the
-//! specimen.
+//! With `platens = "at-cap"` ([`Platens::AtCap`]) the row is judged on the deck's measures:
+//! the cap pieces are kept and their springs span from the cap plane, so the deck's strain
+//! divides by the length that deforms (docs/fidelity.md §2.2). With the platens as built it
+//! is judged on the bulk ones, since there the deck's are biased by the specimen's ends:
+//! * the platen pieces are rigid and held, and the load enters through the deepest of them, so
+//!   the specimen deforms as if about one length unit shorter at each end (E high by 7 % on
+//!   the edge-3 Delaunay mesh, 3.5 % on BCC);
+//! * the sliver rule deletes thin pieces at the caps, so the cap faces miss part of the
+//!   section that carries the load (2.5 % on Delaunay, 26 % on an unjittered BCC mesh, 11 %
+//!   jittered).
 //!
-//! Pass rule: spring-network rows pass when both bulk ratios are within 3 % of the inputs
-//! (10 % for `quick` specimens, which are surface dominated); soft-bond rows are reported, not
-//! judged (soft-bond needs calibration, docs/protocols.md §3). Hole rows pass when the crown
-//! opening `u_top` is within 15 % of plane-strain Kirsch and the ν = 0 copy opens more than
-//! every ν > 0 copy.
+//! Pass rule: spring-network rows pass when both judged ratios are within 5 % of the inputs
+//! (deck) or 3 % (bulk), 10 % for `quick` specimens, which are surface dominated; soft-bond
+//! rows are reported, not judged (soft-bond needs calibration, docs/protocols.md §3). Hole rows
+//! pass when the crown opening `u_top` is within 15 % of plane-strain Kirsch and the ν = 0 copy
+//! opens more than every ν > 0 copy.
 
 use std::path::Path;
 
@@ -46,8 +46,8 @@ use serde::{Deserialize, Serialize};
 
 use super::error::{BlockError, BlockResult};
 use super::hole::{HoleOptions, hole_test_until};
-use super::lab::{SqueezeOptions, SqueezeResult, cylinder_squeeze_until};
-use super::scene::{BlockScene, GeometryKind, ModelSpec, SpecimenSize, TestSpec};
+use super::lab::{PlatenSprings, SqueezeOptions, SqueezeResult, cylinder_squeeze_until};
+use super::scene::{BlockScene, GeometryKind, ModelSpec, Platens, SpecimenSize, TestSpec};
 use crate::geometry::packing::PackingOptions;
 use crate::geometry::specimen::{
     CylinderSpecimenOptions, Specimen, cylinder_laguerre, cylinder_tet,
@@ -56,15 +56,31 @@ use crate::geometry::trim::Cylinder;
 use crate::geometry::vtu::PolyhedraVtu;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// An input, the measured bulk value (the judged one) and the literal value of docs/protocols.md §3.
+/// An input and its measures: the middle-half (bulk) one and the deck's (docs/protocols.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Measured {
     /// The model input.
     pub input: f64,
     /// Middle-half measure.
     pub bulk: f64,
-    /// The example's literal measure (docs/protocols.md §3).
+    /// The deck's measure: E from the platen force over the cap faces and the platen strain
+    /// `2·Δz/H`; ν from the outer blocks' `u_r/r` with `r` each block's seed radius.
     pub protocol: f64,
+    /// The deck's ν rule read literally, `u_r/R` with `R` the cylinder radius (biased low by
+    /// the outer blocks' mean radius over `R`); for E the same as [`Self::protocol`].
+    #[serde(default)]
+    pub literal: f64,
+}
+
+/// Which measure a squeeze row is judged on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Judged {
+    /// The middle-half measures ([`Measured::bulk`]).
+    #[default]
+    Bulk,
+    /// The deck's measures ([`Measured::protocol`]), with platens acting at the caps.
+    Deck,
 }
 
 /// Hole measures of one copy (m).
@@ -101,6 +117,9 @@ pub struct BlockRow {
     pub hole: Option<HoleMeasured>,
     /// Tolerance of the pass rule (relative).
     pub tolerance: f64,
+    /// The measure the pass rule reads (squeeze rows).
+    #[serde(default)]
+    pub judged: Judged,
     /// `Some(pass)` when judged, `None` when only reported.
     pub pass: Option<bool>,
     /// Wall time of the test (s), geometry excluded (for hole rows: the whole two-copy run).
@@ -111,15 +130,24 @@ pub struct BlockRow {
     pub contact_steps_per_second: f64,
 }
 
-/// The rows as a Markdown table (ratios measured/input; the bulk measure first).
+/// The rows as a Markdown table (ratios measured/input; the judged measure first, the other in
+/// parentheses, and for ν the literal `u_r/R` in brackets).
 pub fn rows_table(rows: &[BlockRow]) -> String {
     let mut s = String::from(
-        "| geometry | model | blocks | contacts | E/E_in bulk (protocol) | ν/ν_in bulk (protocol) | hole u_top / Kirsch (u_side / Kirsch) | wall s | contact-steps/s | result |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| geometry | model | blocks | contacts | judged on | E/E_in judged (other) | ν/ν_in judged (other) [u_r/R] | hole u_top / Kirsch (u_side / Kirsch) | wall s | contact-steps/s | result |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let m = |m: &Option<Measured>| match m {
+        let m = |m: &Option<Measured>, literal: bool| match m {
             Some(m) if m.input != 0.0 => {
-                format!("{:.4} ({:.4})", m.bulk / m.input, m.protocol / m.input)
+                let (a, b) = match r.judged {
+                    Judged::Bulk => (m.bulk, m.protocol),
+                    Judged::Deck => (m.protocol, m.bulk),
+                };
+                let mut t = format!("{:.4} ({:.4})", a / m.input, b / m.input);
+                if literal {
+                    t.push_str(&format!(" [{:.4}]", m.literal / m.input));
+                }
+                t
             }
             _ => "-".into(),
         };
@@ -138,13 +166,18 @@ pub fn rows_table(rows: &[BlockRow]) -> String {
             None => "reported".into(),
         };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
             r.geometry,
             r.model,
             r.blocks,
             r.contacts,
-            m(&r.e),
-            m(&r.nu),
+            match (&r.e, r.judged) {
+                (None, _) => "-",
+                (Some(_), Judged::Bulk) => "bulk",
+                (Some(_), Judged::Deck) => "deck",
+            },
+            m(&r.e, false),
+            m(&r.nu, true),
             h,
             r.wall_seconds,
             if r.contact_steps_per_second > 0.0 {
@@ -177,6 +210,7 @@ fn squeeze_row(
     model: &ModelSpec,
     r: &SqueezeResult,
     quick: bool,
+    judged: Judged,
 ) -> BlockRow {
     let (label, nu_in) = match model {
         ModelSpec::SpringNetwork { poisson, .. } => {
@@ -191,14 +225,26 @@ fn squeeze_row(
         input: e_in,
         bulk: r.e_interior,
         protocol: r.e_measured,
+        literal: r.e_measured,
     };
     let nu = Measured {
         input: nu_in,
         bulk: r.nu_lateral,
-        protocol: r.nu_protocol,
+        protocol: r.nu_measured,
+        literal: r.nu_protocol,
     };
-    let tolerance = if quick { 0.10 } else { 0.03 };
-    let within = |m: &Measured| m.input > 0.0 && (m.bulk / m.input - 1.0).abs() <= tolerance;
+    let tolerance = match (quick, judged) {
+        (true, _) => 0.10,
+        (false, Judged::Bulk) => 0.03,
+        (false, Judged::Deck) => 0.05,
+    };
+    let within = |m: &Measured| {
+        let v = match judged {
+            Judged::Bulk => m.bulk,
+            Judged::Deck => m.protocol,
+        };
+        m.input > 0.0 && (v / m.input - 1.0).abs() <= tolerance
+    };
     let pass = match model {
         ModelSpec::SpringNetwork { poisson, .. } => {
             Some(within(&e) && (*poisson == 0.0 || within(&nu)))
@@ -215,6 +261,7 @@ fn squeeze_row(
         nu: Some(nu),
         hole: None,
         tolerance,
+        judged,
         pass,
         wall_seconds: r.wall_seconds,
         contact_steps_per_second: r.contact_steps_per_second,
@@ -233,6 +280,7 @@ fn run_squeeze(
         platen_velocity,
         tension,
         smooth_platens,
+        platens,
         history_every,
     } = scene.test
     else {
@@ -248,6 +296,8 @@ fn run_squeeze(
     if !scene.models.iter().any(|(g, _)| *g == 1) {
         opts.replica = None;
     }
+    let at_cap = platens == Platens::AtCap;
+    opts.slivers.keep_cap_pieces = at_cap;
     let spec: Specimen = match sp.geometry {
         GeometryKind::CylinderTet => {
             // Quick BCC: edge 1.2 gives a near-cubic spacing (1.2 × 1.2 × 1.15) in the quick
@@ -279,6 +329,11 @@ fn run_squeeze(
             platen_velocity,
             tension,
             smooth_platens,
+            platen_springs: if at_cap {
+                PlatenSprings::FromCap
+            } else {
+                PlatenSprings::AsBuilt
+            },
             steps,
             history_every,
             ..SqueezeOptions::protocol()
@@ -320,7 +375,8 @@ fn run_squeeze(
             let path = out.join(format!("energy-g{group}-{}.json", model.name()));
             crate::checkpoint::atomic_write(&path, json.as_bytes())?;
         }
-        rows.push(squeeze_row(scene, *group, model, &r, quick));
+        let judged = if at_cap { Judged::Deck } else { Judged::Bulk };
+        rows.push(squeeze_row(scene, *group, model, &r, quick, judged));
     }
     Ok((rows, false))
 }
@@ -404,6 +460,7 @@ fn run_hole(
                     u_side_kirsch: c.u_side_kirsch,
                 }),
                 tolerance: 0.15,
+                judged: Judged::Bulk,
                 pass: Some(kirsch_ok && trend_ok && r.converged),
                 wall_seconds: r.wall_seconds,
                 contact_steps_per_second: rate,

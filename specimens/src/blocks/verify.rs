@@ -31,6 +31,7 @@ pub fn verify_scenes(size: SpecimenSize) -> Vec<BlockScene> {
         platen_velocity: 1e-5,
         tension: false,
         smooth_platens: false,
+        platens: crate::blocks::scene::Platens::AtCap,
         history_every: 10,
     };
     let specimen = |geometry| SpecimenSpec {
@@ -39,15 +40,12 @@ pub fn verify_scenes(size: SpecimenSize) -> Vec<BlockScene> {
         // The protocol tet edge is written out in the scene file.
         edge: (geometry == GeometryKind::CylinderTet && size == SpecimenSize::Protocol)
             .then_some(3.0),
-        // cylinder-tet: the BCC lattice jittered by 5 % (specimens/scenes/cylinder-tet.toml);
-        // the hole plate keeps the Kuhn lattice of hole.toml.
-        jitter: if geometry == GeometryKind::CylinderTet {
-            0.05
-        } else {
-            0.2
-        },
+        // cylinder-tet: the unstructured Delaunay mesh (specimens/scenes/cylinder-tet.toml;
+        // the jitter, the default 0.2, does not apply); the hole plate keeps the Kuhn lattice
+        // of hole.toml.
+        jitter: 0.2,
         lattice: if geometry == GeometryKind::CylinderTet {
-            TetLattice::Bcc
+            TetLattice::Delaunay
         } else {
             TetLattice::Kuhn
         },

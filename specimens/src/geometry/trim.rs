@@ -129,6 +129,14 @@ pub struct SliverRule {
     /// In [`trim_to_cylinder`], test only the blocks that the trim cut (default `true`), so that
     /// an elongated but uncut interior block is never deleted (which would leave a void).
     pub only_cut: bool,
+    /// In [`trim_to_cylinder`], a piece with a face on a cap of the cylinder and a volume of at
+    /// least [`Self::min_volume`] is never a sliver, whatever its aspect ratio (default
+    /// `false`, the deck's rule). Such pieces become the platen blocks, which are
+    /// held, so their shape sets neither the timestep nor the settling; deleting them leaves
+    /// holes in the cap, and the platen stress (force over the cap faces) then over-counts by
+    /// the missing fraction (2–3 % on the edge-3 Delaunay cylinder, 10–13 % on BCC).
+    #[serde(default)]
+    pub keep_cap_pieces: bool,
 }
 
 impl Default for SliverRule {
@@ -138,6 +146,7 @@ impl Default for SliverRule {
             max_aspect_ratio: 10.0,
             min_volume_fraction: 0.0,
             only_cut: true,
+            keep_cap_pieces: false,
         }
     }
 }
@@ -198,10 +207,20 @@ pub fn trim_to_cylinder(
                 }
             }
         }
+        let on_cap = || {
+            let nf = cylinder.facets;
+            b.shape
+                .faces()
+                .iter()
+                .any(|f| f.tag == FaceTag::Clip(nf) || f.tag == FaceTag::Clip(nf + 1))
+        };
         if keep[k] {
             let m = b.shape.mass_properties();
             let small_piece = was_cut && !(m.volume >= rule.min_volume_fraction * v0);
-            if small_piece
+            let platen_piece = rule.keep_cap_pieces && m.volume >= rule.min_volume && on_cap();
+            if platen_piece {
+                report.cut += 1;
+            } else if small_piece
                 || ((was_cut || !rule.only_cut) && rule.is_sliver(m.volume, m.aspect_ratio()))
             {
                 keep[k] = false;
