@@ -439,9 +439,12 @@ class BlockSceneResult:
 
     * ``rows``: one dict per copy and model, as the command line's table: ``geometry``,
       ``model``, ``group``, ``blocks``, ``contacts``, ``e`` and ``nu`` (squeeze rows:
-      ``{input, bulk, protocol}``, Young's modulus in Pa), ``hole`` (hole rows: ``u_top``,
-      ``u_top_kirsch``, ``u_side``, ``u_side_kirsch``, m, opening positive), ``tolerance``,
-      ``pass`` (None when only reported), ``wall_seconds``, ``contact_steps_per_second``.
+      ``{input, bulk, protocol, literal}``: the middle-half measure, the deck's and, for ν,
+      the deck's rule read literally as ``u_r/R``; Young's modulus in Pa), ``judged``
+      (``"bulk"`` or ``"deck"``: the measure the pass rule reads), ``hole`` (hole rows:
+      ``u_top``, ``u_top_kirsch``, ``u_side``, ``u_side_kirsch``, m, opening positive),
+      ``tolerance``, ``pass`` (None when only reported), ``wall_seconds``,
+      ``contact_steps_per_second``.
     * ``histories``: ``{file stem: table}`` of the CSV files written (a squeeze's
       ``squeeze-g<group>-<model>``: platen force N, strains, per step; a hole's
       ``hole_profile``: displacements m along the two lines).

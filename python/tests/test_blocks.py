@@ -49,13 +49,11 @@ ratio_limit = 1e-3
 
 
 def without_timings(table):
-    """The rows table without its wall-time and rate columns (the 8th and 9th)."""
-    rows = []
-    for line in table.splitlines():
-        if line.startswith("|"):
-            cells = line.split("|")
-            rows.append(cells[:8] + cells[10:])
-    return rows
+    """The rows table without its wall-time and rate columns, found by their headers."""
+    lines = [line for line in table.splitlines() if line.startswith("|")]
+    header = [c.strip() for c in lines[0].split("|")]
+    drop = {header.index("wall s"), header.index("contact-steps/s")}
+    return [[c for k, c in enumerate(line.split("|")) if k not in drop] for line in lines]
 
 
 @pytest.mark.parametrize("text,csvs", [(CYLINDER, ["squeeze-g0-springnetwork", "squeeze-g1-softbond"]), (HOLE, ["hole_profile"])])
